@@ -1,0 +1,43 @@
+# Table 1 of the paper (../shared/seed/000_63edf146753857ed.txt): the 8-DOF occupant-wheelchair model.
+# SI units: masses m* in kg, damping constants c* in N*s/m, stiffness constants k* in N/m.
+# Coupling topology (Sec. 3.2 / 3.6), each link is one spring-damper pair:
+#   ground-front tire (k1, c1), ground-rear tire (k2, c2), front tire-frame (k3f, c3f),
+#   rear tire-frame (k3r, c3r), frame-seat (k4, c4: the cushion, config/cushions.yaml),
+#   seat-lower torso (k5, c5), lower torso-viscera (k6, c6), viscera-upper torso (k7, c7),
+#   upper torso-head/neck (k8, c8), lower torso-upper torso joint (k75, c75).
+masses:
+  m1: 1.00     # front tire
+  m2: 1.60     # rear tire
+  m3: 15.00    # suspension and frame
+  m5: 36.00    # lower torso (pelvis)
+  m6: 5.50     # viscera
+  m7: 15.00    # upper torso
+  m8: 4.17     # head and neck
+damping:
+  c1: 500.0
+  c2: 500.0
+  c3f: 700.0
+  c3r: 700.0
+  c5: 2475.0
+  c6: 330.0
+  c7: 200.0
+  c8: 250.0
+  c75: 909.1
+stiffness:
+  k1: 60000.0
+  k2: 6000.0
+  k3f: 13400.0
+  k3r: 74600.0
+  k5: 49340.0
+  k6: 20000.0
+  k7: 10000.0
+  k8: 134400.0
+  k75: 192000.0
+# Sanity bounds used to validate every value (overrides included): a value must be finite, > 0 and
+# <= the bound. They are generous physical limits, not fitted ranges: no lumped wheelchair or body
+# segment weighs more than 500 kg; 1e5 N*s/m and 1e8 N/m are two orders of magnitude above the stiffest
+# tire/joint values of Table 1.
+bounds:
+  mass_kg: 500.0
+  damping_ns_per_m: 100000.0
+  stiffness_n_per_m: 100000000.0

@@ -1,0 +1,33 @@
+"""ament_python package set-up (see package.xml). ROS itself is not a pip dependency here:
+a ROS 2 Jazzy install provides rclpy; a plain venv gets it from requirements.txt."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "wc_vibration"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+    ],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml"],
+    extras_require={"bags": ["rosbags"]},
+    zip_safe=True,
+    maintainer="wc_vibration maintainers",
+    maintainer_email="maintainers@wc-vibration.org",
+    description="Real-time 8-DOF occupant-wheelchair vibration model for ROS 2 Jazzy",
+    license="Apache-2.0",
+    python_requires=">=3.10",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "wc-vibration = wc_vibration.cli:console_main",
+        ],
+    },
+)

@@ -1,0 +1,221 @@
+"""The ``wc-vibration`` command line: a thin front over the numerical core.
+
+Every error a user can cause ends in one readable line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+import numpy as np
+
+from .core import cushions
+from .core.errors import WcVibrationError
+from .core.frequency import find_peak, poles, seat_transmissibility, undamped_modes
+from .core.model import ModelParameters
+
+PROG = "wc-vibration"
+EXIT_USAGE = 2
+
+
+class CliError(WcVibrationError, ValueError):
+    """A bad combination of command-line arguments."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def check_band(fmin: float, fmax: float, df: float) -> None:
+    """Raise CliError unless ``0 <= fmin < fmax`` and ``0 < df <= fmax - fmin`` (Hz)."""
+    if fmin >= fmax:
+        raise CliError(f"--fmin {fmin:g} must be below --fmax {fmax:g}")
+    if df > fmax - fmin:
+        raise CliError(f"--df {df:g} is wider than the band {fmin:g}-{fmax:g} Hz")
+
+
+def selected_models(args: argparse.Namespace) -> list[tuple[str, str, ModelParameters]]:
+    """(name, label, parameters) for ``--cushion`` with any ``--damping/--stiffness/--mass`` override."""
+    overrides = {k: v for k, v in (("c4", args.damping), ("k4", args.stiffness), ("m4", args.mass)) if v is not None}
+    if args.cushion == "all":
+        if overrides:
+            raise CliError("--damping/--stiffness/--mass apply to one cushion, not to --cushion all")
+        return [(c.name, c.label, c.parameters()) for c in cushions.presets().values()]
+    if args.cushion is None and overrides:
+        if not {"c4", "k4"} <= set(overrides):
+            raise CliError("a custom cushion needs both --damping and --stiffness (and optionally --mass)")
+        base = cushions.get(cushions.default_preset())
+        return [("custom", "custom", base.parameters(overrides))]
+    preset = cushions.get(args.cushion or cushions.default_preset())
+    if overrides:
+        return [("custom", f"custom ({preset.label} base)", preset.parameters(overrides))]
+    return [(preset.name, preset.label, preset.parameters())]
+
+
+def _print_table(rows: list[dict[str, Any]], columns: Sequence[tuple[str, str, str]]) -> None:
+    header = "  ".join(f"{title:>{len(title) if i else 36}}" if i else f"{title:<36}" for i, (title, _, _) in enumerate(columns))
+    print(header)
+    for row in rows:
+        cells = []
+        for i, (title, key, fmt) in enumerate(columns):
+            text = format(row[key], fmt)
+            cells.append(f"{text:<36}" if i == 0 else f"{text:>{len(title)}}")
+        print("  ".join(cells))
+
+
+def cmd_transmissibility(args: argparse.Namespace) -> int:
+    check_band(args.fmin, args.fmax, args.df)
+    models = selected_models(args)
+    freqs = np.linspace(args.fmin, args.fmax, int(round((args.fmax - args.fmin) / args.df)) + 1)
+    rows, curves = [], []
+    for name, label, params in models:
+        peak = find_peak(params, args.fmin, args.fmax, args.df)
+        cushion = params.cushion
+        rows.append({
+            "cushion": name, "label": label, "damping": cushion["damping"], "stiffness": cushion["stiffness"],
+            "mass": cushion["mass"], "f_res_hz": round(peak.f_res_hz, 4), "t_peak": round(peak.t_peak, 4),
+            "group": cushions.group(cushion["damping"], cushion["stiffness"]),
+        })
+        curves.append((label, freqs, seat_transmissibility(params, freqs)))
+    if args.csv:
+        with open(args.csv, "w", newline="", encoding="utf-8") as stream:
+            writer = csv.writer(stream)
+            writer.writerow(["frequency_hz"] + [row["cushion"] for row in rows])
+            for i, f in enumerate(freqs):
+                writer.writerow([f"{f:.6g}"] + [f"{curve[2][i]:.6g}" for curve in curves])
+    if args.plot:
+        from .plots import plot_transmissibility
+
+        plot_transmissibility(curves, args.plot)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        _print_table(rows, [("cushion", "label", "s"), ("c4 [N*s/m]", "damping", ".0f"),
+                            ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"),
+                            ("f_res [Hz]", "f_res_hz", ".2f"), ("T_peak", "t_peak", ".3f"), ("group", "group", "s")])
+        for path, what in ((args.csv, "curves"), (args.plot, "plot")):
+            if path:
+                print(f"wrote {what}: {path}")
+    return 0
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    args.cushion = args.cushion or cushions.default_preset()
+    args.damping = args.stiffness = args.mass = None
+    (name, label, params), = selected_models(args)
+    undamped = [{"frequency_hz": m.frequency_hz, "shape": m.shape} for m in undamped_modes(params)]
+    damped = [{"frequency_hz": p.frequency_hz, "damping_ratio": p.damping_ratio,
+               "damped_frequency_hz": p.damped_frequency_hz, "real": p.real, "imag": p.imag,
+               "overdamped": p.overdamped} for p in poles(params)]
+    if args.json:
+        print(json.dumps({"cushion": name, "undamped": undamped, "poles": damped}, indent=2))
+        return 0
+    print(f"cushion: {label}")
+    print("undamped natural modes (shape normalised to max |component| = 1):")
+    segments = list(undamped[0]["shape"])
+    print(f"  {'f [Hz]':>8}  " + "  ".join(f"{s:>11}" for s in segments))
+    for mode in undamped:
+        print(f"  {mode['frequency_hz']:8.3f}  " + "  ".join(f"{mode['shape'][s]:11.3f}" for s in segments))
+    print("poles of the damped system (complex pairs once):")
+    print(f"  {'|lambda|/2pi [Hz]':>18}  {'zeta':>6}  {'f_d [Hz]':>9}")
+    for pole in damped:
+        note = "  overdamped (real pole)" if pole["overdamped"] else ""
+        print(f"  {pole['frequency_hz']:18.3f}  {pole['damping_ratio']:6.3f}  {pole['damped_frequency_hz']:9.3f}{note}")
+    return 0
+
+
+def cmd_cushions(args: argparse.Namespace) -> int:
+    rows = [{"cushion": c.name, "label": c.label, "damping": c.damping, "stiffness": c.stiffness, "mass": c.mass,
+             "group": cushions.group(c.damping, c.stiffness)} for c in cushions.presets().values()]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        _print_table(rows, [("cushion", "cushion", "s"), ("c4 [N*s/m]", "damping", ".0f"),
+                            ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"), ("group", "group", "s")])
+    return 0
+
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every sub-command."""
+    parser = _Parser(prog=PROG, description="8-DOF occupant-wheelchair vibration model (wc_vibration).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    tr = sub.add_parser("transmissibility", help="seat transmissibility, resonance and peak per cushion")
+    tr.add_argument("--cushion", help="preset name or 'all' (default: all unless a custom cushion is given)")
+    tr.add_argument("--damping", type=positive_float, help="cushion damping c4 [N*s/m]")
+    tr.add_argument("--stiffness", type=positive_float, help="cushion stiffness k4 [N/m]")
+    tr.add_argument("--mass", type=positive_float, help="cushion mass m4 [kg]")
+    tr.add_argument("--fmin", type=nonnegative_float, default=0.1, help="lowest frequency [Hz] (default 0.1)")
+    tr.add_argument("--fmax", type=positive_float, default=20.0, help="highest frequency [Hz] (default 20)")
+    tr.add_argument("--df", type=positive_float, default=0.01, help="grid step [Hz] (default 0.01)")
+    tr.add_argument("--json", action="store_true", help="print JSON")
+    tr.add_argument("--csv", metavar="FILE", help="write T_seat curves (frequency_hz, one column per cushion)")
+    tr.add_argument("--plot", metavar="FILE.png", help="write a Figure-2-style plot")
+    tr.set_defaults(func=cmd_transmissibility)
+
+    mo = sub.add_parser("modes", help="undamped natural modes and damped poles")
+    mo.add_argument("--cushion", help="preset name (default: the config default)")
+    mo.add_argument("--json", action="store_true", help="print JSON")
+    mo.set_defaults(func=cmd_modes)
+
+    cu = sub.add_parser("cushions", help="list the cushion presets")
+    cu.add_argument("--json", action="store_true", help="print JSON")
+    cu.set_defaults(func=cmd_cushions)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "command", None) == "transmissibility" and args.cushion is None:
+        if args.damping is None and args.stiffness is None and args.mass is None:
+            args.cushion = "all"
+    try:
+        return int(args.func(args))
+    except WcVibrationError as err:
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as err:
+        print(f"{PROG}: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "), file=sys.stderr)
+        return EXIT_USAGE
+
+
+def console_main() -> NoReturn:
+    """Entry point of the ``wc-vibration`` console script."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    console_main()
