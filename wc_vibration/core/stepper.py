@@ -1,0 +1,293 @@
+"""Exact discretisation and a streaming integrator of a :class:`~.statespace.StateSpace`.
+
+Hold: **first-order (FOH, triangle hold)**: the input is taken as linear between two samples. A sampled
+acceleration or road profile is a smooth signal seen at instants, and linear interpolation is the
+natural reconstruction; it is also what ``scipy.signal.lsim`` assumes, and unlike a zero-order hold it adds
+no half-sample delay. The discretisation is exact for that input: one matrix exponential of the block
+``[[A h, B h, 0], [0, 0, 1], [0, 0, 0]]`` gives ``Phi = e^{Ah}``, ``G1 = int e^{As} B ds`` and
+``G2 = int e^{As} B (h - s)/h ds``, and ``x[k+1] = Phi x[k] + (G1 - G2) u[k] + G2 u[k+1]``.
+
+Intervals are taken in integer nanoseconds (the resolution of ROS stamps), so each distinct interval is
+exact; discretisations are kept in a small LRU cache so a stream whose stamps jitter among a few values
+does not compute a matrix exponential per sample. Blocks of equal spacing are integrated vectorised in
+modal coordinates (one first-order recursion per eigenvalue, ``scipy.signal.lfilter``).
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+from .errors import InputError
+from .statespace import StateSpace
+
+NS_PER_S = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class Discrete:
+    """FOH discretisation for one interval: ``x+ = Phi x + G0 u + G1 u+`` (shapes (n, n), (n,), (n,))."""
+
+    dt_ns: int
+    Phi: np.ndarray
+    G0: np.ndarray
+    G1: np.ndarray
+
+
+def discretize_foh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact first-order-hold discretisation of ``x' = A x + B u`` for the interval ``dt_s``.
+
+    Parameters
+    ----------
+    a : ndarray, shape (n, n)
+    b : ndarray, shape (n,)
+    dt_s : float
+        Interval in s (> 0).
+
+    Returns
+    -------
+    Phi (n, n), G0 (n,), G1 (n,)
+        ``x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]``.
+    """
+    if not (np.isfinite(dt_s) and dt_s > 0):
+        raise InputError(f"sample interval {dt_s!r} s must be finite and > 0")
+    n = a.shape[0]
+    block = np.zeros((n + 2, n + 2))
+    block[:n, :n] = a * dt_s
+    block[:n, n] = b * dt_s
+    block[n, n + 1] = 1.0
+    e = scipy.linalg.expm(block)
+    phi, g1, g2 = e[:n, :n], e[:n, n], e[:n, n + 1]
+    return phi, g1 - g2, g2
+
+
+class _Modal:
+    """Eigen-decomposition ``A = V diag(lambda) V^-1`` for the vectorised block recursion.
+
+    ``ok`` is False when A is (numerically) not diagonalisable; blocks then use a plain state loop.
+    """
+
+    def __init__(self, ss: StateSpace) -> None:
+        eigenvalues, vectors = np.linalg.eig(ss.A)
+        self.ok = bool(np.linalg.cond(vectors) < 1e8)
+        self.eigenvalues = eigenvalues
+        self.vectors = vectors
+        self.inverse = np.linalg.inv(vectors) if self.ok else None
+        self.c_v = ss.C @ vectors  # (p, n): outputs from modal coordinates
+
+
+class StreamingIntegrator:
+    """Integrates a state space sample by sample or block by block, keeping its state.
+
+    Outputs per sample are the rows of ``ss.C``: acceleration (m/s^2), velocity (m/s) and displacement
+    (m) of every free segment (see :class:`~.statespace.StateSpace`).
+
+    Parameters
+    ----------
+    ss : StateSpace
+    max_gap_s : float
+        An interval longer than this restarts the integration from rest at the new sample
+        (counted in :attr:`restarts`); the response to a signal nobody saw cannot be known.
+    cache_size : int
+        Number of distinct intervals whose discretisation is kept.
+    """
+
+    def __init__(self, ss: StateSpace, max_gap_s: float = 0.1, cache_size: int = 64) -> None:
+        if not (np.isfinite(max_gap_s) and max_gap_s > 0):
+            raise InputError(f"max_gap_s = {max_gap_s!r} must be finite and > 0")
+        self.max_gap_ns = int(round(max_gap_s * NS_PER_S))
+        self.cache_size = int(cache_size)
+        self.restarts = 0
+        self._x: np.ndarray | None = None
+        self._u = 0.0
+        self._t_ns: int | None = None
+        self._set_ss(ss)
+
+    # -- model -----------------------------------------------------------------------------
+    def _set_ss(self, ss: StateSpace) -> None:
+        self.ss = ss
+        self._cache: OrderedDict[int, Discrete] = OrderedDict()
+        self._modal: _Modal | None = None
+        m = len(ss.segments)
+        self._vel = slice(m, 2 * m)
+        self._disp = slice(2 * m, 3 * m)
+
+    def set_model(self, ss: StateSpace) -> None:
+        """Switch to another model between two samples, keeping the physical state.
+
+        Positions and velocities of the segments carry over; for displacement input the internal
+        state is re-expressed for the new model's base damping.
+
+        Raises
+        ------
+        InputError
+            If the new model has other segments or another input kind.
+        """
+        if ss.segments != self.ss.segments or ss.input_kind != self.ss.input_kind:
+            raise InputError(
+                f"a model switch must keep the segments and input kind "
+                f"({self.ss.segments}, {self.ss.input_kind}), got ({ss.segments}, {ss.input_kind})"
+            )
+        if self._x is None:
+            self._set_ss(ss)
+            return
+        positions, velocities = self.physical_state()
+        self._set_ss(ss)
+        self._x = self._from_physical(positions, velocities, self._u)
+
+    def physical_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Displacements (m) and velocities (m/s) of the free segments, each shape (m,).
+
+        Relative to the input point for acceleration input, absolute for displacement input.
+        """
+        if self._x is None:
+            m = len(self.ss.segments)
+            return np.zeros(m), np.zeros(m)
+        out = self.ss.C @ self._x + self.ss.D * self._u
+        return out[self._disp].copy(), out[self._vel].copy()
+
+    def _from_physical(self, positions: np.ndarray, velocities: np.ndarray, u: float) -> np.ndarray:
+        # C_disp = [I 0], C_vel = [0 I] with D_vel = the base-damper term: invert them.
+        return np.concatenate([positions, velocities - self.ss.D[self._vel] * u])
+
+    def _rest(self, u: float) -> np.ndarray:
+        """State at rest under input ``u``: for displacement input the static position z = 1 u."""
+        m = len(self.ss.segments)
+        if self.ss.input_kind == "displacement":
+            return self._from_physical(np.full(m, u), np.zeros(m), u)
+        return np.zeros(2 * m)
+
+    def reset(self) -> None:
+        """Forget the state; the next sample starts from rest."""
+        self._x = None
+        self._t_ns = None
+
+    @property
+    def last_stamp_ns(self) -> int | None:
+        """Stamp of the last accepted sample (ns), None before the first."""
+        return self._t_ns
+
+    # -- discretisation --------------------------------------------------------------------
+    def discrete(self, dt_ns: int) -> Discrete:
+        """The cached FOH discretisation for an interval of ``dt_ns`` nanoseconds."""
+        found = self._cache.get(dt_ns)
+        if found is not None:
+            self._cache.move_to_end(dt_ns)
+            return found
+        phi, g0, g1 = discretize_foh(self.ss.A, self.ss.B, dt_ns / NS_PER_S)
+        found = Discrete(dt_ns, phi, g0, g1)
+        self._cache[dt_ns] = found
+        if len(self._cache) > self.cache_size:
+            self._cache.popitem(last=False)
+        return found
+
+    # -- stepping --------------------------------------------------------------------------
+    def _check_stamp(self, t_ns: int) -> int | None:
+        if self._t_ns is None:
+            return None
+        dt_ns = t_ns - self._t_ns
+        if dt_ns <= 0:
+            raise InputError(f"stamp {t_ns} ns is not after the previous sample's {self._t_ns} ns")
+        return dt_ns
+
+    def step(self, t_ns: int, u: float) -> np.ndarray:
+        """Advance to the sample ``u`` at stamp ``t_ns`` and return its outputs, shape (p,).
+
+        Raises
+        ------
+        InputError
+            If ``u`` is not finite or ``t_ns`` is not after the previous stamp; the state is untouched.
+        """
+        if not np.isfinite(u):
+            raise InputError(f"sample {u!r} is not finite")
+        dt_ns = self._check_stamp(t_ns)
+        udot = 0.0
+        if dt_ns is None or dt_ns > self.max_gap_ns or self._x is None:
+            if dt_ns is not None:
+                self.restarts += 1
+            x = self._rest(u)
+        else:
+            d = self.discrete(dt_ns)
+            x = d.Phi @ self._x + d.G0 * self._u + d.G1 * u
+            udot = (u - self._u) * NS_PER_S / dt_ns
+        self._x, self._u, self._t_ns = x, float(u), int(t_ns)
+        return self.ss.C @ x + self.ss.D * u + self.ss.Ddot * udot
+
+    def step_block(self, t0_ns: int, dt_ns: int, u: np.ndarray) -> np.ndarray:
+        """Advance over equally spaced samples ``u[k]`` at ``t0_ns + k dt_ns``; vectorised.
+
+        Parameters
+        ----------
+        t0_ns : int
+            Stamp of ``u[0]`` (ns); it follows the previous sample like any sample in :meth:`step`.
+        dt_ns : int
+            Spacing (ns, > 0).
+        u : ndarray, shape (N,)
+
+        Returns
+        -------
+        ndarray, shape (N, p)
+
+        Raises
+        ------
+        InputError
+            On a non-finite sample, a bad spacing or a stamp not after the previous one (nothing changes).
+        """
+        u = np.asarray(u, dtype=float)
+        if u.ndim != 1 or u.size == 0:
+            raise InputError(f"a block must be a non-empty 1-D array, got shape {u.shape}")
+        if not np.all(np.isfinite(u)):
+            raise InputError(f"block holds {int(np.count_nonzero(~np.isfinite(u)))} non-finite samples")
+        if dt_ns <= 0:
+            raise InputError(f"block spacing {dt_ns} ns must be > 0")
+        gap_ns = self._check_stamp(t0_ns)
+        if gap_ns is None or gap_ns > self.max_gap_ns or self._x is None:
+            if gap_ns is not None:
+                self.restarts += 1
+            x0, u_prev = self._rest(float(u[0])), float(u[0])
+            first = self.ss.C @ x0 + self.ss.D * u[0]
+            rest = self._advance(x0, u_prev, u[1:], dt_ns) if u.size > 1 else np.empty((0, len(first)))
+            outputs = np.vstack([first[None, :], rest])
+            if u.size == 1:
+                self._x = x0
+        elif gap_ns == dt_ns:
+            outputs = self._advance(self._x, self._u, u, dt_ns)
+        else:
+            head = self.step(t0_ns, float(u[0]))
+            tail = self._advance(self._x, self._u, u[1:], dt_ns) if u.size > 1 else np.empty((0, len(head)))
+            outputs = np.vstack([head[None, :], tail])
+        self._u, self._t_ns = float(u[-1]), int(t0_ns + (u.size - 1) * dt_ns)
+        return outputs
+
+    def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
+        """Outputs for samples ``u`` following state ``x0`` / input ``u_prev`` at spacing ``dt_ns``; sets the state."""
+        d = self.discrete(dt_ns)
+        if self._modal is None:
+            self._modal = _Modal(self.ss)
+        modal = self._modal
+        udot = np.diff(np.concatenate([[u_prev], u])) * NS_PER_S / dt_ns
+        if modal.ok:
+            # Mode i: xi[k] = phi_i xi[k-1] + b0_i u[k-1] + b1_i u[k]  (one IIR per eigenvalue).
+            phi = np.exp(modal.eigenvalues * dt_ns / NS_PER_S)
+            xi0 = modal.inverse @ x0
+            b0, b1 = modal.inverse @ d.G0, modal.inverse @ d.G1
+            xi = np.empty((len(phi), u.size), dtype=complex)
+            for i, p in enumerate(phi):
+                xi[i], _ = scipy.signal.lfilter([b1[i], b0[i]], [1.0, -p], u, zi=[b0[i] * u_prev + p * xi0[i]])
+            outputs = (modal.c_v @ xi).real.T
+            self._x = (modal.vectors @ xi[:, -1]).real
+        else:
+            previous = np.concatenate([[u_prev], u[:-1]])
+            drive = np.outer(previous, d.G0) + np.outer(u, d.G1)
+            states = np.empty_like(drive)
+            x = x0
+            for k in range(len(u)):
+                x = d.Phi @ x + drive[k]
+                states[k] = x
+            self._x = states[-1].copy()
+            outputs = states @ self.ss.C.T
+        return outputs + np.outer(u, self.ss.D) + np.outer(udot, self.ss.Ddot)
