@@ -28,6 +28,7 @@ setup(
     entry_points={
         "console_scripts": [
             "wc-vibration = wc_vibration.cli:console_main",
+            "vibration_node = wc_vibration.nodes.vibration_node:main",
         ],
     },
 )

@@ -46,3 +46,13 @@ os.environ["ROS_DOMAIN_ID"] = str(_claim_domain())
 def python() -> str:
     """The interpreter running the tests (the venv's), for subprocesses."""
     return sys.executable
+
+
+@pytest.fixture(scope="session")
+def rclpy_context():
+    """rclpy initialised once for the test process (after the domain is set above)."""
+    import rclpy
+
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()

@@ -11,6 +11,12 @@ Intervals are taken in integer nanoseconds (the resolution of ROS stamps), so ea
 exact; discretisations are kept in a small LRU cache so a stream whose stamps jitter among a few values
 does not compute a matrix exponential per sample. Blocks of equal spacing are integrated vectorised in
 modal coordinates (one first-order recursion per eigenvalue, ``scipy.signal.lfilter``).
+
+For displacement input, the accelerations of the segments joined to the base by a damper contain
+``c/m * dz_base/dt`` (:attr:`StateSpace.Ddot`). The state never needs that derivative, but this output
+does: it is estimated by the second-order backward difference over the last three samples (the FOH's
+own slope lags half a sample, which costs ~4 % of the seat acceleration at 3.7 Hz and 1 kHz for frame
+input; the three-point estimate is O(h^2)).
 """
 
 from __future__ import annotations
@@ -105,6 +111,8 @@ class StreamingIntegrator:
         self._x: np.ndarray | None = None
         self._u = 0.0
         self._t_ns: int | None = None
+        self._u2: float | None = None  # the sample before the previous one, and its interval
+        self._h2_ns = 0
         self._set_ss(ss)
 
     # -- model -----------------------------------------------------------------------------
@@ -165,6 +173,7 @@ class StreamingIntegrator:
         """Forget the state; the next sample starts from rest."""
         self._x = None
         self._t_ns = None
+        self._u2 = None
 
     @property
     def last_stamp_ns(self) -> int | None:
@@ -210,12 +219,23 @@ class StreamingIntegrator:
             if dt_ns is not None:
                 self.restarts += 1
             x = self._rest(u)
+            self._u2 = None
         else:
             d = self.discrete(dt_ns)
             x = d.Phi @ self._x + d.G0 * self._u + d.G1 * u
-            udot = (u - self._u) * NS_PER_S / dt_ns
+            udot = self._derivative(u, dt_ns)
+            self._u2, self._h2_ns = self._u, dt_ns
         self._x, self._u, self._t_ns = x, float(u), int(t_ns)
         return self.ss.C @ x + self.ss.D * u + self.ss.Ddot * udot
+
+    def _derivative(self, u: float, h1_ns: int) -> float:
+        """du/dt at the new sample: three-point backward difference (two-point after a restart)."""
+        h1 = h1_ns / NS_PER_S
+        if self._u2 is None:
+            return (u - self._u) / h1
+        h2 = self._h2_ns / NS_PER_S
+        return (u * (2 * h1 + h2) / (h1 * (h1 + h2)) - self._u * (h1 + h2) / (h1 * h2)
+                + self._u2 * h1 / (h2 * (h1 + h2)))
 
     def step_block(self, t0_ns: int, dt_ns: int, u: np.ndarray) -> np.ndarray:
         """Advance over equally spaced samples ``u[k]`` at ``t0_ns + k dt_ns``; vectorised.
@@ -249,18 +269,17 @@ class StreamingIntegrator:
             if gap_ns is not None:
                 self.restarts += 1
             x0, u_prev = self._rest(float(u[0])), float(u[0])
+            self._x, self._u, self._u2 = x0, u_prev, None
             first = self.ss.C @ x0 + self.ss.D * u[0]
             rest = self._advance(x0, u_prev, u[1:], dt_ns) if u.size > 1 else np.empty((0, len(first)))
             outputs = np.vstack([first[None, :], rest])
-            if u.size == 1:
-                self._x = x0
         elif gap_ns == dt_ns:
             outputs = self._advance(self._x, self._u, u, dt_ns)
         else:
             head = self.step(t0_ns, float(u[0]))
             tail = self._advance(self._x, self._u, u[1:], dt_ns) if u.size > 1 else np.empty((0, len(head)))
             outputs = np.vstack([head[None, :], tail])
-        self._u, self._t_ns = float(u[-1]), int(t0_ns + (u.size - 1) * dt_ns)
+        self._t_ns = int(t0_ns + (u.size - 1) * dt_ns)
         return outputs
 
     def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
@@ -269,7 +288,7 @@ class StreamingIntegrator:
         if self._modal is None:
             self._modal = _Modal(self.ss)
         modal = self._modal
-        udot = np.diff(np.concatenate([[u_prev], u])) * NS_PER_S / dt_ns
+        udot = self._block_derivative(u_prev, u, dt_ns)
         if modal.ok:
             # Mode i: xi[k] = phi_i xi[k-1] + b0_i u[k-1] + b1_i u[k]  (one IIR per eigenvalue).
             phi = np.exp(modal.eigenvalues * dt_ns / NS_PER_S)
@@ -290,4 +309,19 @@ class StreamingIntegrator:
                 states[k] = x
             self._x = states[-1].copy()
             outputs = states @ self.ss.C.T
+        self._u2, self._h2_ns = (float(u[-2]) if u.size > 1 else u_prev), dt_ns
+        self._u = float(u[-1])
         return outputs + np.outer(u, self.ss.D) + np.outer(udot, self.ss.Ddot)
+
+    def _block_derivative(self, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
+        """du/dt at every sample of a block (see :meth:`_derivative`), vectorised; shape (N,)."""
+        if not np.any(self.ss.Ddot):
+            return np.zeros(u.size)
+        first = self._derivative(float(u[0]), dt_ns)
+        if u.size == 1:
+            return np.array([first])
+        h = dt_ns / NS_PER_S
+        previous = np.concatenate([[u_prev], u[:-1]])
+        before = np.concatenate([[u_prev], previous[:-1]])
+        rest = (3 * u[1:] - 4 * previous[1:] + before[1:]) / (2 * h)
+        return np.concatenate([[first], rest])

@@ -1,0 +1,23 @@
+# Parameters of vibration_node, for `--ros-args --params-file`. Model values (Table 1) and cushion values
+# default to config/model.yaml and config/cushions.yaml; set cushion.preset, or cushion.preset: custom
+# with cushion.damping / stiffness / mass, or any model.<symbol> to override.
+/**:
+  ros__parameters:
+    cushion:
+      preset: roho_high_profile
+    input:
+      type: imu              # imu | accel | displacement | accel_array
+      point: ground          # ground (tire contact) | frame (z3 prescribed)
+      axis: z
+      remove_gravity: true
+      gravity: 9.80665
+      sample_rate_hz: 1000.0 # accel_array only
+      max_gap_s: 0.1
+      qos_reliability: best_effort
+      qos_depth: 100
+    transmissibility:
+      window_s: 30.0
+      segment_s: 4.0
+      overlap: 0.5
+      period_s: 1.0
+      fmax_hz: 20.0

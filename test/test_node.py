@@ -1,0 +1,329 @@
+"""vibration_node in its own process, driven over real DDS on loopback by this test process."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped, PointStamped
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray
+
+from ros_harness import node_process, spin_until, wait_for_publisher, wait_for_subscriber
+from wc_vibration.core import cushions
+from wc_vibration.core.frequency import seat_transmissibility
+from wc_vibration.core.statespace import model_statespace
+from wc_vibration.core.stepper import StreamingIntegrator
+
+FS = 500.0
+DT_NS = int(1e9 / FS)
+G = 9.80665
+RELIABLE = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
+NODE_ARGS = ("-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000")
+TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
+
+
+def stamp(t_ns: int) -> Time:
+    return Time(sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
+
+
+def make_msg(kind: str, t_ns: int, value: float):
+    if kind == "imu":
+        msg = Imu()
+        msg.header.stamp = stamp(t_ns)
+        msg.linear_acceleration.z = value + G
+    elif kind == "accel":
+        msg = AccelStamped()
+        msg.header.stamp = stamp(t_ns)
+        msg.accel.linear.z = value
+    else:
+        msg = PointStamped()
+        msg.header.stamp = stamp(t_ns)
+        msg.point.z = value
+    return msg
+
+
+class Probe:
+    """A test-side node: publishes excitation, collects the node's outputs."""
+
+    def __init__(self, kind: str, segments=("frame", "seat")) -> None:
+        self.node = rclpy.create_node(f"probe_{kind}_{time.monotonic_ns()}")
+        self.kind = kind
+        self.pub = self.node.create_publisher(TYPES[kind], "excitation", RELIABLE)
+        self.samples: dict[str, list[tuple[int, float]]] = {s: [] for s in segments}
+        self.blocks: list[np.ndarray] = []
+        self.subs = []
+        if kind == "accel_array":
+            self.subs.append(self.node.create_subscription(Float64MultiArray, "wc_vibration/accel_array",
+                                                           self._on_block, RELIABLE))
+        else:
+            for segment in segments:
+                self.subs.append(self.node.create_subscription(
+                    AccelStamped, f"wc_vibration/accel/{segment}",
+                    lambda m, s=segment: self.samples[s].append(
+                        (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.accel.linear.z)), RELIABLE))
+
+    def _on_block(self, msg: Float64MultiArray) -> None:
+        rows, cols = msg.layout.dim[0].size, msg.layout.dim[1].size
+        self.blocks.append(np.asarray(msg.data).reshape(rows, cols))
+        self.block_labels = msg.layout.dim[0].label
+
+    def received(self) -> int:
+        if self.kind == "accel_array":
+            return sum(b.shape[1] for b in self.blocks)
+        return min(len(v) for v in self.samples.values())
+
+    def connect(self, proc) -> None:
+        wait_for_subscriber(self.node, self.pub, proc)
+        for sub in self.subs:
+            wait_for_publisher(self.node, sub, proc)
+
+    def stream(self, proc, u: np.ndarray, t0_ns: int = 1_000_000_000, block: int = 250,
+               on_sample=None, dt_ns: int = DT_NS) -> None:
+        """Publish u at FS, paced so the node (reliable QoS) never falls more than a few hundred behind."""
+        base = self.received()
+        if self.kind == "accel_array":
+            for i in range(0, u.size, block):
+                self.pub.publish(Float64MultiArray(data=u[i:i + block].tolist()))
+                assert spin_until(self.node, lambda: self.received() - base >= i, 30, proc)
+        else:
+            for k, value in enumerate(u):
+                self.pub.publish(make_msg(self.kind, t0_ns + k * dt_ns, float(value)))
+                if on_sample is not None:
+                    on_sample(k)
+                if k % 100 == 99:
+                    assert spin_until(self.node, lambda: self.received() - base >= k - 300, 30, proc)
+        assert spin_until(self.node, lambda: self.received() - base >= u.size, 30, proc), \
+            f"received {self.received() - base} of {u.size}"
+
+    def series(self, segment: str) -> np.ndarray:
+        if self.kind == "accel_array":
+            names = self.block_labels.split(":", 1)[1].split(",")
+            return np.concatenate([b[names.index(segment)] for b in self.blocks])
+        return np.array([v for _, v in sorted(self.samples[segment])])
+
+    def destroy(self) -> None:
+        self.node.destroy_node()
+
+
+def amplitudes(signal: np.ndarray, t: np.ndarray, freqs) -> np.ndarray:
+    columns = [np.ones_like(t)]
+    for f in freqs:
+        columns += [np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(columns), signal, rcond=None)
+    return np.hypot(coef[1::2], coef[2::2])
+
+
+FREQS = (2.0, 3.7, 8.0)
+
+
+@pytest.mark.parametrize("point", ["ground", "frame"])
+@pytest.mark.parametrize("kind", ["imu", "accel", "displacement", "accel_array"])
+def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
+    cushion = "jay_j2_deep_contour"
+    args = (*NODE_ARGS, "-p", f"input.type:={kind}", "-p", f"input.point:={point}",
+            "-p", f"cushion.preset:={cushion}", "-p", f"input.sample_rate_hz:={FS}")
+    # Displacement input: the accelerations of damper-coupled segments need du/dt, estimated to O(h^2)
+    # (see core/stepper.py); for frame input the light seat amplifies that error, so sample faster.
+    fs = {"displacement": 4000.0 if point == "frame" else 2000.0}.get(kind, FS)
+    t = np.arange(int(4.5 * fs)) / fs
+    amp = 0.002 if kind == "displacement" else 1.0
+    u = sum(amp * np.sin(2 * np.pi * f * t) for f in FREQS)
+    with node_process(*args) as proc:
+        probe = Probe(kind, ("frame", "seat") if not (point == "frame" and kind == "displacement") else ("seat",))
+        try:
+            probe.connect(proc)
+            probe.stream(proc, u, dt_ns=int(1e9 / fs))
+            seat = probe.series("seat")
+            published = point == "ground" or kind in ("imu", "accel")  # frame input: the node echoes it
+            frame = probe.series("frame") if published else None
+        finally:
+            probe.destroy()
+    assert seat.size == u.size
+    settled = t >= 3.0
+    seat_amp = amplitudes(seat[settled], t[settled], FREQS)
+    if frame is not None:
+        frame_amp = amplitudes(frame[settled], t[settled], FREQS)
+    else:  # the frame is the input point: its acceleration amplitude is known
+        w2 = (2 * np.pi * np.array(FREQS)) ** 2
+        frame_amp = amp * (w2 if kind == "displacement" else 1.0)
+    expected = seat_transmissibility(cushions.get(cushion).parameters(), np.array(FREQS))
+    np.testing.assert_allclose(seat_amp / frame_amp, expected, rtol=0.01)
+
+
+def test_runtime_cushion_switch_keeps_state(rclpy_context):
+    old, new = "jay_j2_deep_contour", "comfort_mate_foam"
+    t = np.arange(int(8 * FS)) / FS
+    u = np.sin(2 * np.pi * 3.7 * t)
+    with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", f"cushion.preset:={old}") as proc:
+        probe = Probe("accel")
+        client = AsyncParameterClient(probe.node, "wc_vibration")
+        try:
+            assert client.wait_for_services(timeout_sec=20.0)
+            probe.connect(proc)
+            timing = {}
+
+            def switch(k: int) -> None:
+                if k == int(4 * FS):
+                    timing["sent"] = time.monotonic()
+                    timing["future"] = client.set_parameters([Parameter("cushion.preset", value=new)])
+                future = timing.get("future")
+                if future is not None and future.done() and "done" not in timing:
+                    timing["done"] = time.monotonic()
+
+            probe.stream(proc, u, on_sample=switch)
+            assert spin_until(probe.node, lambda: timing["future"].done(), 10)
+            result = timing["future"].result().results[0]
+            assert result.successful, result.reason
+            values = client.get_parameters(["cushion.preset", "cushion.damping", "cushion.stiffness", "cushion.mass"])
+            assert spin_until(probe.node, values.done, 10)
+            got = [p.string_value or p.double_value for p in values.result().values]
+            preset = cushions.get(new)
+            assert got == [new, preset.damping, preset.stiffness, preset.mass]
+            seat, frame = probe.series("seat"), probe.series("frame")
+        finally:
+            probe.destroy()
+    assert timing.get("done", time.monotonic()) - timing["sent"] < 1.0
+    # Offline: the same inputs through the core, switching models at the first sample that differs.
+    ss_old = model_statespace(cushions.get(old).parameters(), "ground", "acceleration")
+    ss_new = model_statespace(cushions.get(new).parameters(), "ground", "acceleration")
+    row = ss_old.output_index("acceleration", "seat")
+    stamps = 1_000_000_000 + DT_NS * np.arange(u.size)
+    y_old = StreamingIntegrator(ss_old).step_block(int(stamps[0]), DT_NS, u)[:, row]
+    scale = np.abs(y_old).max()
+    differs = np.flatnonzero(np.abs(seat - y_old) > 1e-9 * scale)
+    assert differs.size, "the switch never took effect"
+    i = int(differs[0])
+    # The request went out after sample 2000 was published; the node, up to ~300 samples behind the
+    # publisher, applies it between the two samples it is processing then.
+    assert int(4 * FS) - 400 <= i <= int(5 * FS)
+    integrator = StreamingIntegrator(ss_old)
+    head = integrator.step_block(int(stamps[0]), DT_NS, u[:i])[:, row]
+    integrator.set_model(ss_new)
+    tail = integrator.step_block(int(stamps[i]), DT_NS, u[i:])[:, row]
+    np.testing.assert_allclose(seat, np.concatenate([head, tail]), rtol=0, atol=1e-9 * scale)
+    # A restart from rest would have been visibly different: the test can tell.
+    restarted = StreamingIntegrator(ss_new).step_block(int(stamps[i]), DT_NS, u[i:])[:, row]
+    assert np.abs(restarted[:100] - tail[:100]).max() > 0.05 * scale
+    # And within a second of the switch the ratio is the new cushion's.
+    window = slice(i + int(FS), None)
+    ratio = amplitudes(seat[window], t[window], [3.7])[0] / amplitudes(frame[window], t[window], [3.7])[0]
+    assert ratio == pytest.approx(seat_transmissibility(cushions.get(new).parameters(), [3.7])[0], rel=0.01)
+
+
+def test_refused_values_leave_the_model_unchanged(rclpy_context):
+    with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", "cushion.preset:=meridian_wave") as proc:
+        node = rclpy.create_node("probe_refusals")
+        client = AsyncParameterClient(node, "wc_vibration")
+        models = []
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        node.create_subscription(Float64MultiArray, "wc_vibration/transmissibility/model", models.append, latched)
+        try:
+            assert client.wait_for_services(timeout_sec=20.0)
+            assert spin_until(node, lambda: len(models) == 1, 20, proc)
+            cases = [
+                ([Parameter("cushion.preset", value="gel")], "unknown cushion 'gel'; valid: jay_j2_deep_contour"),
+                ([Parameter("cushion.damping", value=-5.0)], "range"),
+                ([Parameter("cushion.stiffness", value=5e8)], "range"),
+                ([Parameter("model.k75", value=0.0)], "k75 = 0 N/m must be > 0"),
+                ([Parameter("cushion.preset", value="comfort_mate_foam"), Parameter("cushion.damping", value=100.0)],
+                 "conflicts with cushion.damping"),
+            ]
+            for parameters, reason in cases:
+                future = client.set_parameters_atomically(parameters)
+                assert spin_until(node, future.done, 10, proc)
+                result = future.result().result
+                assert not result.successful
+                assert reason in result.reason, result.reason
+            values = client.get_parameters(["cushion.preset", "cushion.damping", "cushion.stiffness", "model.k75"])
+            assert spin_until(node, values.done, 10, proc)
+            got = [p.string_value or p.double_value for p in values.result().values]
+            preset = cushions.get("meridian_wave")
+            assert got == ["meridian_wave", preset.damping, preset.stiffness, 192000.0]
+            # A numeric change is accepted and turns the preset into 'custom'; the model is republished.
+            future = client.set_parameters([Parameter("cushion.damping", value=600.0)])
+            assert spin_until(node, future.done, 10, proc)
+            assert future.result().results[0].successful
+            assert spin_until(node, lambda: len(models) == 2, 10, proc)
+            values = client.get_parameters(["cushion.preset"])
+            assert spin_until(node, values.done, 10, proc)
+            assert values.result().values[0].string_value == "custom"
+            f = np.asarray(models[1].data[: models[1].layout.dim[1].size])
+            magnitude = np.asarray(models[1].data[models[1].layout.dim[1].size:])
+            expected = seat_transmissibility(preset.parameters({"c4": 600.0}), f)
+            np.testing.assert_allclose(magnitude, expected, rtol=1e-12)
+            assert models[1].layout.dim[0].label == "frequency_hz,magnitude"
+        finally:
+            node.destroy_node()
+
+
+def test_bad_samples_are_counted_and_the_node_survives(rclpy_context):
+    with node_process(*NODE_ARGS, "-p", "input.type:=imu") as proc:
+        probe = Probe("imu")
+        diagnostics = []
+        probe.node.create_subscription(DiagnosticArray, "/diagnostics", diagnostics.append, 10)
+        try:
+            probe.connect(proc)
+            good = np.sin(np.arange(200) / 10.0)
+            probe.stream(proc, good)
+            t_last = 1_000_000_000 + 199 * DT_NS
+            bad = [make_msg("imu", t_last + DT_NS, float("nan")), make_msg("imu", t_last + DT_NS, float("inf")),
+                   make_msg("imu", t_last - DT_NS, 0.1), make_msg("imu", t_last, 0.1)]
+            no_data = make_msg("imu", t_last + DT_NS, 0.1)
+            no_data.linear_acceleration_covariance[0] = -1.0
+            for msg in bad * 50 + [no_data] * 10:
+                probe.pub.publish(msg)
+            probe.stream(proc, good, t0_ns=t_last + DT_NS)
+
+            def counted() -> bool:
+                if not diagnostics:
+                    return False
+                values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
+                return values.get("samples_processed") == "400"
+
+            assert spin_until(probe.node, counted, 10, proc)
+            values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
+        finally:
+            probe.destroy()
+        assert proc.poll() is None
+    assert values["rejected_non_finite"] == "100"
+    assert values["rejected_stamp_not_increasing"] == "100"
+    assert values["rejected_no_linear_acceleration"] == "10"
+    assert values["samples_rejected"] == "210"
+    assert values["cushion"] == cushions.default_preset()
+
+
+def test_transmissibility_estimate_converges(rclpy_context):
+    cushion = "roho_low_profile"
+    rng = np.random.default_rng(4)
+    import scipy.signal
+
+    u = scipy.signal.lfilter(*scipy.signal.butter(4, 40.0, fs=FS), rng.standard_normal(int(40 * FS)))
+    args = (*NODE_ARGS, "-p", "input.type:=accel_array", "-p", f"input.sample_rate_hz:={FS}",
+            "-p", f"cushion.preset:={cushion}", "-p", "transmissibility.period_s:=0.5")
+    with node_process(*args) as proc:
+        probe = Probe("accel_array")
+        estimates = []
+        probe.node.create_subscription(Float64MultiArray, "wc_vibration/transmissibility/estimate",
+                                       estimates.append, 10)
+        try:
+            probe.connect(proc)
+            probe.stream(proc, u, block=500)
+            count = len(estimates)
+            assert spin_until(probe.node, lambda: len(estimates) > count + 1, 10, proc)
+            msg = estimates[-1]
+        finally:
+            probe.destroy()
+    assert msg.layout.dim[0].label == "frequency_hz,magnitude,coherence"
+    f, magnitude, coherence = np.asarray(msg.data).reshape(3, -1)
+    good = (coherence > 0.9) & (f > 0.5)
+    assert good.sum() >= 40
+    np.testing.assert_allclose(magnitude[good], seat_transmissibility(cushions.get(cushion).parameters(), f[good]),
+                               rtol=0.05)

@@ -1,0 +1,1 @@
+"""rclpy nodes: thin adapters over :mod:`wc_vibration.core`."""

@@ -1,0 +1,68 @@
+"""Rules of the node's cushion and model parameters, free of rclpy so they test without DDS.
+
+Parameter names: ``cushion.preset`` (a preset name or ``custom``), ``cushion.damping`` [N*s/m],
+``cushion.stiffness`` [N/m], ``cushion.mass`` [kg], and ``model.<symbol>`` for every Table 1 value.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from ..core import cushions
+from ..core.errors import ConfigError, ModelError
+from ..core.model import CUSHION_SYMBOLS, DAMPING_SYMBOLS, MASS_SYMBOLS, STIFFNESS_SYMBOLS, ModelParameters
+
+CUSTOM = "custom"
+PRESET = "cushion.preset"
+CUSHION_FIELDS = {"cushion.damping": "c4", "cushion.stiffness": "k4", "cushion.mass": "m4"}
+_FIELD_KEYS = {"cushion.damping": "damping", "cushion.stiffness": "stiffness", "cushion.mass": "mass"}
+MODEL_SYMBOLS = tuple(s for s in MASS_SYMBOLS + DAMPING_SYMBOLS + STIFFNESS_SYMBOLS if s not in CUSHION_SYMBOLS)
+MODEL_PARAMS = {f"model.{s}": s for s in MODEL_SYMBOLS}
+OWNED = {PRESET, *CUSHION_FIELDS, *MODEL_PARAMS}
+
+
+def expand_changes(changes: Mapping[str, Any]) -> dict[str, Any]:
+    """What a request really sets: a named preset brings its three values; a value makes it ``custom``.
+
+    Parameters
+    ----------
+    changes
+        ``{parameter name: new value}`` of one request (names the node does not own pass through).
+    """
+    out = dict(changes)
+    preset = changes.get(PRESET)
+    given = [name for name in CUSHION_FIELDS if name in changes]
+    if preset is not None and preset != CUSTOM and not given:
+        try:
+            cushion = cushions.get(str(preset))
+        except ConfigError:
+            return out  # refused with the list of names by validate()
+        out.update({name: getattr(cushion, key) for name, key in _FIELD_KEYS.items()})
+    elif given and preset is None:
+        out[PRESET] = CUSTOM
+    return out
+
+
+def validate(current: Mapping[str, Any], changes: Mapping[str, Any]) -> ModelParameters:
+    """The model the node would run after ``changes`` (already expanded) on top of ``current``.
+
+    Raises
+    ------
+    ModelError, ConfigError
+        With the reason to return to the client: an unknown preset (valid names listed), a preset
+        set together with conflicting cushion values, or a value out of range (bound named).
+    """
+    merged = {**current, **changes}
+    preset = str(merged[PRESET])
+    if preset != CUSTOM:
+        cushion = cushions.get(preset)  # UnknownCushionError lists the valid names
+        for name, key in _FIELD_KEYS.items():
+            if name in changes and float(changes[name]) != getattr(cushion, key):
+                raise ModelError(
+                    f"{PRESET} = {preset!r} conflicts with {name} = {changes[name]} "
+                    f"(the preset has {getattr(cushion, key)}); set either the preset or the values"
+                )
+    cushion_values = {_FIELD_KEYS[name]: merged[name] for name in CUSHION_FIELDS}
+    overrides = {symbol: merged[name] for name, symbol in MODEL_PARAMS.items()}
+    return ModelParameters.from_config(cushion_values, overrides)

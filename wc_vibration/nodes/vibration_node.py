@@ -1,0 +1,432 @@
+"""``vibration_node``: integrates the 8-DOF model in real time from a base-excitation topic.
+
+Subscribes ``excitation`` (type by ``input.type``), publishes ``~/accel/<segment>``
+(geometry_msgs/AccelStamped), ``~/accel_array`` (for array input), ``~/transmissibility/model`` and
+``~/transmissibility/estimate`` (std_msgs/Float64MultiArray) and ``/diagnostics``. Cushion and model
+parameters change at run time; see the README for every topic and parameter.
+"""
+
+from __future__ import annotations
+
+import operator
+import time
+from collections import Counter
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped, PointStamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                       qos_profile_sensor_data)
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from ..core import cushions
+from ..core.config import load_yaml
+from ..core.errors import InputError, WcVibrationError
+from ..core.frequency import find_peak, seat_transmissibility
+from ..core.model import ModelParameters, UNITS
+from ..core.spectral import h1_transmissibility
+from ..core.statespace import model_statespace
+from ..core.stepper import NS_PER_S, StreamingIntegrator
+from . import cushion_params as cp
+
+INPUT_TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
+G_STANDARD = 9.80665
+
+
+def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
+                read_only: bool = False) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    if low is not None and high is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    return descriptor
+
+
+def _array_message(rows: dict[str, np.ndarray], column_label: str) -> Float64MultiArray:
+    """Float64MultiArray of equal rows; dim[0] is labelled with the row names (comma separated)."""
+    names = list(rows)
+    n = len(next(iter(rows.values())))
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=",".join(names), size=len(names), stride=len(names) * n),
+                      MultiArrayDimension(label=column_label, size=n, stride=n)]
+    msg.data = np.concatenate([np.asarray(rows[k], dtype=float) for k in names]).tolist()
+    return msg
+
+
+class _Window:
+    """Sliding window of (stamp, reference, response) samples for the transmissibility estimate."""
+
+    def __init__(self, capacity: int) -> None:
+        self.t = np.zeros(capacity, dtype=np.int64)
+        self.x = np.zeros(capacity)
+        self.y = np.zeros(capacity)
+        self.count = 0
+
+    def clear(self) -> None:
+        self.count = 0
+
+    def push(self, t_ns: int, x: float, y: float) -> None:
+        i = self.count % self.t.size
+        self.t[i], self.x[i], self.y[i] = t_ns, x, y
+        self.count += 1
+
+    def push_block(self, t_ns: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+        for a, b, c in zip(t_ns[-self.t.size:], x[-self.t.size:], y[-self.t.size:]):
+            self.push(int(a), float(b), float(c))
+
+    def ordered(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = min(self.count, self.t.size)
+        start = self.count - n
+        idx = (np.arange(start, start + n)) % self.t.size
+        return self.t[idx], self.x[idx], self.y[idx]
+
+
+class VibrationNode(Node):
+    """The streaming 8-DOF model node (default name ``wc_vibration``)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("wc_vibration", **kwargs)
+        self._ready = False
+        self._pending: tuple[ModelParameters, Any] | None = None
+        self.add_pre_set_parameters_callback(self._pre_set)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+        self._declare_parameters()
+
+        self.rejected: Counter[str] = Counter()
+        self.processed = 0
+        self._busy_ns = 0
+        self._window_counts = (0, 0)  # processed, busy_ns at the last diagnostics tick
+        self._last_diag = time.monotonic()
+        self._estimate_peak: tuple[float, float] | None = None
+
+        params = self._build_model()
+        self.params = params
+        self.ss = model_statespace(params, self.point, self.kind)
+        self.integrator = StreamingIntegrator(self.ss, max_gap_s=self._p("input.max_gap_s"))
+        self._rows = {s: self.ss.output_index("acceleration", s) for s in self.ss.segments}
+        self._choose_estimate_channels()
+
+        self._setup_publishers()
+        self._setup_subscription()
+        self._publish_model_transmissibility()
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(self._p("transmissibility.period_s"), self._publish_estimate)
+        self._ready = True
+        peak = find_peak(params)
+        self.get_logger().info(
+            f"{self.input_type} input at {self.point} on '{self.subscription.topic_name}'; cushion "
+            f"{self._p(cp.PRESET)}: f_res {peak.f_res_hz:.2f} Hz, T_peak {peak.t_peak:.3f}")
+
+    # -- parameters ------------------------------------------------------------------------
+    def _p(self, name: str) -> Any:
+        return self.get_parameter(name).value
+
+    def _declare_parameters(self) -> None:
+        model = load_yaml("model.yaml")
+        bounds = model["bounds"]
+        limit = {"m": bounds["mass_kg"], "c": bounds["damping_ns_per_m"], "k": bounds["stiffness_n_per_m"]}
+        default = cushions.get(cushions.default_preset())
+        self.declare_parameter(cp.PRESET, default.name, _descriptor(
+            f"cushion preset ({', '.join(cushions.preset_names())}) or 'custom'; a preset sets the three "
+            "cushion values"))
+        for name, key, unit_key in (("cushion.damping", "damping", "c"), ("cushion.stiffness", "stiffness", "k"),
+                                    ("cushion.mass", "mass", "m")):
+            self.declare_parameter(name, float(getattr(default, key)), _descriptor(
+                f"cushion {key} [{UNITS[unit_key]}] (c4/k4/m4); setting it makes the preset 'custom'",
+                low=0.0, high=float(limit[unit_key])))
+        table1 = {**model["masses"], **model["damping"], **model["stiffness"]}
+        for name, symbol in cp.MODEL_PARAMS.items():
+            self.declare_parameter(name, float(table1[symbol]), _descriptor(
+                f"Table 1 value {symbol} [{UNITS[symbol[0]]}]", low=0.0, high=float(limit[symbol[0]])))
+        ro = {"read_only": True}
+        self.declare_parameter("input.type", "imu", _descriptor(
+            f"excitation message type: {', '.join(INPUT_TYPES)}", **ro))
+        self.declare_parameter("input.point", "ground", _descriptor("where the excitation acts: ground | frame", **ro))
+        self.declare_parameter("input.axis", "z", _descriptor("imu: vertical axis of the IMU (x, y, z)", **ro))
+        self.declare_parameter("input.remove_gravity", True, _descriptor(
+            "imu: subtract input.gravity from the vertical reading (an IMU at rest reads +g)", **ro))
+        self.declare_parameter("input.gravity", G_STANDARD, _descriptor("gravity [m/s^2]", low=0.0, high=20.0, **ro))
+        self.declare_parameter("input.sample_rate_hz", 1000.0, _descriptor(
+            "accel_array: sample rate of the blocks [Hz]", low=1.0, high=1e6, **ro))
+        self.declare_parameter("input.max_gap_s", 0.1, _descriptor(
+            "an interval between samples longer than this [s] restarts the model from rest", low=1e-6, high=3600.0))
+        self.declare_parameter("input.qos_reliability", "best_effort", _descriptor(
+            "excitation QoS reliability: best_effort (sensor data) | reliable", **ro))
+        self.declare_parameter("input.qos_depth", 100, _descriptor("excitation QoS history depth", **ro))
+        self.declare_parameter("transmissibility.window_s", 30.0, _descriptor(
+            "sliding window of the estimate [s]", low=1.0, high=600.0, **ro))
+        self.declare_parameter("transmissibility.segment_s", 4.0, _descriptor(
+            "Welch segment of the estimate [s] (resolution 1/segment_s Hz)", low=0.25, high=60.0, **ro))
+        self.declare_parameter("transmissibility.overlap", 0.5, _descriptor(
+            "Welch segment overlap [-]", low=0.0, high=0.95, **ro))
+        self.declare_parameter("transmissibility.period_s", 1.0, _descriptor(
+            "estimate publication period [s]", low=0.05, high=60.0, **ro))
+        self.declare_parameter("transmissibility.fmax_hz", 20.0, _descriptor(
+            "highest frequency of both transmissibility topics [Hz]", low=1.0, high=500.0, **ro))
+        self.input_type = self._p("input.type")
+        self.point = self._p("input.point")
+        if self.input_type not in INPUT_TYPES:
+            raise WcVibrationError(f"input.type {self.input_type!r} unknown; valid: {', '.join(INPUT_TYPES)}")
+        if self.point not in ("ground", "frame"):
+            raise WcVibrationError(f"input.point {self.point!r} unknown; valid: ground, frame")
+        if self._p("input.axis") not in ("x", "y", "z"):
+            raise WcVibrationError(f"input.axis {self._p('input.axis')!r} unknown; valid: x, y, z")
+        if self._p("input.qos_reliability") not in ("best_effort", "reliable"):
+            raise WcVibrationError(f"input.qos_reliability {self._p('input.qos_reliability')!r} unknown; "
+                                   "valid: best_effort, reliable")
+        self.kind = "displacement" if self.input_type == "displacement" else "acceleration"
+
+    def _owned_values(self) -> dict[str, Any]:
+        return {name: self._p(name) for name in cp.OWNED}
+
+    def _build_model(self) -> ModelParameters:
+        values = self._owned_values()
+        if values[cp.PRESET] != cp.CUSTOM:
+            preset = cushions.get(values[cp.PRESET])
+            for name, key in (("cushion.damping", "damping"), ("cushion.stiffness", "stiffness"),
+                              ("cushion.mass", "mass")):
+                if values[name] != getattr(preset, key):
+                    self.set_parameters([Parameter(name, value=float(getattr(preset, key)))])
+            values = self._owned_values()
+        return cp.validate(values, {})
+
+    def _pre_set(self, parameters: list[Parameter]) -> list[Parameter]:
+        if not self._ready:
+            return parameters
+        changes = {p.name: p.value for p in parameters}
+        expanded = cp.expand_changes(changes)
+        extra = [Parameter(name, value=value) for name, value in expanded.items() if name not in changes]
+        return parameters + extra
+
+    def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
+        if not self._ready:  # declaration: ranges are checked by the descriptors, the model by _build_model
+            return SetParametersResult(successful=True)
+        changes = {p.name: p.value for p in parameters if p.name in cp.OWNED}
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            params = cp.validate(self._owned_values(), changes)
+            ss = model_statespace(params, self.point, self.kind)
+        except (WcVibrationError, TypeError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        self._pending = (params, ss)
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, parameters: list[Parameter]) -> None:
+        if not self._ready:
+            return
+        if self._pending is not None:
+            params, ss = self._pending
+            self._pending = None
+            self.params, self.ss = params, ss
+            self.integrator.set_model(ss)
+            self.window.clear()
+            self._estimate_peak = None
+            self._publish_model_transmissibility()
+            self.get_logger().info(f"model switched: cushion {self._p(cp.PRESET)} "
+                                   f"(c4 {params['c4']:g} N*s/m, k4 {params['k4']:g} N/m, m4 {params['m4']:g} kg)")
+        for p in parameters:
+            if p.name == "input.max_gap_s":
+                self.integrator.max_gap_ns = int(round(p.value * NS_PER_S))
+
+    # -- wiring ----------------------------------------------------------------------------
+    def _setup_publishers(self) -> None:
+        depth = 100
+        self.accel_pubs = {}
+        self.accel_msgs = {}
+        published = list(self.ss.segments)
+        if self.point == "frame" and self.kind == "acceleration":
+            published = ["frame"] + published  # the frame acceleration is the input itself
+        for segment in published:
+            self.accel_pubs[segment] = self.create_publisher(AccelStamped, f"~/accel/{segment}", depth)
+            msg = AccelStamped()
+            msg.header.frame_id = segment
+            self.accel_msgs[segment] = msg
+        self.array_pub = (self.create_publisher(Float64MultiArray, "~/accel_array", depth)
+                          if self.input_type == "accel_array" else None)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+        self.model_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/model", latched)
+        self.estimate_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/estimate", 10)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        capacity = int(self._p("transmissibility.window_s") * 20000)
+        self.window = _Window(capacity)
+
+    def _setup_subscription(self) -> None:
+        if self._p("input.qos_reliability") == "reliable":
+            qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=ReliabilityPolicy.RELIABLE)
+        else:
+            qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=qos_profile_sensor_data.reliability,
+                             durability=qos_profile_sensor_data.durability)
+        callback = {"imu": self._on_imu, "accel": self._on_accel, "displacement": self._on_displacement,
+                    "accel_array": self._on_array}[self.input_type]
+        self._imu_value = operator.attrgetter(f"linear_acceleration.{self._p('input.axis')}")
+        self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
+        self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", callback, qos)
+
+    def _choose_estimate_channels(self) -> None:
+        """Frame/seat acceleration when both exist, else displacement (frame-displacement input)."""
+        if "frame" in self.ss.segments:
+            self._est = ("out", self.ss.output_index("acceleration", "frame"),
+                         self.ss.output_index("acceleration", "seat"))
+        elif self.kind == "acceleration":
+            self._est = ("input", None, self.ss.output_index("acceleration", "seat"))
+        else:
+            self._est = ("input", None, self.ss.output_index("displacement", "seat"))
+
+    # -- hot path --------------------------------------------------------------------------
+    def _reject(self, reason: str, detail: str) -> None:
+        self.rejected[reason] += 1
+        self.get_logger().warning(f"sample rejected ({reason}): {detail}; {sum(self.rejected.values())} so far",
+                                  throttle_duration_sec=5.0)
+
+    def _on_imu(self, msg: Imu) -> None:
+        if msg.linear_acceleration_covariance[0] == -1.0:
+            self._reject("no_linear_acceleration", "Imu.linear_acceleration_covariance[0] is -1 (no data)")
+            return
+        self._sample(msg.header.stamp, self._imu_value(msg) - self._gravity)
+
+    def _on_accel(self, msg: AccelStamped) -> None:
+        self._sample(msg.header.stamp, msg.accel.linear.z)
+
+    def _on_displacement(self, msg: PointStamped) -> None:
+        self._sample(msg.header.stamp, msg.point.z)
+
+    def _sample(self, stamp: Any, u: float) -> None:
+        start = time.perf_counter_ns()
+        t_ns = stamp.sec * NS_PER_S + stamp.nanosec
+        try:
+            out = self.integrator.step(t_ns, u)
+        except InputError as err:
+            self._reject("non_finite" if "finite" in str(err) else "stamp_not_increasing", str(err))
+            return
+        for segment, msg in self.accel_msgs.items():
+            msg.header.stamp = stamp
+            msg.accel.linear.z = u if segment not in self._rows else float(out[self._rows[segment]])
+            self.accel_pubs[segment].publish(msg)
+        source, ref, resp = self._est
+        self.window.push(t_ns, out[ref] if source == "out" else u, out[resp])
+        self.processed += 1
+        self._busy_ns += time.perf_counter_ns() - start
+
+    def _on_array(self, msg: Float64MultiArray) -> None:
+        start = time.perf_counter_ns()
+        data = np.asarray(msg.data, dtype=float)
+        if data.size == 0:
+            self._reject("bad_shape", "empty Float64MultiArray")
+            return
+        if msg.layout.dim and msg.layout.dim[0].size not in (0, data.size):
+            self._reject("bad_shape", f"layout says {msg.layout.dim[0].size} samples, data holds {data.size}")
+            return
+        dt_ns = int(round(NS_PER_S / self._p("input.sample_rate_hz")))
+        last = self.integrator.last_stamp_ns
+        t0 = last + dt_ns if last is not None else self.get_clock().now().nanoseconds
+        try:
+            out = self.integrator.step_block(t0, dt_ns, data)
+        except InputError as err:
+            self._reject("non_finite", str(err))
+            return
+        rows = [self._rows[s] for s in self.ss.segments]
+        acc = out[:, rows].T  # (segments, samples)
+        reply = Float64MultiArray()
+        reply.layout.dim = [MultiArrayDimension(label="segment:" + ",".join(self.ss.segments),
+                                                size=len(rows), stride=acc.size),
+                            MultiArrayDimension(label="sample", size=data.size, stride=data.size)]
+        reply.data = acc.ravel().tolist()
+        self.array_pub.publish(reply)
+        source, ref, resp = self._est
+        stamps = t0 + dt_ns * np.arange(data.size, dtype=np.int64)
+        self.window.push_block(stamps, out[:, ref] if source == "out" else data, out[:, resp])
+        self.processed += data.size
+        self._busy_ns += time.perf_counter_ns() - start
+
+    # -- slow paths ------------------------------------------------------------------------
+    def _model_grid(self) -> np.ndarray:
+        return np.linspace(0.0, self._p("transmissibility.fmax_hz"), int(self._p("transmissibility.fmax_hz") / 0.05) + 1)
+
+    def _publish_model_transmissibility(self) -> None:
+        f = self._model_grid()
+        self.model_pub.publish(_array_message({"frequency_hz": f, "magnitude": seat_transmissibility(self.params, f)},
+                                              "frequency"))
+
+    def _publish_estimate(self) -> None:
+        t, x, y = self.window.ordered()
+        segment_s = self._p("transmissibility.segment_s")
+        if t.size < 16 or (t[-1] - t[0]) / NS_PER_S < 2 * segment_s:
+            return
+        keep = t >= t[-1] - int(self._p("transmissibility.window_s") * NS_PER_S)
+        t, x, y = t[keep], x[keep], y[keep]
+        dt = float(np.median(np.diff(t)))
+        if dt <= 0:
+            return
+        grid = np.arange(t[0], t[-1], dt)
+        try:
+            est = h1_transmissibility(np.interp(grid, t, x), np.interp(grid, t, y), NS_PER_S / dt, segment_s,
+                                      self._p("transmissibility.overlap"), self._p("transmissibility.fmax_hz"))
+        except InputError:
+            return
+        self.estimate_pub.publish(_array_message({"frequency_hz": est.frequency_hz, "magnitude": est.magnitude,
+                                                  "coherence": est.coherence}, "frequency"))
+        good = (est.coherence > 0.9) & (est.frequency_hz >= 0.5)
+        if np.any(good):
+            i = int(np.argmax(np.where(good, est.magnitude, -np.inf)))
+            self._estimate_peak = (float(est.frequency_hz[i]), float(est.magnitude[i]))
+
+    def _publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        elapsed = max(now - self._last_diag, 1e-9)
+        processed = self.processed - self._window_counts[0]
+        busy = self._busy_ns - self._window_counts[1]
+        self._window_counts, self._last_diag = (self.processed, self._busy_ns), now
+        peak = find_peak(self.params)
+        status = DiagnosticStatus(name=f"{self.get_name()}: model", hardware_id=self.get_fully_qualified_name())
+        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
+        status.message = (f"cushion {self._p(cp.PRESET)}; {self.processed} samples, "
+                          f"{sum(self.rejected.values())} rejected")
+        values = {
+            "cushion": self._p(cp.PRESET),
+            "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
+            "estimate_f_res_hz": f"{self._estimate_peak[0]:.3f}" if self._estimate_peak else "n/a",
+            "estimate_t_peak": f"{self._estimate_peak[1]:.4f}" if self._estimate_peak else "n/a",
+            "samples_processed": str(self.processed),
+            "samples_rejected": str(sum(self.rejected.values())),
+            "gap_restarts": str(self.integrator.restarts),
+            "input_rate_hz": f"{processed / elapsed:.1f}",
+            "processing_time_us_per_sample": f"{busy / max(processed, 1) / 1000:.2f}",
+        }
+        values.update({f"rejected_{reason}": str(n) for reason, n in sorted(self.rejected.items())})
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(array)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run wc_vibration vibration_node``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = VibrationNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except WcVibrationError as err:
+        import sys
+
+        print(f"vibration_node: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
