@@ -9,7 +9,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: run test bench venv clean
+.PHONY: run test venv clean
 
 venv: $(STAMP)
 
@@ -22,12 +22,10 @@ $(STAMP): requirements.txt requirements-test.txt setup.py setup.cfg package.xml
 run: $(STAMP)
 	mkdir -p $(OUT)
 	$(PY) -m wc_vibration.cli transmissibility --cushion all --plot $(OUT)/transmissibility.png
+	$(PY) -m wc_vibration.demo
 
 test: $(STAMP)
 	$(PY) -m pytest -q test
-
-bench: $(STAMP)
-	$(PY) -m wc_vibration.bench
 
 clean:
 	rm -rf $(VENV) $(OUT) build install log .pytest_cache

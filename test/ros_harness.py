@@ -18,13 +18,13 @@ VENV_BIN = Path(sys.executable).parent
 
 
 @contextmanager
-def node_process(*ros_args: str, executable: str | os.PathLike[str] | None = None,
+def node_process(*ros_args: str, command: list[str] | None = None, cwd: Path | None = None,
                  env: dict[str, str] | None = None) -> Iterator[subprocess.Popen]:
-    """Start ``vibration_node`` (or ``executable``) in its own process group; stop it by pid afterwards."""
-    exe = str(executable or VENV_BIN / "vibration_node")
-    cmd = [exe, "--ros-args", *ros_args] if ros_args else [exe]
+    """Start ``vibration_node`` (or ``command``) in its own process group; stop it by pid afterwards."""
+    exe = str(VENV_BIN / "vibration_node")
+    cmd = command or ([exe, "--ros-args", *ros_args] if ros_args else [exe])
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True, env=env)
+                            start_new_session=True, env=env, cwd=cwd)
     try:
         yield proc
     finally:

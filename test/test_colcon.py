@@ -32,12 +32,16 @@ def workspace(tmp_path_factory) -> Path:
     return ws
 
 
-def sourced(ws: Path, command: str) -> subprocess.CompletedProcess:
-    """Run ``command`` in bash after ``source install/setup.bash``, outside the repo."""
+def clean_env() -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "PYTHONPATH",
                                                             "WC_VIBRATION_CONFIG_DIR")}
     env["PATH"] = f"{VENV_BIN}{os.pathsep}{env['PATH']}"
-    return subprocess.run(["bash", "-c", f"source install/setup.bash && {command}"], cwd=ws, env=env,
+    return env
+
+
+def sourced(ws: Path, command: str) -> subprocess.CompletedProcess:
+    """Run ``command`` in bash after ``source install/setup.bash``, outside the repo."""
+    return subprocess.run(["bash", "-c", f"source install/setup.bash && {command}"], cwd=ws, env=clean_env(),
                           capture_output=True, text=True, timeout=120)
 
 
@@ -50,8 +54,9 @@ def test_ament_index_finds_the_package(workspace):
 
 def test_executables_in_lib_and_share_holds_package_xml_and_config(workspace):
     prefix = workspace / "install" / "wc_vibration"
-    exe = prefix / "lib" / "wc_vibration" / "wc-vibration"
-    assert exe.is_file() and os.access(exe, os.X_OK)
+    for name in ("wc-vibration", "vibration_node"):
+        exe = prefix / "lib" / "wc_vibration" / name
+        assert exe.is_file() and os.access(exe, os.X_OK)
     share = prefix / "share" / "wc_vibration"
     assert (share / "package.xml").read_text() == (REPO / "package.xml").read_text()
     shipped = sorted(p.name for p in (REPO / "config").glob("*.yaml"))
@@ -69,3 +74,39 @@ def test_installed_executable_runs_as_ros2_run_would(workspace):
                                 'print(g("wc_vibration"))\')/lib/wc_vibration/wc-vibration"; "$exe" cushions --json')
     assert result.returncode == 0, result.stderr
     assert '"roho_high_profile"' in result.stdout
+
+
+def test_installed_node_runs_with_the_shipped_params_file(workspace, rclpy_context, tmp_path):
+    """`ros2 run wc_vibration vibration_node --ros-args --params-file share/.../vibration_node.yaml`."""
+    import rclpy
+    from rclpy.parameter_client import AsyncParameterClient
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64MultiArray
+
+    from ros_harness import node_process, spin_until
+    from wc_vibration.core import cushions
+
+    shipped = workspace / "install" / "wc_vibration" / "share" / "wc_vibration" / "config" / "vibration_node.yaml"
+    params = tmp_path / "params.yaml"
+    params.write_text(shipped.read_text().replace("preset: roho_high_profile", "preset: comfort_mate_foam"))
+    script = ('source install/setup.bash && exec "$(python -c \'from ament_index_python.packages import '
+              'get_package_prefix as g; print(g("wc_vibration"))\')/lib/wc_vibration/vibration_node" '
+              f'--ros-args --params-file {shipped} --params-file {params}')
+    with node_process(command=["bash", "-c", script], cwd=workspace, env=clean_env()) as proc:
+        node = rclpy.create_node("probe_colcon")
+        try:
+            client = AsyncParameterClient(node, "wc_vibration")
+            assert client.wait_for_services(timeout_sec=30.0), "installed node never came up"
+            future = client.get_parameters(["cushion.preset", "cushion.stiffness", "input.type"])
+            assert spin_until(node, future.done, 10, proc)
+            values = future.result().values
+            assert values[0].string_value == "comfort_mate_foam"
+            assert values[1].double_value == cushions.get("comfort_mate_foam").stiffness
+            assert values[2].string_value == "imu"
+            models = []
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            node.create_subscription(Float64MultiArray, "wc_vibration/transmissibility/model", models.append, latched)
+            assert spin_until(node, lambda: bool(models), 10, proc)
+        finally:
+            node.destroy_node()
