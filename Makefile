@@ -9,7 +9,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: run test venv clean
+.PHONY: run test bench venv clean
 
 venv: $(STAMP)
 
@@ -26,6 +26,10 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q test
+
+# Benchmarks print a table of ratios and figures measured side by side in one run (a few minutes).
+bench: $(STAMP)
+	$(PY) bench/bench_node.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build install log .pytest_cache

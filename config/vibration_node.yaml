@@ -15,6 +15,8 @@
       max_gap_s: 0.1
       qos_reliability: best_effort
       qos_depth: 100
+    output:
+      qos_depth: 100         # reliable outputs: samples kept for a slow subscriber or a repair (README)
     transmissibility:
       window_s: 30.0
       segment_s: 4.0

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -15,6 +17,29 @@ import rclpy
 from rclpy.node import Node
 
 VENV_BIN = Path(sys.executable).parent
+_LOCK_DIR = Path(tempfile.gettempdir()) / "wc_vibration_domains"
+_held_locks: list = []
+
+
+def claim_domain() -> int:
+    """Claim a free ROS_DOMAIN_ID in 10..99 for this process by an exclusive lock on a per-domain file.
+
+    The lock is held until the process exits, so concurrent runs (tests, benchmarks) never share a domain.
+    10..99 keeps clear of the default 0 and of Fast DDS's port range limit.
+    """
+    _LOCK_DIR.mkdir(exist_ok=True)
+    start = os.getpid() % 90
+    for offset in range(90):
+        domain = 10 + (start + offset) % 90
+        handle = open(_LOCK_DIR / f"{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _held_locks.append(handle)
+        return domain
+    raise RuntimeError(f"no free ROS_DOMAIN_ID in 10..99 (locks in {_LOCK_DIR})")
 
 
 @contextmanager

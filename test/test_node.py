@@ -26,7 +26,7 @@ FS = 500.0
 DT_NS = int(1e9 / FS)
 G = 9.80665
 RELIABLE = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
-NODE_ARGS = ("-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000")
+NODE_ARGS = ("-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000", "-p", "output.qos_depth:=3000")
 TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
 
 
@@ -99,7 +99,7 @@ class Probe:
                 if on_sample is not None:
                     on_sample(k)
                 if k % 100 == 99:
-                    assert spin_until(self.node, lambda: self.received() - base >= k - 300, 30, proc)
+                    assert spin_until(self.node, lambda: self.received() - base >= k - 200, 30, proc)
         assert spin_until(self.node, lambda: self.received() - base >= u.size, 30, proc), \
             f"received {self.received() - base} of {u.size}"
 

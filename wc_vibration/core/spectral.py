@@ -56,3 +56,118 @@ def h1_transmissibility(
         coherence = np.where(gxx * gyy > 0, np.abs(gxy) ** 2 / (gxx * gyy), 0.0)
     keep = f <= fmax_hz if fmax_hz is not None else slice(None)
     return Estimate(f[keep], h1[keep], coherence[keep])
+
+
+class StreamingH1:
+    """:func:`h1_transmissibility` over a sliding window of a stream, updated one Welch segment at a time.
+
+    Samples are pushed as they come; each time a segment of ``segment_s`` is complete its Hann-windowed
+    spectra are computed once (constant detrend, as ``scipy.signal.welch``) and kept while the segment
+    lies within the last ``window_s``; :meth:`estimate` averages the kept spectra. The work is one FFT pair
+    per segment step instead of a whole-window Welch per publication, so a live node never stalls on it.
+
+    Stamps may jitter: each segment is read off the stream by linear interpolation on a uniform grid whose
+    spacing is the median interval of the first segment. For uniformly stamped samples the grid falls on
+    the samples, and the result equals :func:`h1_transmissibility` of the same window. A segment whose own
+    median interval differs from that spacing by more than 5 % (the rate changed) restarts the estimate.
+
+    Parameters
+    ----------
+    segment_s, overlap, fmax_hz
+        As for :func:`h1_transmissibility`.
+    window_s : float
+        Length of the sliding window (s), at least one segment.
+    """
+
+    def __init__(self, segment_s: float = 4.0, overlap: float = 0.5, window_s: float = 30.0,
+                 fmax_hz: float | None = None) -> None:
+        if not 0.0 <= overlap < 1.0:
+            raise InputError(f"overlap {overlap!r} must be in [0, 1)")
+        if not (segment_s > 0 and window_s >= segment_s):
+            raise InputError(f"window_s {window_s!r} must be at least segment_s {segment_s!r} > 0")
+        self.segment_s, self.overlap, self.window_s, self.fmax_hz = segment_s, overlap, window_s, fmax_hz
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sample and segment (e.g. after a gap or a model switch)."""
+        self._t: list[int] = []
+        self._x: list[float] = []
+        self._y: list[float] = []
+        self._dt_ns: float | None = None
+        self._start_ns: float | None = None
+        self._segments: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]] = []  # (end_ns, Pxx, Pyy, Pxy)
+
+    @property
+    def segments(self) -> int:
+        """Number of segments in the current window."""
+        return len(self._segments)
+
+    def push(self, t_ns: int, x: float, y: float) -> None:
+        """Add one sample (stamp in ns, reference, response)."""
+        self._t.append(t_ns)
+        self._x.append(x)
+        self._y.append(y)
+        if self._dt_ns is None or t_ns >= self._start_ns + (self._nperseg() - 1) * self._dt_ns:
+            self._take_due()
+
+    def push_block(self, t_ns: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+        """Add samples, shapes (N,)."""
+        self._t.extend(np.asarray(t_ns, dtype=np.int64).tolist())
+        self._x.extend(np.asarray(x, dtype=float).tolist())
+        self._y.extend(np.asarray(y, dtype=float).tolist())
+        self._take_due()
+
+    def _take_due(self) -> None:
+        while True:
+            if self._dt_ns is None:
+                if len(self._t) > 16 and self._t[-1] - self._t[0] >= self.segment_s * 1e9:
+                    self._dt_ns = float(np.median(np.diff(self._t)))
+                    self._start_ns = float(self._t[0])
+                else:
+                    return
+            if self._t[-1] < self._start_ns + (self._nperseg() - 1) * self._dt_ns:
+                return
+            self._take_segment()
+
+    def _nperseg(self) -> int:
+        return int(round(self.segment_s * 1e9 / self._dt_ns))
+
+    def _take_segment(self) -> None:
+        n = self._nperseg()
+        t = np.asarray(self._t, dtype=np.int64)
+        grid = self._start_ns + self._dt_ns * np.arange(n)
+        inside = (t >= grid[0]) & (t <= grid[-1])
+        own = float(np.median(np.diff(t[inside]))) if np.count_nonzero(inside) > 2 else np.inf
+        if abs(own - self._dt_ns) > 0.05 * self._dt_ns:  # start again from the end of this segment
+            first = int(np.searchsorted(t, grid[-1]))
+            kept = self._t[first:], self._x[first:], self._y[first:]
+            self.reset()
+            self._t, self._x, self._y = (list(k) for k in kept)
+            return
+        x = np.interp(grid, t, self._x)
+        y = np.interp(grid, t, self._y)
+        window = scipy.signal.get_window("hann", n)
+        fx = np.fft.rfft((x - x.mean()) * window)
+        fy = np.fft.rfft((y - y.mean()) * window)
+        end = float(grid[-1])
+        self._segments.append((end, (fx.conj() * fx).real, (fy.conj() * fy).real, fx.conj() * fy))
+        self._segments = [s for s in self._segments if s[0] > end - self.window_s * 1e9 + self.segment_s * 1e9 - 1]
+        step = n - int(self.overlap * n)
+        self._start_ns += step * self._dt_ns
+        first = int(np.searchsorted(t, self._start_ns, side="right")) - 1
+        if first > 0:
+            del self._t[:first], self._x[:first], self._y[:first]
+
+    def estimate(self) -> Estimate | None:
+        """The H1 estimate over the window, or None before the first segment is complete."""
+        if not self._segments:
+            return None
+        gxx = sum(s[1] for s in self._segments)
+        gyy = sum(s[2] for s in self._segments)
+        gxy = sum(s[3] for s in self._segments)
+        f = np.fft.rfftfreq(self._nperseg(), self._dt_ns / 1e9)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h1 = np.where(gxx > 0, np.abs(gxy) / gxx, 0.0)
+            coherence = np.where(gxx * gyy > 0, np.abs(gxy) ** 2 / (gxx * gyy), 0.0)
+        keep = f <= self.fmax_hz if self.fmax_hz is not None else slice(None)
+        return Estimate(f[keep], h1[keep], coherence[keep])

@@ -8,7 +8,7 @@ parameters change at run time; see the README for every topic and parameter.
 
 from __future__ import annotations
 
-import operator
+import gc
 import time
 from collections import Counter
 from typing import Any
@@ -17,7 +17,8 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -31,19 +32,25 @@ from ..core.config import load_yaml
 from ..core.errors import InputError, WcVibrationError
 from ..core.frequency import find_peak, seat_transmissibility
 from ..core.model import ModelParameters, UNITS
-from ..core.spectral import h1_transmissibility
+from ..core.spectral import StreamingH1
 from ..core.statespace import model_statespace
 from ..core.stepper import NS_PER_S, StreamingIntegrator
+from .. import cdr
+from ..cdr import AccelStampedEncoder
 from . import cushion_params as cp
 
 INPUT_TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
+MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamped",
+            "displacement": "geometry_msgs/msg/PointStamped"}
 G_STANDARD = 9.80665
 
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 read_only: bool = False) -> ParameterDescriptor:
     descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if low is not None and high is not None:
+    if isinstance(low, int) and isinstance(high, int):
+        descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
+    elif low is not None and high is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
     return descriptor
 
@@ -59,41 +66,13 @@ def _array_message(rows: dict[str, np.ndarray], column_label: str) -> Float64Mul
     return msg
 
 
-class _Window:
-    """Sliding window of (stamp, reference, response) samples for the transmissibility estimate."""
-
-    def __init__(self, capacity: int) -> None:
-        self.t = np.zeros(capacity, dtype=np.int64)
-        self.x = np.zeros(capacity)
-        self.y = np.zeros(capacity)
-        self.count = 0
-
-    def clear(self) -> None:
-        self.count = 0
-
-    def push(self, t_ns: int, x: float, y: float) -> None:
-        i = self.count % self.t.size
-        self.t[i], self.x[i], self.y[i] = t_ns, x, y
-        self.count += 1
-
-    def push_block(self, t_ns: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
-        for a, b, c in zip(t_ns[-self.t.size:], x[-self.t.size:], y[-self.t.size:]):
-            self.push(int(a), float(b), float(c))
-
-    def ordered(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        n = min(self.count, self.t.size)
-        start = self.count - n
-        idx = (np.arange(start, start + n)) % self.t.size
-        return self.t[idx], self.x[idx], self.y[idx]
-
-
 class VibrationNode(Node):
     """The streaming 8-DOF model node (default name ``wc_vibration``)."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("wc_vibration", **kwargs)
         self._ready = False
-        self._pending: tuple[ModelParameters, Any] | None = None
+        self._pending: tuple[ModelParameters, Any, Any] | None = None  # params, state space, peak
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -108,6 +87,7 @@ class VibrationNode(Node):
 
         params = self._build_model()
         self.params = params
+        self._model_peak = find_peak(params)
         self.ss = model_statespace(params, self.point, self.kind)
         self.integrator = StreamingIntegrator(self.ss, max_gap_s=self._p("input.max_gap_s"))
         self._rows = {s: self.ss.output_index("acceleration", s) for s in self.ss.segments}
@@ -119,7 +99,7 @@ class VibrationNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(self._p("transmissibility.period_s"), self._publish_estimate)
         self._ready = True
-        peak = find_peak(params)
+        peak = self._model_peak
         self.get_logger().info(
             f"{self.input_type} input at {self.point} on '{self.subscription.topic_name}'; cushion "
             f"{self._p(cp.PRESET)}: f_res {peak.f_res_hz:.2f} Hz, T_peak {peak.t_peak:.3f}")
@@ -159,7 +139,12 @@ class VibrationNode(Node):
             "an interval between samples longer than this [s] restarts the model from rest", low=1e-6, high=3600.0))
         self.declare_parameter("input.qos_reliability", "best_effort", _descriptor(
             "excitation QoS reliability: best_effort (sensor data) | reliable", **ro))
-        self.declare_parameter("input.qos_depth", 100, _descriptor("excitation QoS history depth", **ro))
+        self.declare_parameter("input.qos_depth", 100, _descriptor("excitation QoS history depth", low=1, high=100000,
+                                                                   **ro))
+        self.declare_parameter("output.qos_depth", 100, _descriptor(
+            "history depth of the reliable ~/accel/* and ~/accel_array publishers: how many samples a"
+            " subscriber may fall behind (or a lost packet wait for repair) before it misses one; deeper"
+            " histories cost latency (1000 gave ~10 ms stalls every ~0.7 s at 1 kHz)", low=1, high=100000, **ro))
         self.declare_parameter("transmissibility.window_s", 30.0, _descriptor(
             "sliding window of the estimate [s]", low=1.0, high=600.0, **ro))
         self.declare_parameter("transmissibility.segment_s", 4.0, _descriptor(
@@ -216,18 +201,18 @@ class VibrationNode(Node):
             ss = model_statespace(params, self.point, self.kind)
         except (WcVibrationError, TypeError, ValueError) as err:
             return SetParametersResult(successful=False, reason=str(err))
-        self._pending = (params, ss)
+        self._pending = (params, ss, find_peak(params))  # the slow part, done before the switch is applied
         return SetParametersResult(successful=True)
 
     def _post_set(self, parameters: list[Parameter]) -> None:
         if not self._ready:
             return
         if self._pending is not None:
-            params, ss = self._pending
+            params, ss, self._model_peak = self._pending
             self._pending = None
             self.params, self.ss = params, ss
             self.integrator.set_model(ss)
-            self.window.clear()
+            self.window.reset()
             self._estimate_peak = None
             self._publish_model_transmissibility()
             self.get_logger().info(f"model switched: cushion {self._p(cp.PRESET)} "
@@ -238,26 +223,33 @@ class VibrationNode(Node):
 
     # -- wiring ----------------------------------------------------------------------------
     def _setup_publishers(self) -> None:
-        depth = 100
+        depth = self._p("output.qos_depth")
         self.accel_pubs = {}
-        self.accel_msgs = {}
+        self.accel_encoders = {}
         published = list(self.ss.segments)
         if self.point == "frame" and self.kind == "acceleration":
             published = ["frame"] + published  # the frame acceleration is the input itself
+        # No QoS-event handlers on the node's publishers: rclpy adds every handler to the wait set of every
+        # executor iteration, which is the node's dominant per-sample cost (about three quarters, profiled).
+        # The warning they would log is for a subscriber asking for more than a publisher offers.
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
         for segment in published:
-            self.accel_pubs[segment] = self.create_publisher(AccelStamped, f"~/accel/{segment}", depth)
-            msg = AccelStamped()
-            msg.header.frame_id = segment
-            self.accel_msgs[segment] = msg
-        self.array_pub = (self.create_publisher(Float64MultiArray, "~/accel_array", depth)
+            self.accel_pubs[segment] = self.create_publisher(AccelStamped, f"~/accel/{segment}", depth,
+                                                             event_callbacks=quiet)
+            self.accel_encoders[segment] = AccelStampedEncoder(segment)  # raw CDR: a third of a typed publish
+        self.array_pub = (self.create_publisher(Float64MultiArray, "~/accel_array", depth, event_callbacks=quiet)
                           if self.input_type == "accel_array" else None)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
-        self.model_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/model", latched)
-        self.estimate_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/estimate", 10)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        capacity = int(self._p("transmissibility.window_s") * 20000)
-        self.window = _Window(capacity)
+        self.model_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/model", latched,
+                                               event_callbacks=quiet)
+        self.estimate_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/estimate", 10,
+                                                  event_callbacks=quiet)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10, event_callbacks=quiet)
+        self.window = StreamingH1(self._p("transmissibility.segment_s"), self._p("transmissibility.overlap"),
+                                  max(self._p("transmissibility.window_s"), self._p("transmissibility.segment_s")),
+                                  self._p("transmissibility.fmax_hz"))
+        self._window_restarts = 0
 
     def _setup_subscription(self) -> None:
         if self._p("input.qos_reliability") == "reliable":
@@ -265,11 +257,17 @@ class VibrationNode(Node):
         else:
             qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=qos_profile_sensor_data.reliability,
                              durability=qos_profile_sensor_data.durability)
-        callback = {"imu": self._on_imu, "accel": self._on_accel, "displacement": self._on_displacement,
-                    "accel_array": self._on_array}[self.input_type]
-        self._imu_value = operator.attrgetter(f"linear_acceleration.{self._p('input.axis')}")
+        if self.input_type == "accel_array":
+            self.subscription = self.create_subscription(Float64MultiArray, "excitation", self._on_array, qos)
+            return
+        # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.cdr): a typed
+        # take of an Imu costs tens of microseconds, the read ~1 us.
+        self._msgtype = MSGTYPES[self.input_type]
+        self._field = {"imu": f"linear_acceleration.{self._p('input.axis')}", "accel": "accel.linear.z",
+                       "displacement": "point.z"}[self.input_type]
         self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
-        self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", callback, qos)
+        self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", self._on_raw, qos,
+                                                     raw=True)
 
     def _choose_estimate_channels(self) -> None:
         """Frame/seat acceleration when both exist, else displacement (frame-displacement input)."""
@@ -287,30 +285,30 @@ class VibrationNode(Node):
         self.get_logger().warning(f"sample rejected ({reason}): {detail}; {sum(self.rejected.values())} so far",
                                   throttle_duration_sec=5.0)
 
-    def _on_imu(self, msg: Imu) -> None:
-        if msg.linear_acceleration_covariance[0] == -1.0:
-            self._reject("no_linear_acceleration", "Imu.linear_acceleration_covariance[0] is -1 (no data)")
-            return
-        self._sample(msg.header.stamp, self._imu_value(msg) - self._gravity)
-
-    def _on_accel(self, msg: AccelStamped) -> None:
-        self._sample(msg.header.stamp, msg.accel.linear.z)
-
-    def _on_displacement(self, msg: PointStamped) -> None:
-        self._sample(msg.header.stamp, msg.point.z)
-
-    def _sample(self, stamp: Any, u: float) -> None:
+    def _on_raw(self, data: bytes) -> None:
         start = time.perf_counter_ns()
-        t_ns = stamp.sec * NS_PER_S + stamp.nanosec
+        try:
+            t_ns, u = cdr.read_float(data, self._msgtype, self._field)
+            if self.input_type == "imu":
+                if cdr.read_float(data, self._msgtype, "linear_acceleration_covariance[0]")[1] == -1.0:
+                    self._reject("no_linear_acceleration", "Imu.linear_acceleration_covariance[0] is -1 (no data)")
+                    return
+                u -= self._gravity
+        except cdr.CdrError as err:
+            self._reject("bad_message", str(err))
+            return
         try:
             out = self.integrator.step(t_ns, u)
         except InputError as err:
             self._reject("non_finite" if "finite" in str(err) else "stamp_not_increasing", str(err))
             return
-        for segment, msg in self.accel_msgs.items():
-            msg.header.stamp = stamp
-            msg.accel.linear.z = u if segment not in self._rows else float(out[self._rows[segment]])
-            self.accel_pubs[segment].publish(msg)
+        sec, nanosec = divmod(t_ns, NS_PER_S)
+        for segment, encoder in self.accel_encoders.items():
+            row = self._rows.get(segment)
+            self.accel_pubs[segment].publish(encoder.encode(sec, nanosec, u if row is None else float(out[row])))
+        if self.integrator.restarts != self._window_restarts:  # a gap: the window no longer is one record
+            self._window_restarts = self.integrator.restarts
+            self.window.reset()
         source, ref, resp = self._est
         self.window.push(t_ns, out[ref] if source == "out" else u, out[resp])
         self.processed += 1
@@ -341,6 +339,9 @@ class VibrationNode(Node):
                             MultiArrayDimension(label="sample", size=data.size, stride=data.size)]
         reply.data = acc.ravel().tolist()
         self.array_pub.publish(reply)
+        if self.integrator.restarts != self._window_restarts:
+            self._window_restarts = self.integrator.restarts
+            self.window.reset()
         source, ref, resp = self._est
         stamps = t0 + dt_ns * np.arange(data.size, dtype=np.int64)
         self.window.push_block(stamps, out[:, ref] if source == "out" else data, out[:, resp])
@@ -357,20 +358,8 @@ class VibrationNode(Node):
                                               "frequency"))
 
     def _publish_estimate(self) -> None:
-        t, x, y = self.window.ordered()
-        segment_s = self._p("transmissibility.segment_s")
-        if t.size < 16 or (t[-1] - t[0]) / NS_PER_S < 2 * segment_s:
-            return
-        keep = t >= t[-1] - int(self._p("transmissibility.window_s") * NS_PER_S)
-        t, x, y = t[keep], x[keep], y[keep]
-        dt = float(np.median(np.diff(t)))
-        if dt <= 0:
-            return
-        grid = np.arange(t[0], t[-1], dt)
-        try:
-            est = h1_transmissibility(np.interp(grid, t, x), np.interp(grid, t, y), NS_PER_S / dt, segment_s,
-                                      self._p("transmissibility.overlap"), self._p("transmissibility.fmax_hz"))
-        except InputError:
+        est = self.window.estimate()
+        if est is None:
             return
         self.estimate_pub.publish(_array_message({"frequency_hz": est.frequency_hz, "magnitude": est.magnitude,
                                                   "coherence": est.coherence}, "frequency"))
@@ -385,7 +374,7 @@ class VibrationNode(Node):
         processed = self.processed - self._window_counts[0]
         busy = self._busy_ns - self._window_counts[1]
         self._window_counts, self._last_diag = (self.processed, self._busy_ns), now
-        peak = find_peak(self.params)
+        peak = self._model_peak
         status = DiagnosticStatus(name=f"{self.get_name()}: model", hardware_id=self.get_fully_qualified_name())
         status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
         status.message = (f"cushion {self._p(cp.PRESET)}; {self.processed} samples, "
@@ -414,6 +403,11 @@ def main(args: list[str] | None = None) -> None:
     node = None
     try:
         node = VibrationNode()
+        # Everything allocated so far (rclpy, numpy, scipy, the model) lives as long as the node; moving it
+        # out of the collector's reach keeps the periodic full collections, which stalled the stream for
+        # ~10 ms every ~0.7 s at 1 kHz, down to the few objects the hot path makes.
+        gc.collect()
+        gc.freeze()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
