@@ -27,8 +27,11 @@ _FORMAT = {0: ">", 1: "<"}  # CDR_BE, CDR_LE (PL_CDR variants are not used by RO
 FIELDS: dict[str, dict[str, int]] = {
     "geometry_msgs/msg/AccelStamped": {"accel.linear.x": 0, "accel.linear.y": 8, "accel.linear.z": 16},
     "geometry_msgs/msg/PointStamped": {"point.x": 0, "point.y": 8, "point.z": 16},
-    "sensor_msgs/msg/Imu": {"linear_acceleration.x": 200, "linear_acceleration.y": 208,
-                            "linear_acceleration.z": 216, "linear_acceleration_covariance[0]": 224},
+    "sensor_msgs/msg/Imu": {"orientation.w": 24, "orientation_covariance[0]": 32,
+                            "angular_velocity_covariance[0]": 128,
+                            "linear_acceleration.x": 200, "linear_acceleration.y": 208,
+                            "linear_acceleration.z": 216, "linear_acceleration_covariance[0]": 224,
+                            "linear_acceleration_covariance[4]": 256, "linear_acceleration_covariance[8]": 288},
 }
 SIZES = {"geometry_msgs/msg/AccelStamped": 48, "geometry_msgs/msg/PointStamped": 24, "sensor_msgs/msg/Imu": 296}
 
@@ -126,38 +129,70 @@ def field_column(messages: Sequence[bytes | memoryview], msgtype: str,
     return stamps, values
 
 
-class AccelStampedEncoder:
-    """Serialized geometry_msgs/AccelStamped with a fixed frame_id: only stamp and accel.linear.z change.
+class StampedEncoder:
+    """Serialized messages of one stamped type with a fixed frame_id; chosen float64 fields vary.
 
     Parameters
     ----------
+    msgtype : str
+        One of :data:`FIELDS`.
     frame_id : str
+    constants : dict, optional
+        Fields (names in :data:`FIELDS`) set to the same value in every message; all others are zero.
     """
 
-    def __init__(self, frame_id: str) -> None:
+    def __init__(self, msgtype: str, frame_id: str, constants: dict[str, float] | None = None) -> None:
         name = frame_id.encode() + b"\0"
+        self.msgtype = msgtype
         self._payload = _aligned(ENCAPSULATION + 12 + len(name), 8)
-        buf = bytearray(self._payload + SIZES["geometry_msgs/msg/AccelStamped"])
+        buf = bytearray(self._payload + SIZES[msgtype])
         buf[0:4] = b"\x00\x01\x00\x00"
         struct.pack_into("<I", buf, ENCAPSULATION + 8, len(name))
         buf[ENCAPSULATION + 12:ENCAPSULATION + 12 + len(name)] = name
+        for key, value in (constants or {}).items():
+            struct.pack_into("<d", buf, self._payload + FIELDS[msgtype][key], value)
         self._buf = buf
-        self._z = self._payload + FIELDS["geometry_msgs/msg/AccelStamped"]["accel.linear.z"]
 
-    def encode(self, sec: int, nanosec: int, z: float) -> bytes:
+    def offset(self, name: str) -> int:
+        """Byte offset of the float64 field ``name`` in the encoded message."""
+        return self._payload + FIELDS[self.msgtype][name]
+
+    def encode(self, sec: int, nanosec: int, values: dict[str, float]) -> bytes:
+        """One message with header.stamp = (sec, nanosec) and the given field values."""
+        struct.pack_into("<iI", self._buf, ENCAPSULATION, sec, nanosec)
+        for key, value in values.items():
+            struct.pack_into("<d", self._buf, self.offset(key), value)
+        return bytes(self._buf)
+
+    def encode_many(self, stamps_ns: np.ndarray, values: dict[str, np.ndarray]) -> list[bytes]:
+        """One message per stamp; ``stamps_ns`` (N,) int64 and every array of ``values`` (N,) float64."""
+        stamps_ns = np.asarray(stamps_ns, dtype=np.int64)
+        n = stamps_ns.size
+        block = np.tile(np.frombuffer(bytes(self._buf), dtype=np.uint8), (n, 1))
+        sec, nsec = np.divmod(stamps_ns, 1_000_000_000)
+        block[:, 4:8] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
+        block[:, 8:12] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
+        for key, column in values.items():
+            off = self.offset(key)
+            block[:, off:off + 8] = np.ascontiguousarray(column, dtype="<f8").reshape(n).view(np.uint8).reshape(n, 8)
+        raw = block.tobytes()
+        size = block.shape[1]
+        return [raw[i * size:(i + 1) * size] for i in range(n)]
+
+
+class AccelStampedEncoder(StampedEncoder):
+    """geometry_msgs/AccelStamped with a fixed frame_id: only stamp and accel.linear.z change (hot path)."""
+
+    def __init__(self, frame_id: str) -> None:
+        super().__init__("geometry_msgs/msg/AccelStamped", frame_id)
+        self._z = self.offset("accel.linear.z")
+
+    def encode(self, sec: int, nanosec: int, z: float) -> bytes:  # type: ignore[override]
         """The message with header.stamp = (sec, nanosec) and accel.linear.z = z [m/s^2]."""
         struct.pack_into("<iI", self._buf, ENCAPSULATION, sec, nanosec)
         struct.pack_into("<d", self._buf, self._z, z)
         return bytes(self._buf)
 
-    def encode_many(self, stamps_ns: np.ndarray, z: np.ndarray) -> list[bytes]:
+    def encode_many(self, stamps_ns: np.ndarray, z: np.ndarray) -> list[bytes]:  # type: ignore[override]
         """One message per sample; stamps_ns (N,) int64, z (N,) float64."""
-        n = len(z)
-        block = np.tile(np.frombuffer(bytes(self._buf), dtype=np.uint8), (n, 1))
-        sec, nsec = np.divmod(np.asarray(stamps_ns, dtype=np.int64), 1_000_000_000)
-        block[:, 4:8] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
-        block[:, 8:12] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
-        block[:, self._z:self._z + 8] = np.asarray(z, dtype="<f8").view(np.uint8).reshape(n, 8)
-        raw = block.tobytes()
-        size = block.shape[1]
-        return [raw[i * size:(i + 1) * size] for i in range(n)]
+        return super().encode_many(stamps_ns, {"accel.linear.z": z})

@@ -164,6 +164,64 @@ def cmd_cushions(args: argparse.Namespace) -> int:
                             ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"), ("group", "group", "s")])
     return 0
 
+def cmd_profile(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .core import profiles
+    from .recording import write_profile_bag
+
+    path = Path(args.course) if args.course else profiles.default_course_path()
+    course = profiles.load_course(path).with_options(args.speed, args.rate, args.seed)
+    profile = profiles.generate(course)
+    counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"))
+    print(f"wrote {args.out} ({args.storage}): course {course.name}, {course.length_m:g} m at "
+          f"{course.speed_m_s:g} m/s = {course.duration_s:.1f} s, {course.rate_hz:g} Hz, seed {course.seed}")
+    for topic, n in counts.items():
+        print(f"  {topic}: {n} messages")
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from . import analysis
+
+    names = list(cushions.presets()) if args.cushion == "all" else [cushions.get(args.cushion).name]
+    exc = analysis.load_excitation(args.bag, args.topic, args.input_type)
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in names:
+        segments, accel, restarts = analysis.integrate(exc, name, args.point, args.input_type)
+        summary = analysis.summarize(name, segments, exc.stamps_ns, accel, exc, args.point)
+        summary["gap_restarts"] = restarts
+        summary["rejected"] = dict(exc.rejected)
+        if out is not None:
+            bar = analysis.Progress(exc.stamps_ns.size, f"{name}: writing", force=args.progress)
+            analysis.write_outputs_bag(out / f"{name}_outputs", segments, exc.stamps_ns, accel, args.storage, bar)
+            from .plots import plot_analysis
+
+            plot_analysis(out / f"{name}.png", name, segments, exc, accel, summary)
+        rows.append(summary)
+    if out is not None:
+        analysis.write_csv(out / "summary.csv", rows)
+    if args.json:
+        print(json.dumps([{k: v for k, v in r.items() if k != "estimate"} for r in rows], indent=2))
+        return 0
+    print(f"{args.bag} {args.topic} ({args.input_type} at {args.point}): {exc.stamps_ns.size} samples"
+          + (f", dropped {dict(exc.rejected)}" if exc.rejected else ""))
+    fmt = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731
+    table = [{**r, "est_f": fmt(r["est_f_res_hz"], ".2f"), "est_t": fmt(r["est_t_peak"], ".3f")} for r in rows]
+    _print_table(table, [("cushion", "cushion", "s"), ("seat rms", "seat_rms", ".3f"),
+                         ("seat peak", "seat_peak", ".2f"), ("head rms", "head_rms", ".3f"),
+                         ("head peak", "head_peak", ".2f"), ("est f_res [Hz]", "est_f", "s"),
+                         ("est T_peak", "est_t", "s"), ("model f_res", "model_f_res_hz", ".2f"),
+                         ("model T_peak", "model_t_peak", ".3f")])
+    print("accelerations in m/s^2 (absolute, vertical)")
+    if out is not None:
+        print(f"wrote {out}/summary.csv, {out}/<cushion>.png and {out}/<cushion>_outputs/ (bags)")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -192,6 +250,28 @@ def build_parser() -> argparse.ArgumentParser:
     cu = sub.add_parser("cushions", help="list the cushion presets")
     cu.add_argument("--json", action="store_true", help="print JSON")
     cu.set_defaults(func=cmd_cushions)
+
+    pr = sub.add_parser("profile", help="generate a WRC-like course and write it as a rosbag2 bag")
+    pr.add_argument("--out", required=True, metavar="BAG", help="bag to write (must not exist)")
+    pr.add_argument("--course", metavar="FILE", help="course YAML (default: the shipped config/course.yaml)")
+    pr.add_argument("--speed", type=positive_float, help="propulsion speed [m/s] (default: the course's, 1.0)")
+    pr.add_argument("--rate", type=positive_float, help="sampling rate [Hz] (default: the course's, 1000)")
+    pr.add_argument("--seed", type=int, help="random seed (default: the course's)")
+    pr.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage (default mcap)")
+    pr.set_defaults(func=cmd_profile)
+
+    an = sub.add_parser("analyze", help="run the model over a bag topic offline, per cushion")
+    an.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3")
+    an.add_argument("--topic", required=True, help="excitation topic, e.g. /wrc/ground_accel")
+    an.add_argument("--input-type", required=True, choices=["imu", "accel", "displacement"],
+                    help="how to read the topic (imu: linear_acceleration.z minus g)")
+    an.add_argument("--point", choices=["ground", "frame"], default="ground", help="where the input acts")
+    an.add_argument("--cushion", default="all", help="preset name or 'all' (default all)")
+    an.add_argument("--out", metavar="DIR", help="write per-cushion output bags, summary.csv and plots here")
+    an.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage of output bags")
+    an.add_argument("--json", action="store_true", help="print JSON")
+    an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
+    an.set_defaults(func=cmd_analyze)
     return parser
 
 

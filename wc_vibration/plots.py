@@ -48,3 +48,37 @@ def plot_transmissibility(
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_analysis(path, cushion: str, segments: Sequence[str], exc, accel: np.ndarray, summary: dict) -> None:
+    """Seat and head acceleration over time with the course segments marked, and model vs estimated
+    T_seat (when the frame acceleration is known) for one cushion of ``wc-vibration analyze``."""
+    from .core.cushions import get
+    from .core.frequency import seat_transmissibility
+
+    t = (exc.stamps_ns - exc.stamps_ns[0]) / 1e9
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(10, 7), gridspec_kw={"height_ratios": [3, 2]})
+    step = max(1, t.size // 20000)  # plot at most ~20k points per curve
+    for name, colour in (("seat", "C0"), ("head_neck", "C3")):
+        ax.plot(t[::step], accel[::step, list(segments).index(name)], colour, lw=0.6, label=name)
+    for stamp, label in exc.segments:
+        x = (stamp - exc.stamps_ns[0]) / 1e9
+        ax.axvline(x, color="0.6", lw=0.6, ls="--")
+        ax.text(x, 1.0, f" {label}", rotation=90, va="top", ha="left", fontsize=7, transform=ax.get_xaxis_transform())
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("vertical acceleration [m/s²]")
+    ax.set_title(f"{cushion}: seat r.m.s. {summary['seat_rms']:.3f}, head r.m.s. {summary['head_rms']:.3f} m/s²")
+    ax.legend(loc="lower right")
+    f = np.linspace(0.1, 20.0, 400)
+    bx.plot(f, seat_transmissibility(get(cushion).parameters(), f), "k", label="model T_seat")
+    est = summary.get("estimate")
+    if est is not None:
+        good = est.coherence > 0.9
+        bx.plot(est.frequency_hz, np.where(good, est.magnitude, np.nan), "C1o", ms=3, label="estimate (coherence > 0.9)")
+    bx.set_xlabel("frequency [Hz]")
+    bx.set_ylabel("|Z4/Z3|")
+    bx.legend()
+    bx.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

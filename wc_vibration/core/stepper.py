@@ -74,7 +74,11 @@ def discretize_foh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarra
 class _Modal:
     """Eigen-decomposition ``A = V diag(lambda) V^-1`` for the vectorised block recursion.
 
-    ``ok`` is False when A is (numerically) not diagonalisable; blocks then use a plain state loop.
+    A real A has real eigenvalues and complex-conjugate pairs; only one member of each pair is integrated
+    (the other is its conjugate), and a pair's real and imaginary parts are two real second-order
+    recursions with the pair's common denominator, so a block costs one real ``lfilter`` per real mode,
+    two per pair and one real matrix product for the outputs. ``ok`` is False when A is (numerically)
+    not diagonalisable; blocks then use a plain state loop.
     """
 
     def __init__(self, ss: StateSpace) -> None:
@@ -84,6 +88,32 @@ class _Modal:
         self.vectors = vectors
         self.inverse = np.linalg.inv(vectors) if self.ok else None
         self.c_v = ss.C @ vectors  # (p, n): outputs from modal coordinates
+        if not self.ok:
+            return
+        scale = np.abs(eigenvalues).max()
+        imag = eigenvalues.imag
+        self.real = np.flatnonzero(np.abs(imag) <= 1e-9 * scale)
+        self.pairs = np.flatnonzero(imag > 1e-9 * scale)  # one of each conjugate pair
+        partners = np.flatnonzero(imag < -1e-9 * scale)
+        if len(partners) != len(self.pairs):
+            self.ok = False
+            return
+        # Output matrix acting on the real block state [Re xi_pairs, Im xi_pairs, xi_real]:
+        # y = sum_pairs 2 Re(c xi) + sum_real c xi = 2 Re(c) Re(xi) - 2 Im(c) Im(xi) + c_r xi_r.
+        cp = self.c_v[:, self.pairs]
+        self.c_real = np.hstack([2 * cp.real, -2 * cp.imag, self.c_v[:, self.real].real])
+
+    def full(self, xi_pairs: np.ndarray, xi_real: np.ndarray) -> np.ndarray:
+        """Physical state x (n,) from the last modal values of the representatives."""
+        xi = np.zeros(len(self.eigenvalues), dtype=complex)
+        xi[self.real] = xi_real
+        xi[self.pairs] = xi_pairs
+        partners = np.flatnonzero(self.eigenvalues.imag < -1e-9 * np.abs(self.eigenvalues).max())
+        # the partner of a pair member is the eigenvalue nearest its conjugate
+        for k, i in enumerate(self.pairs):
+            j = partners[np.argmin(np.abs(self.eigenvalues[partners] - np.conj(self.eigenvalues[i])))]
+            xi[j] = np.conj(xi_pairs[k])
+        return (self.vectors @ xi).real
 
 
 class StreamingIntegrator:
@@ -237,7 +267,7 @@ class StreamingIntegrator:
         return (u * (2 * h1 + h2) / (h1 * (h1 + h2)) - self._u * (h1 + h2) / (h1 * h2)
                 + self._u2 * h1 / (h2 * (h1 + h2)))
 
-    def step_block(self, t0_ns: int, dt_ns: int, u: np.ndarray) -> np.ndarray:
+    def step_block(self, t0_ns: int, dt_ns: int, u: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """Advance over equally spaced samples ``u[k]`` at ``t0_ns + k dt_ns``; vectorised.
 
         Parameters
@@ -247,10 +277,12 @@ class StreamingIntegrator:
         dt_ns : int
             Spacing (ns, > 0).
         u : ndarray, shape (N,)
+        rows : array of int, optional
+            Only these outputs (indices into the rows of ``ss.C``), e.g. the accelerations; default all.
 
         Returns
         -------
-        ndarray, shape (N, p)
+        ndarray, shape (N, p) or (N, len(rows))
 
         Raises
         ------
@@ -264,25 +296,26 @@ class StreamingIntegrator:
             raise InputError(f"block holds {int(np.count_nonzero(~np.isfinite(u)))} non-finite samples")
         if dt_ns <= 0:
             raise InputError(f"block spacing {dt_ns} ns must be > 0")
+        rows = np.arange(self.ss.C.shape[0]) if rows is None else np.asarray(rows, dtype=int)
         gap_ns = self._check_stamp(t0_ns)
         if gap_ns is None or gap_ns > self.max_gap_ns or self._x is None:
             if gap_ns is not None:
                 self.restarts += 1
             x0, u_prev = self._rest(float(u[0])), float(u[0])
             self._x, self._u, self._u2 = x0, u_prev, None
-            first = self.ss.C @ x0 + self.ss.D * u[0]
-            rest = self._advance(x0, u_prev, u[1:], dt_ns) if u.size > 1 else np.empty((0, len(first)))
+            first = (self.ss.C @ x0 + self.ss.D * u[0])[rows]
+            rest = self._advance(x0, u_prev, u[1:], dt_ns, rows) if u.size > 1 else np.empty((0, rows.size))
             outputs = np.vstack([first[None, :], rest])
         elif gap_ns == dt_ns:
-            outputs = self._advance(self._x, self._u, u, dt_ns)
+            outputs = self._advance(self._x, self._u, u, dt_ns, rows)
         else:
-            head = self.step(t0_ns, float(u[0]))
-            tail = self._advance(self._x, self._u, u[1:], dt_ns) if u.size > 1 else np.empty((0, len(head)))
+            head = self.step(t0_ns, float(u[0]))[rows]
+            tail = self._advance(self._x, self._u, u[1:], dt_ns, rows) if u.size > 1 else np.empty((0, rows.size))
             outputs = np.vstack([head[None, :], tail])
         self._t_ns = int(t0_ns + (u.size - 1) * dt_ns)
         return outputs
 
-    def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
+    def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int, rows: np.ndarray) -> np.ndarray:
         """Outputs for samples ``u`` following state ``x0`` / input ``u_prev`` at spacing ``dt_ns``; sets the state."""
         d = self.discrete(dt_ns)
         if self._modal is None:
@@ -290,15 +323,7 @@ class StreamingIntegrator:
         modal = self._modal
         udot = self._block_derivative(u_prev, u, dt_ns)
         if modal.ok:
-            # Mode i: xi[k] = phi_i xi[k-1] + b0_i u[k-1] + b1_i u[k]  (one IIR per eigenvalue).
-            phi = np.exp(modal.eigenvalues * dt_ns / NS_PER_S)
-            xi0 = modal.inverse @ x0
-            b0, b1 = modal.inverse @ d.G0, modal.inverse @ d.G1
-            xi = np.empty((len(phi), u.size), dtype=complex)
-            for i, p in enumerate(phi):
-                xi[i], _ = scipy.signal.lfilter([b1[i], b0[i]], [1.0, -p], u, zi=[b0[i] * u_prev + p * xi0[i]])
-            outputs = (modal.c_v @ xi).real.T
-            self._x = (modal.vectors @ xi[:, -1]).real
+            outputs = self._advance_modal(modal, d, x0, u_prev, u, dt_ns, rows)
         else:
             previous = np.concatenate([[u_prev], u[:-1]])
             drive = np.outer(previous, d.G0) + np.outer(u, d.G1)
@@ -308,10 +333,62 @@ class StreamingIntegrator:
                 x = d.Phi @ x + drive[k]
                 states[k] = x
             self._x = states[-1].copy()
-            outputs = states @ self.ss.C.T
+            outputs = states @ self.ss.C[rows].T
         self._u2, self._h2_ns = (float(u[-2]) if u.size > 1 else u_prev), dt_ns
         self._u = float(u[-1])
-        return outputs + np.outer(u, self.ss.D) + np.outer(udot, self.ss.Ddot)
+        for gain, signal in ((self.ss.D[rows], u), (self.ss.Ddot[rows], udot)):
+            columns = np.flatnonzero(gain)
+            if columns.size:
+                outputs[:, columns] += signal[:, None] * gain[columns]
+        return outputs
+
+    def _advance_modal(self, modal: _Modal, d: Discrete, x0: np.ndarray, u_prev: float, u: np.ndarray,
+                       dt_ns: int, rows: np.ndarray) -> np.ndarray:
+        """Block outputs ``C x`` (N, p) in modal coordinates; sets ``self._x`` to the last state.
+
+        Mode i: ``xi[k] = p_i xi[k-1] + b0_i u[k-1] + b1_i u[k]``. Its response is the forced part from zero
+        state (an IIR filter of u) plus the free part ``p_i^(k+1) xi0'`` with ``xi0' = xi0 + b0_i u_prev / p_i``
+        (the previous input folded into the state), evaluated only while ``|p_i|^(k+1)`` is above rounding.
+        """
+        phi = np.exp(modal.eigenvalues * dt_ns / NS_PER_S)
+        xi0 = modal.inverse @ x0
+        b0, b1 = modal.inverse @ d.G0, modal.inverse @ d.G1
+        start = xi0 + b0 * u_prev / phi
+        n = u.size
+        count = len(modal.pairs)
+        states = np.empty((2 * count + len(modal.real), n))
+        last = np.zeros(len(modal.pairs), dtype=complex)
+        for k, i in enumerate(modal.pairs):
+            p, c0, c1 = phi[i], b0[i], b1[i]
+            # (c1 + c0 z^-1) / (1 - p z^-1) = (c1 + (c0 - c1 conj p) z^-1 - c0 conj p z^-2) / |1 - p z^-1|^2
+            num = np.array([c1, c0 - c1 * np.conj(p), -c0 * np.conj(p)])
+            den = np.array([1.0, -2 * p.real, abs(p) ** 2])
+            states[k] = scipy.signal.lfilter(num.real, den, u)
+            states[count + k] = scipy.signal.lfilter(num.imag, den, u)
+            self._add_free(states[k], states[count + k], p, start[i])
+            last[k] = states[k, -1] + 1j * states[count + k, -1]
+        for k, i in enumerate(modal.real):
+            row = states[2 * count + k]
+            row[:] = scipy.signal.lfilter([b1[i].real, b0[i].real], [1.0, -phi[i].real], u)
+            self._add_free(row, None, phi[i].real, start[i].real)
+        self._x = modal.full(last, states[2 * count:, -1])
+        return np.dot(states.T, modal.c_real[rows].T)  # (N, len(rows)), C-ordered
+
+    @staticmethod
+    def _add_free(re: np.ndarray, im: np.ndarray | None, p: complex, xi0: complex) -> None:
+        """Add ``p^(k+1) xi0`` to a mode's response in place (re, and im for a complex mode)."""
+        if xi0 == 0:
+            return
+        magnitude = abs(p)
+        if magnitude >= 1.0:
+            k = re.size
+        else:
+            # until |p|^k |xi0| is below 1e-18 of the mode's scale: log(1e-18) / log|p| samples
+            k = min(re.size, int(np.ceil(-41.5 / np.log(magnitude))) + 1)
+        powers = p ** np.arange(1, k + 1) * xi0
+        re[:k] += powers.real
+        if im is not None:
+            im[:k] += powers.imag
 
     def _block_derivative(self, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
         """du/dt at every sample of a block (see :meth:`_derivative`), vectorised; shape (N,)."""

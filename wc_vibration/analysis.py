@@ -1,0 +1,215 @@
+"""Offline analysis of a bag (``wc-vibration analyze``): the streaming integrator over a whole topic.
+
+The excitation is decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.cdr`), cleaned exactly as the
+live node cleans it (non-finite samples and stamps not after the previous one are dropped and counted),
+integrated block-wise with the same first-order-hold discretisation (runs of equal spacing vectorised,
+anything else sample by sample), and written per cushion as a bag with the node's topic names and
+stamps, a CSV summary and plots.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import bags, cdr
+from .core import cushions
+from .core.errors import WcVibrationError
+from .core.frequency import find_peak
+from .core.spectral import h1_transmissibility
+from .core.statespace import model_statespace
+from .core.stepper import StreamingIntegrator
+
+G = 9.80665
+INPUTS = {  # input type -> (message types it may come in, field, integrator input kind)
+    "imu": (("sensor_msgs/msg/Imu",), "linear_acceleration.z", "acceleration"),
+    "accel": (("geometry_msgs/msg/AccelStamped",), "accel.linear.z", "acceleration"),
+    "displacement": (("geometry_msgs/msg/PointStamped",), "point.z", "displacement"),
+}
+SEGMENT_TOPIC = "/wrc/segment"
+
+
+@dataclass
+class Excitation:
+    """Clean input samples: stamps [ns] (N,), values (N,), samples dropped by reason, course markers."""
+
+    stamps_ns: np.ndarray
+    values: np.ndarray
+    rejected: Counter = field(default_factory=Counter)
+    segments: list[tuple[int, str]] = field(default_factory=list)
+
+
+@dataclass
+class Result:
+    """One cushion's response: stamps (N,), accelerations (N, segments) [m/s^2], and its summary."""
+
+    cushion: str
+    segments: tuple[str, ...]
+    stamps_ns: np.ndarray
+    accel: np.ndarray
+    summary: dict
+
+
+def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravity: bool = True,
+                    gravity: float = G) -> Excitation:
+    """Decode ``topic`` of the bag into clean samples; BagError / WcVibrationError on bad input."""
+    if input_type not in INPUTS:
+        raise WcVibrationError(f"input type {input_type!r} unknown; valid: {', '.join(INPUTS)}")
+    msgtypes, fld, _ = INPUTS[input_type]
+    available = bags.topics(path)
+    wanted = [topic] + ([SEGMENT_TOPIC] if SEGMENT_TOPIC in available and topic != SEGMENT_TOPIC else [])
+    data = bags.read_topics(path, wanted, supported={topic: msgtypes})
+    raw = data[topic]
+    fields = [fld] + (["linear_acceleration_covariance[0]"] if input_type == "imu" else [])
+    try:
+        stamps, values = cdr.field_column(raw.raw, raw.msgtype, fields)
+    except cdr.CdrError as err:
+        raise bags.BagError(f"{path}: topic {topic!r}: {err}") from None
+    u = values[:, 0] - (gravity if input_type == "imu" and remove_gravity else 0.0)
+    rejected: Counter = Counter()
+    keep = np.isfinite(u)
+    if input_type == "imu":
+        absent = values[:, 1] == -1.0
+        rejected["no_linear_acceleration"] = int(np.count_nonzero(absent))
+        keep &= ~absent
+    rejected["non_finite"] = int(np.count_nonzero(~np.isfinite(u)))
+    # a stamp not after the last accepted one is dropped (as the node does): running maximum
+    order_ok = np.ones(stamps.size, dtype=bool)
+    last = None
+    if np.any(np.diff(stamps) <= 0):
+        for i, t in enumerate(stamps.tolist()):
+            if not keep[i]:
+                continue
+            if last is not None and t <= last:
+                order_ok[i] = False
+            else:
+                last = t
+    else:
+        order_ok[:] = True
+    rejected["stamp_not_increasing"] = int(np.count_nonzero(keep & ~order_ok))
+    keep &= order_ok
+    markers = []
+    if SEGMENT_TOPIC in data:
+        from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String  # noqa: F401 (typestore import)
+
+        store = bags.typestore()
+        for t, m in zip(data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw):
+            markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
+    if not np.any(keep):
+        raise WcVibrationError(f"{path}: topic {topic!r} has no usable samples ({dict(rejected)})")
+    return Excitation(stamps[keep], u[keep], +rejected, markers)
+
+
+def integrate(exc: Excitation, cushion: str, point: str, input_type: str, max_gap_s: float = 0.1,
+              chunk: int = 200_000) -> tuple[tuple[str, ...], np.ndarray, int]:
+    """Absolute accelerations (N, segments) for ``cushion``; runs of equal spacing are vectorised.
+
+    Returns the segment names, the accelerations and the number of gap restarts.
+    """
+    params = cushions.get(cushion).parameters()
+    kind = INPUTS[input_type][2]
+    ss = model_statespace(params, point, kind)
+    integrator = StreamingIntegrator(ss, max_gap_s=max_gap_s)
+    rows = [ss.output_index("acceleration", s) for s in ss.segments]
+    t, u = exc.stamps_ns, exc.values
+    out = np.empty((u.size, len(rows)))
+    d = np.diff(t)
+    # Runs of equal intervals: the run ending at sample e covers samples (previous end + 1) .. e, so its
+    # first sample follows the previous state by exactly the run's interval (the integrator's fast path).
+    ends = np.concatenate([np.flatnonzero(d[1:] != d[:-1]) + 1, [u.size - 1]]) if d.size else np.array([0])
+    out[0] = integrator.step(int(t[0]), float(u[0]))[rows]
+    lo = 1
+    for end in ends.tolist():
+        while lo <= end:
+            hi = min(end + 1, lo + chunk)
+            if hi - lo == 1:
+                out[lo] = integrator.step(int(t[lo]), float(u[lo]))[rows]
+            else:
+                out[lo:hi] = integrator.step_block(int(t[lo]), int(d[lo]), u[lo:hi], rows)
+            lo = hi
+    if point == "frame" and kind == "acceleration":
+        return ("frame",) + ss.segments, np.column_stack([u, out]), integrator.restarts
+    return ss.segments, out, integrator.restarts
+
+
+def summarize(cushion: str, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray,
+              exc: Excitation, point: str) -> dict:
+    """r.m.s. and peak of seat and head acceleration, estimated and model f_res / T_peak."""
+    seat, head = accel[:, segments.index("seat")], accel[:, segments.index("head_neck")]
+    summary = {"cushion": cushion, "samples": int(stamps.size),
+               "seat_rms": float(np.sqrt(np.mean(seat ** 2))), "seat_peak": float(np.max(np.abs(seat))),
+               "head_rms": float(np.sqrt(np.mean(head ** 2))), "head_peak": float(np.max(np.abs(head)))}
+    peak = find_peak(cushions.get(cushion).parameters())
+    summary.update(model_f_res_hz=peak.f_res_hz, model_t_peak=peak.t_peak, est_f_res_hz=None, est_t_peak=None)
+    if "frame" in segments and stamps.size > 16:
+        fs = 1e9 / float(np.median(np.diff(stamps)))
+        try:
+            est = h1_transmissibility(accel[:, segments.index("frame")], seat, fs, 4.0, 0.5, 20.0)
+            good = (est.coherence > 0.9) & (est.frequency_hz >= 0.5)
+            if np.any(good):
+                i = int(np.argmax(np.where(good, est.magnitude, -np.inf)))
+                summary.update(est_f_res_hz=float(est.frequency_hz[i]), est_t_peak=float(est.magnitude[i]))
+            summary["estimate"] = est
+        except WcVibrationError:
+            pass
+    return summary
+
+
+def write_outputs_bag(path: Path, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray,
+                      storage: str = "mcap", progress=None) -> None:
+    """The node's per-sample topics (``/wc_vibration/accel/<segment>``) for one cushion."""
+    writer = bags.BagWriter(path, storage)
+    try:
+        encoders = []
+        for s in segments:
+            writer.add(f"/wc_vibration/accel/{s}", "geometry_msgs/msg/AccelStamped")
+            encoders.append((writer.connections[f"/wc_vibration/accel/{s}"], cdr.AccelStampedEncoder(s)))
+        write = writer.writer.write
+        chunk = 50_000
+        for lo in range(0, stamps.size, chunk):
+            hi = min(lo + chunk, stamps.size)
+            s = stamps[lo:hi]
+            columns = [enc.encode_many(s, accel[lo:hi, j]) for j, (_, enc) in enumerate(encoders)]
+            conns = [c for c, _ in encoders]
+            for k, t in enumerate(s.tolist()):
+                for conn, column in zip(conns, columns):
+                    write(conn, t, column[k])
+            if progress:
+                progress(hi)
+        writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+
+
+class Progress:
+    """A one-line progress bar on stderr (only when stderr is a terminal or ``force``)."""
+
+    def __init__(self, total: int, label: str, force: bool = False) -> None:
+        self.total, self.label = max(int(total), 1), label
+        self.enabled = force or sys.stderr.isatty()
+
+    def __call__(self, done: int) -> None:
+        if not self.enabled:
+            return
+        frac = min(done / self.total, 1.0)
+        bar = "#" * int(30 * frac)
+        sys.stderr.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f} %")
+        if frac >= 1.0:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    keys = ["cushion", "samples", "seat_rms", "seat_peak", "head_rms", "head_peak", "model_f_res_hz",
+            "model_t_peak", "est_f_res_hz", "est_t_peak"]
+    with open(path, "w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, keys, extrasaction="ignore")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in keys})

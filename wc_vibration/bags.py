@@ -1,0 +1,262 @@
+"""rosbag2 bags through ``rosbags``: reading any bag (directory, bare .mcap / .db3) and writing new ones.
+
+Every failure becomes a :class:`BagError` naming the path and what is wrong with it, so a CLI can print one
+line. Written bags go to a hidden sibling path first and are moved into place only when complete.
+
+Known trap (field notes): rosbags' directory reader matches each metadata.yaml topic to the storage file's
+topic table including the recorded QoS text; where they disagree (bags of older rosbag2 releases) it
+yields no messages, silently. :func:`read_topics` therefore compares what it read with the counts in the
+metadata and, when short, reads the storage files themselves.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from .core.errors import WcVibrationError
+
+JAZZY = "ROS2_JAZZY"
+
+
+class BagError(WcVibrationError):
+    """A bag that is missing, unreadable, truncated, lacks a topic or cannot be written."""
+
+
+def typestore():
+    """The rosbags type store of ROS 2 Jazzy (``Stores.LATEST`` is a later distribution)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+@dataclass
+class TopicData:
+    """Messages of one topic: type, raw CDR per message, bag times [ns], and the recorded QoS (rosbags Qos)."""
+
+    topic: str
+    msgtype: str
+    raw: list[bytes]
+    times_ns: list[int]
+    qos: list
+
+
+def _storage_files(path: Path) -> list[Path]:
+    return sorted([p for p in path.iterdir() if p.suffix in (".mcap", ".db3")]) if path.is_dir() else [path]
+
+
+def _open(path: Path):
+    from rosbags.rosbag2 import Reader
+
+    if not path.exists():
+        raise BagError(f"{path}: no such file or directory")
+    if path.is_dir() and not (path / "metadata.yaml").exists():
+        files = _storage_files(path)
+        if len(files) != 1:
+            raise BagError(f"{path}: not a rosbag2 bag (no metadata.yaml and {len(files)} .mcap/.db3 files)")
+        path = files[0]
+    if path.is_file() and path.suffix not in (".mcap", ".db3"):
+        raise BagError(f"{path}: not a bag (expected a bag directory, a .mcap or a .db3 file)")
+    try:
+        reader = Reader(path)
+        reader.open()
+    except Exception as err:  # rosbags, sqlite3, mcap and struct errors alike: one line for the user
+        raise BagError(f"{path}: cannot be read as a bag ({_reason(err)})") from None
+    return reader
+
+
+def _reason(err: Exception) -> str:
+    text = str(err).strip().splitlines()[0] if str(err).strip() else ""
+    return f"{type(err).__name__}: {text}" if text else type(err).__name__
+
+
+@contextmanager
+def opened(path: str | Path) -> Iterator:
+    """An open rosbags Reader for ``path``; BagError if it is not a readable bag."""
+    reader = _open(Path(path))
+    try:
+        yield reader
+    finally:
+        reader.close()
+
+
+def topics(path: str | Path) -> dict[str, tuple[str, int]]:
+    """``{topic: (msgtype, message count)}`` of a bag."""
+    with opened(path) as reader:
+        return {name: (info.msgtype, info.msgcount) for name, info in reader.topics.items()}
+
+
+def read_topics(path: str | Path, wanted: Sequence[str], *, supported: dict[str, Sequence[str]] | None = None,
+                ) -> dict[str, TopicData]:
+    """Raw messages of the topics ``wanted``, in bag order.
+
+    Parameters
+    ----------
+    supported : dict, optional
+        ``{topic: allowed msgtypes}``; a topic of another type is a BagError listing the allowed ones.
+
+    Raises
+    ------
+    BagError
+        Missing topic (the message lists those the bag has), unsupported type, empty topic, unreadable or
+        truncated data.
+    """
+    path = Path(path)
+    with opened(path) as reader:
+        available = {name: info for name, info in reader.topics.items()}
+        for topic in wanted:
+            if topic not in available:
+                have = ", ".join(f"{t} ({i.msgtype})" for t, i in sorted(available.items())) or "none"
+                raise BagError(f"{path}: no topic {topic!r}; the bag has: {have}")
+            allowed = (supported or {}).get(topic)
+            if allowed and available[topic].msgtype not in allowed:
+                raise BagError(f"{path}: topic {topic!r} is {available[topic].msgtype}; supported: "
+                               f"{', '.join(allowed)}")
+        out = _read(reader, path, wanted)
+        expected = {t: available[t].msgcount for t in wanted}
+    short = [t for t in wanted if len(out[t].raw) < expected[t]]
+    if short and path.is_dir():
+        # the metadata/storage QoS mismatch trap: read the storage files' own tables
+        merged = {t: TopicData(t, out[t].msgtype, [], [], out[t].qos) for t in wanted}
+        for file in _storage_files(path):
+            with opened(file) as reader:
+                part = _read(reader, file, [t for t in wanted if t in reader.topics])
+            for t, data in part.items():
+                merged[t].raw += data.raw
+                merged[t].times_ns += data.times_ns
+        out = merged
+    for t in wanted:
+        if len(out[t].raw) < expected[t]:
+            raise BagError(f"{path}: topic {t!r} yielded {len(out[t].raw)} of the {expected[t]} messages the "
+                           "bag says it holds (truncated or inconsistent bag)")
+        if not out[t].raw:
+            raise BagError(f"{path}: topic {t!r} holds no messages")
+    return out
+
+
+def _read(reader, path: Path, wanted: Sequence[str]) -> dict[str, TopicData]:
+    conns = [c for c in reader.connections if c.topic in wanted]
+    out = {t: TopicData(t, "", [], [], []) for t in wanted}
+    for c in conns:
+        out[c.topic].msgtype = c.msgtype
+        out[c.topic].qos = list(getattr(c.ext, "offered_qos_profiles", []) or [])
+    try:
+        for conn, stamp, data in reader.messages(connections=conns):
+            entry = out[conn.topic]
+            entry.raw.append(bytes(data))
+            entry.times_ns.append(stamp)
+    except Exception as err:
+        raise BagError(f"{path}: cannot read messages ({_reason(err)}); the file may be truncated or corrupt") \
+            from None
+    return out
+
+
+@contextmanager
+def atomic_path(target: str | Path) -> Iterator[Path]:
+    """A hidden sibling path to write to; moved onto ``target`` only if the block completes.
+
+    Raises
+    ------
+    BagError
+        If ``target`` exists already (nothing is overwritten) or its folder does not exist.
+    """
+    target = Path(target)
+    if target.exists():
+        raise BagError(f"{target}: exists already; remove it or choose another output path")
+    if not target.parent.is_dir():
+        raise BagError(f"{target.parent}: no such directory for the output")
+    # A hidden folder beside the target holds the partial output under the target's own name, so the
+    # storage file inside a bag directory is named as rosbag2 names it (<bag>/<bag>_0.mcap or similar).
+    scratch = target.parent / f".{target.name}.partial-{os.getpid()}"
+    shutil.rmtree(scratch, ignore_errors=True)
+    scratch.mkdir()
+    try:
+        yield scratch / target.name
+        os.replace(scratch / target.name, target)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def storage_plugin(name: str):
+    """rosbags StoragePlugin for ``mcap`` / ``sqlite3``."""
+    from rosbags.rosbag2 import StoragePlugin
+
+    plugins = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+    if name not in plugins:
+        raise BagError(f"storage {name!r} unknown; valid: {', '.join(plugins)}")
+    return plugins[name]
+
+
+def qos_profile(reliable: bool = True, transient_local: bool = False, depth: int = 1000):
+    """A rosbags Qos to record as a connection's offered QoS."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    zero = QosTime(0, 0)
+    return Qos(QosHistory.KEEP_LAST, depth,
+               QosReliability.RELIABLE if reliable else QosReliability.BEST_EFFORT,
+               QosDurability.TRANSIENT_LOCAL if transient_local else QosDurability.VOLATILE,
+               zero, zero, QosLiveliness.AUTOMATIC, zero, False)
+
+
+class BagWriter:
+    """Writes raw CDR messages into a new bag at a temporary path, moved into place by :meth:`close`.
+
+    Parameters
+    ----------
+    target : path
+    storage : str
+        ``mcap`` or ``sqlite3``.
+    """
+
+    def __init__(self, target: str | Path, storage: str = "mcap") -> None:
+        from rosbags.rosbag2 import Writer
+
+        self._atomic = atomic_path(target)
+        self.partial = self._atomic.__enter__()
+        self.store = typestore()
+        try:
+            self.writer = Writer(self.partial, version=Writer.VERSION_LATEST, storage_plugin=storage_plugin(storage))
+            self.writer.open()
+        except BagError:
+            self.abort()
+            raise
+        except Exception as err:
+            self.abort()
+            raise BagError(f"{target}: cannot write a bag ({_reason(err)})") from None
+        self.connections: dict[str, object] = {}
+
+    def add(self, topic: str, msgtype: str, qos=None) -> None:
+        self.connections[topic] = self.writer.add_connection(
+            topic, msgtype, typestore=self.store, offered_qos_profiles=[qos or qos_profile()])
+
+    def write(self, topic: str, times_ns: Sequence[int], raw: Sequence[bytes]) -> None:
+        conn = self.connections[topic]
+        for t, data in zip(times_ns, raw):
+            self.writer.write(conn, int(t), data)
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        self.writer.set_custom_data(key, value)
+
+    def serialize(self, message, msgtype: str) -> bytes:
+        return bytes(self.store.serialize_cdr(message, msgtype))
+
+    def close(self) -> None:
+        """Finish the bag and move it into place."""
+        self.writer.close()
+        self._atomic.__exit__(None, None, None)
+
+    def abort(self) -> None:
+        """Drop the partial bag."""
+        try:
+            if getattr(self, "writer", None) is not None:
+                self.writer.close()
+        except Exception:
+            pass
+        try:
+            self._atomic.__exit__(BagError, BagError("aborted"), None)
+        except BagError:
+            pass

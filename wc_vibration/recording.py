@@ -1,0 +1,110 @@
+"""Writing a generated course into a rosbag2 bag (``wc-vibration profile``).
+
+Topics (header stamps equal bag times):
+
+- ``/wrc/ground_accel`` geometry_msgs/AccelStamped, ``accel.linear.z`` = base acceleration [m/s^2]
+- ``/wrc/ground_displacement`` geometry_msgs/PointStamped, ``point.z`` = base displacement [m]
+- ``/wrc/frame_imu`` sensor_msgs/Imu: what an IMU bolted to the frame would record: the model's frame
+  acceleration (default cushion, ground input) plus +g on z, plus white noise of ``IMU_NOISE_STD`` and a
+  constant bias of ``IMU_BIAS`` (a MEMS accelerometer of ~120 ug/sqrt(Hz) over a 500 Hz band gives
+  ~0.026 m/s^2 r.m.s.; a 5 mg zero-g offset is typical). Orientation and angular velocity are marked
+  absent (covariance[0] = -1); the linear-acceleration covariance diagonal is the noise variance.
+- ``/wrc/segment`` std_msgs/String at the start of each course segment (its name); recorded as reliable
+  transient-local, so a replayer delivers the current segment to late subscribers.
+
+The course file's text and the seed are stored in the bag's metadata (``custom_data``:
+``wc_vibration.course``, ``wc_vibration.seed``, ``wc_vibration.imu``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .bags import BagWriter, qos_profile
+from .cdr import StampedEncoder
+from .core import cushions
+from .core.profiles import Profile
+from .core.statespace import model_statespace
+from .core.stepper import StreamingIntegrator
+
+G = 9.80665
+IMU_NOISE_STD = 0.026  # m/s^2
+IMU_BIAS = 0.049  # m/s^2 (5 mg)
+START_NS = 1_700_000_000 * 1_000_000_000  # bag start: a fixed instant, so a seed gives the same bag
+TOPICS = {
+    "/wrc/ground_accel": "geometry_msgs/msg/AccelStamped",
+    "/wrc/ground_displacement": "geometry_msgs/msg/PointStamped",
+    "/wrc/frame_imu": "sensor_msgs/msg/Imu",
+    "/wrc/segment": "std_msgs/msg/String",
+}
+
+
+def frame_imu(profile: Profile, cushion: str | None = None) -> np.ndarray:
+    """What a frame IMU reads along z [m/s^2], shape (N,): model frame acceleration + g + noise + bias."""
+    params = cushions.get(cushion or cushions.default_preset()).parameters()
+    ss = model_statespace(params, "ground", "acceleration")
+    dt_ns = int(round(1e9 / profile.course.rate_hz))
+    out = StreamingIntegrator(ss, max_gap_s=1.0).step_block(START_NS, dt_ns, profile.a)
+    frame = out[:, ss.output_index("acceleration", "frame")]
+    noise = np.random.default_rng(profile.course.seed + 1).normal(0.0, IMU_NOISE_STD, frame.size)
+    return frame + G + IMU_BIAS + noise
+
+
+def stamps_ns(profile: Profile) -> np.ndarray:
+    """Bag times of the samples [ns], int64 (N,)."""
+    dt_ns = int(round(1e9 / profile.course.rate_hz))
+    return START_NS + dt_ns * np.arange(profile.t.size, dtype=np.int64)
+
+
+def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", course_text: str = "",
+                      cushion: str | None = None) -> dict[str, int]:
+    """Write ``profile`` as a bag at ``out`` (must not exist); returns message counts per topic."""
+    from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
+
+    stamps = stamps_ns(profile)
+    imu = frame_imu(profile, cushion)
+    writer = BagWriter(out, storage)
+    try:
+        sensor = qos_profile(reliable=False, depth=100)
+        for topic, msgtype in TOPICS.items():
+            writer.add(topic, msgtype, qos_profile(True, transient_local=True, depth=1)
+                       if topic == "/wrc/segment" else sensor)
+        writer.set_custom_data("wc_vibration.course", course_text)
+        writer.set_custom_data("wc_vibration.seed", str(profile.course.seed))
+        writer.set_custom_data("wc_vibration.imu", json.dumps({"noise_std_m_s2": IMU_NOISE_STD,
+                                                               "bias_m_s2": IMU_BIAS, "gravity_m_s2": G,
+                                                               "cushion": cushion or cushions.default_preset()}))
+        accel = StampedEncoder(TOPICS["/wrc/ground_accel"], "ground")
+        disp = StampedEncoder(TOPICS["/wrc/ground_displacement"], "ground")
+        imu_enc = StampedEncoder(TOPICS["/wrc/frame_imu"], "frame_imu", {
+            "orientation_covariance[0]": -1.0, "angular_velocity_covariance[0]": -1.0,
+            "linear_acceleration_covariance[0]": IMU_NOISE_STD ** 2,
+            "linear_acceleration_covariance[4]": IMU_NOISE_STD ** 2,
+            "linear_acceleration_covariance[8]": IMU_NOISE_STD ** 2})
+        segments = [(name, int(START_NS + round(t0 * 1e9))) for name, t0 in profile.segment_starts]
+        marks = [(t, writer.serialize(String(data=name), TOPICS["/wrc/segment"])) for name, t in segments]
+        conns = [writer.connections[t] for t in ("/wrc/ground_accel", "/wrc/ground_displacement", "/wrc/frame_imu")]
+        write = writer.writer.write
+        m = 0
+        chunk = 20000
+        for lo in range(0, stamps.size, chunk):  # encoded in bulk, written interleaved in time order
+            hi = min(lo + chunk, stamps.size)
+            s = stamps[lo:hi]
+            columns = (accel.encode_many(s, {"accel.linear.z": profile.a[lo:hi]}),
+                       disp.encode_many(s, {"point.z": profile.z[lo:hi]}),
+                       imu_enc.encode_many(s, {"linear_acceleration.z": imu[lo:hi]}))
+            for k, t in enumerate(s.tolist()):
+                while m < len(marks) and marks[m][0] <= t:
+                    writer.write("/wrc/segment", [marks[m][0]], [marks[m][1]])
+                    m += 1
+                for conn, column in zip(conns, columns):
+                    write(conn, t, column[k])
+        writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+    return {"/wrc/ground_accel": int(stamps.size), "/wrc/ground_displacement": int(stamps.size),
+            "/wrc/frame_imu": int(stamps.size), "/wrc/segment": len(segments)}
