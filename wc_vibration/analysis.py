@@ -44,17 +44,6 @@ class Excitation:
     segments: list[tuple[int, str]] = field(default_factory=list)
 
 
-@dataclass
-class Result:
-    """One cushion's response: stamps (N,), accelerations (N, segments) [m/s^2], and its summary."""
-
-    cushion: str
-    segments: tuple[str, ...]
-    stamps_ns: np.ndarray
-    accel: np.ndarray
-    summary: dict
-
-
 def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravity: bool = True,
                     gravity: float = G) -> Excitation:
     """Decode ``topic`` of the bag into clean samples; BagError / WcVibrationError on bad input."""
@@ -80,8 +69,8 @@ def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravit
     rejected["non_finite"] = int(np.count_nonzero(~np.isfinite(u)))
     # a stamp not after the last accepted one is dropped (as the node does): running maximum
     order_ok = np.ones(stamps.size, dtype=bool)
-    last = None
-    if np.any(np.diff(stamps) <= 0):
+    if np.any(np.diff(stamps) <= 0):  # rare: walk the stamps (only then)
+        last = None
         for i, t in enumerate(stamps.tolist()):
             if not keep[i]:
                 continue
@@ -89,14 +78,10 @@ def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravit
                 order_ok[i] = False
             else:
                 last = t
-    else:
-        order_ok[:] = True
     rejected["stamp_not_increasing"] = int(np.count_nonzero(keep & ~order_ok))
     keep &= order_ok
     markers = []
     if SEGMENT_TOPIC in data:
-        from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String  # noqa: F401 (typestore import)
-
         store = bags.typestore()
         for t, m in zip(data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw):
             markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
@@ -137,8 +122,7 @@ def integrate(exc: Excitation, cushion: str, point: str, input_type: str, max_ga
     return ss.segments, out, integrator.restarts
 
 
-def summarize(cushion: str, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray,
-              exc: Excitation, point: str) -> dict:
+def summarize(cushion: str, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray) -> dict:
     """r.m.s. and peak of seat and head acceleration, estimated and model f_res / T_peak."""
     seat, head = accel[:, segments.index("seat")], accel[:, segments.index("head_neck")]
     summary = {"cushion": cushion, "samples": int(stamps.size),

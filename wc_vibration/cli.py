@@ -194,7 +194,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     rows = []
     for name in names:
         segments, accel, restarts = analysis.integrate(exc, name, args.point, args.input_type)
-        summary = analysis.summarize(name, segments, exc.stamps_ns, accel, exc, args.point)
+        summary = analysis.summarize(name, segments, exc.stamps_ns, accel)
         summary["gap_restarts"] = restarts
         summary["rejected"] = dict(exc.rejected)
         if out is not None:
