@@ -29,6 +29,7 @@ setup(
         "console_scripts": [
             "wc-vibration = wc_vibration.cli:console_main",
             "vibration_node = wc_vibration.nodes.vibration_node:main",
+            "bag_replay = wc_vibration.nodes.bag_replay:main",
         ],
     },
 )

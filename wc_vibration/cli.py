@@ -224,6 +224,13 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    from .nodes.bag_replay import run
+    from .replay import options_from
+
+    return run(options_from(args))
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command."""
     parser = _Parser(prog=PROG, description="8-DOF occupant-wheelchair vibration model (wc_vibration).")
@@ -272,6 +279,12 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--json", action="store_true", help="print JSON")
     an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
     an.set_defaults(func=cmd_analyze)
+
+    from .replay import add_arguments
+
+    rp = sub.add_parser("replay", help="replay a bag onto live ROS 2 topics (as the bag_replay node)")
+    add_arguments(rp)
+    rp.set_defaults(func=cmd_replay)
     return parser
 
 

@@ -1,0 +1,350 @@
+"""bag_replay: option and QoS rules, bags of other tools, and replays that cross DDS into this process."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from ros_harness import VENV_BIN, node_process, spin_until, stop
+from wc_vibration import bags, cdr, recording, replay
+from wc_vibration.core import profiles
+
+RATE_HZ = 500.0
+RELIABLE = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+REPLAY = [str(VENV_BIN / "bag_replay")]
+CLI_REPLAY = [sys.executable, "-m", "wc_vibration.cli", "replay"]
+
+
+@pytest.fixture(scope="module")
+def course():
+    return profiles.generate(profiles.parse_course({"course": {"seed": 3, "rate_hz": RATE_HZ}, "segments": [
+        {"name": "concrete", "surface": "B", "length_m": 3},
+        {"name": "sill", "obstacle": "threshold", "length_m": 2},
+        {"name": "asphalt", "surface": "C", "length_m": 3}]}, "replay_test"))
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory, course):
+    path = tmp_path_factory.mktemp("replay") / "course"
+    recording.write_profile_bag(course, path, "mcap", "course: {seed: 3}")
+    return path
+
+
+@pytest.fixture(scope="module")
+def reliable_overrides(tmp_path_factory):
+    path = tmp_path_factory.mktemp("qos") / "reliable.yaml"
+    path.write_text(yaml.safe_dump({t: {"reliability": "reliable", "depth": 5000}
+                                    for t in ("/wrc/ground_accel", "/replayed/accel")}))
+    return path
+
+
+def _accel(bag_path) -> tuple[np.ndarray, np.ndarray]:
+    data = bags.read_topics(bag_path, ["/wrc/ground_accel"])["/wrc/ground_accel"]
+    stamps, values = cdr.field_column(data.raw, "geometry_msgs/msg/AccelStamped", ["accel.linear.z"])
+    assert stamps.tolist() == data.times_ns
+    return stamps, values[:, 0]
+
+
+# -- rules without DDS ---------------------------------------------------------------------------------
+def test_offered_qos_follows_consistent_recordings_and_overrides():
+    rel = bags.qos_profile(reliable=True, depth=10)
+    best = bags.qos_profile(reliable=False, depth=100)
+    latched = bags.qos_profile(reliable=True, transient_local=True, depth=1)
+    assert replay.offered_qos([best, best])[0] == replay.Qos(reliability="best_effort", depth=replay.DEFAULT_DEPTH)
+    qos, warning = replay.offered_qos([rel, best])
+    assert (qos.reliability, qos.durability, warning is not None) == ("reliable", "volatile", True)
+    assert replay.offered_qos([latched])[0] == replay.Qos(durability="transient_local", depth=1)
+    assert replay.offered_qos([best], {"reliability": "reliable", "depth": 7})[0].depth == 7
+    assert replay.offered_qos([])[0] == replay.Qos()
+
+
+def test_qos_override_files_are_validated(tmp_path):
+    good = tmp_path / "good.yaml"
+    good.write_text("/a:\n  reliability: best_effort\n  history: keep_all\n  deadline: {sec: 1, nsec: 5}\n")
+    assert replay.load_qos_overrides(good) == {"/a": {"reliability": "best_effort", "history": "keep_all",
+                                                      "deadline_ns": 1_000_000_005}}
+    for text, expected in (("/a: {reliability: sometimes}", "reliability 'sometimes' unknown"),
+                           ("/a: {depht: 3}", "unknown QoS key(s) ['depht']"),
+                           ("/a: {depth: 0}", "depth 0 must be an integer >= 1"),
+                           ("- /a", "expected a mapping"), ("/a: [1", "not valid YAML")):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(replay.ReplayError, match=None) as err:
+            replay.load_qos_overrides(bad)
+        assert expected in str(err.value), (text, str(err.value))
+
+
+def test_play_clock_rate_changes_and_pauses_never_jump():
+    wall = [100.0]
+    clock = replay.PlayClock(5_000_000_000, 2.0, wall=lambda: wall[0])
+    wall[0] += 1.0
+    assert clock.now_ns() == 7_000_000_000  # 1 s of wall at x2
+    assert clock.wait_s(8_000_000_000) == pytest.approx(0.5)
+    clock.set_rate(0.5)
+    assert clock.now_ns() == 7_000_000_000
+    wall[0] += 2.0
+    assert clock.now_ns() == 8_000_000_000
+    assert clock.set_paused(True) and not clock.set_paused(True)
+    wall[0] += 10.0
+    assert clock.now_ns() == 8_000_000_000 and clock.wait_s(9_000_000_000) is None
+    assert clock.set_paused(False)
+    wall[0] += 1.0
+    assert clock.now_ns() == 8_500_000_000
+
+
+def test_selection_offsets_and_latched_messages(bag, course):
+    opts = replay.Options(bag=str(bag), start_offset=4.0, duration=1.0, exclude_topics=["/wrc/frame_imu"],
+                          remap={"/wrc/ground_accel": "/x"})
+    source = replay.BagSource(opts)
+    try:
+        assert sorted(source.plans) == ["/wrc/ground_accel", "/wrc/ground_displacement", "/wrc/segment"]
+        assert source.plans["/wrc/ground_accel"].out_topic == "/x"
+        msgs = list(source.messages(source.begin_ns, source.stop_ns))
+        stamps = [t for topic, t, _ in msgs if topic == "/wrc/ground_accel"]
+        assert len(stamps) == int(RATE_HZ) and stamps == sorted(stamps)
+        assert stamps[0] - source.start_ns == 4_000_000_000
+        latched = source.latched_before(source.begin_ns)  # segment markers at 0 and 3 s; depth 1 keeps the last
+        assert [(topic, t - source.start_ns) for topic, t, _ in latched] == [("/wrc/segment", 3_000_000_000)]
+    finally:
+        source.close()
+    for kwargs, expected in (({"topics": ["/imu"]}, "no topic '/imu'; the bag has: /wrc/frame_imu"),
+                             ({"start_offset": 9.0}, "past the end of the bag"),
+                             ({"topics": ["/wrc/segment"], "exclude_topics": ["/wrc/segment"]}, "no topic left")):
+        with pytest.raises(replay.ReplayError) as err:
+            replay.BagSource(replay.Options(bag=str(bag), **kwargs))
+        assert expected in str(err.value)
+
+
+def test_bags_of_other_tools_are_read_whole(bag, tmp_path):
+    """A bare .mcap from the official mcap writer, and the metadata/storage QoS mismatch of recorded bags."""
+    from mcap.writer import CompressionType, Writer
+
+    stamps, values = _accel(bag)
+    data = bags.read_topics(bag, ["/wrc/ground_accel"])["/wrc/ground_accel"]
+    store = bags.typestore()
+    msgdef = store.generate_msgdef("geometry_msgs/msg/AccelStamped")[0]
+    bare = tmp_path / "other_tool.mcap"
+    with open(bare, "wb") as stream:
+        writer = Writer(stream, compression=CompressionType.LZ4)
+        writer.start(profile="ros2", library="test")
+        schema = writer.register_schema("geometry_msgs/msg/AccelStamped", "ros2msg", msgdef.encode())
+        channel = writer.register_channel("/imu_like", "cdr", schema)
+        for t, raw in zip(data.times_ns, data.raw):
+            writer.add_message(channel, log_time=t, data=raw, publish_time=t)
+        writer.finish()
+    source = replay.BagSource(replay.Options(bag=str(bare)))
+    try:
+        got = [(t, raw) for _, t, raw in source.messages()]
+    finally:
+        source.close()
+    assert [t for t, _ in got] == stamps.tolist()
+    assert np.array_equal(cdr.field_column([r for _, r in got], "geometry_msgs/msg/AccelStamped",
+                                           ["accel.linear.z"])[1][:, 0], values)
+
+    # ros2 bag record of older releases: metadata.yaml's QoS text differs from the storage file's table
+    mismatched = tmp_path / "recorded"
+    writer = bags.BagWriter(mismatched, "sqlite3")
+    writer.add("/wrc/ground_accel", "geometry_msgs/msg/AccelStamped")
+    writer.write("/wrc/ground_accel", data.times_ns, data.raw)
+    writer.close()
+    meta_path = mismatched / "metadata.yaml"
+    meta = yaml.safe_load(meta_path.read_text())
+    meta["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"] = ""
+    meta_path.write_text(yaml.safe_dump(meta))
+    with bags.opened(mismatched) as reader:  # the trap is real: rosbags' directory reader yields nothing
+        assert sum(1 for _ in reader.messages()) == 0
+    source = replay.BagSource(replay.Options(bag=str(mismatched)))
+    try:
+        assert sum(1 for _ in source.messages()) == stamps.size
+    finally:
+        source.close()
+
+
+# -- over DDS ------------------------------------------------------------------------------------------
+def _run(args, timeout=60.0):
+    """Start a replay in its own process group; the caller stops it."""
+    return subprocess.Popen(REPLAY + [str(a) for a in args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, start_new_session=True)
+
+
+def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(rclpy_context, bag,
+                                                                                reliable_overrides):
+    stamps, values = _accel(bag)
+    node = rclpy.create_node("replay_probe_a")
+    got, clock, diags = [], [], []
+    node.create_subscription(AccelStamped, "/replayed/accel", lambda m, info: got.append(
+        (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.accel.linear.z,
+         info["received_timestamp"])), RELIABLE)
+    node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 1_000_000_000 + m.clock.nanosec), 10)
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: diags.extend(
+        s for s in m.status if s.name.startswith("bag_replay")), 10)
+    proc = _run([bag, "--topics", "/wrc/ground_accel", "--remap", "/wrc/ground_accel:=/replayed/accel",
+                 "--rate", "4", "--clock", "50", "--qos-overrides", reliable_overrides,
+                 "--wait-for-subscribers", "30"])
+    try:
+        assert spin_until(node, lambda: len(got) >= stamps.size and diags, 60, proc), f"{len(got)} of {stamps.size}"
+        proc.wait(timeout=20)
+        out = proc.stdout.read()
+    finally:
+        stop(proc)
+        node.destroy_node()
+    assert proc.returncode == 0, out
+    assert "published 4001 messages on 1 topics" in out
+    got_stamps = np.array([g[0] for g in got], dtype=np.int64)
+    arrivals = np.array([g[2] for g in got], dtype=np.int64)
+    assert np.array_equal(got_stamps, stamps) and np.array_equal([g[1] for g in got], values)
+    # timing: arrival offsets against bag offsets / 4 (loose bound here; make bench measures the p99)
+    err = (arrivals - arrivals[0]) - (got_stamps - got_stamps[0]) / 4.0
+    assert np.percentile(np.abs(err - np.median(err)), 90) < 20e6
+    clock_ns = np.array(clock)
+    assert clock_ns.size >= 25 and np.all(np.diff(clock_ns) >= 0)
+    assert stamps[0] <= clock_ns[0] and clock_ns[-1] <= stamps[-1] + 1
+    # at x4 the 50 Hz clock advances ~80 ms of bag time per tick
+    assert np.median(np.diff(clock_ns)) == pytest.approx(80e6, rel=0.25)
+    values_by_key = {kv.key: kv.value for kv in diags[-1].values}
+    assert values_by_key["rate"] == "4" and int(values_by_key["messages_in_bag"]) == stamps.size
+
+
+def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_overrides):
+    stamps, _ = _accel(bag)
+    node = rclpy.create_node("replay_probe_b")
+    got, segments = [], []
+    node.create_subscription(AccelStamped, "/wrc/ground_accel", lambda m: got.append(
+        m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), RELIABLE)
+    node.create_subscription(String, "/wrc/segment", lambda m: segments.append(m.data), LATCHED)
+    clients = {name: node.create_client(Trigger, f"/bag_replay/{name}")
+               for name in ("pause", "resume", "toggle_paused", "play_next")}
+    params = AsyncParameterClient(node, "bag_replay")
+
+    def call(name):
+        future = clients[name].call_async(Trigger.Request())
+        assert spin_until(node, future.done, 10, proc)
+        return future.result()
+
+    proc = _run([bag, "--topics", "/wrc/ground_accel", "/wrc/segment", "--start-offset", "4", "--start-paused",
+                 "--qos-overrides", reliable_overrides, "--wait-for-subscribers", "30"])
+    try:
+        assert all(c.wait_for_service(timeout_sec=30) for c in clients.values())
+        # the marker of the segment before the offset is delivered although playback starts after it
+        assert spin_until(node, lambda: segments == ["sill"], 20, proc), segments
+        assert not spin_until(node, lambda: got, 0.5, proc)  # paused: nothing
+        assert call("pause").success is False  # already paused: refused, state unchanged
+        first = call("play_next")
+        assert first.success and spin_until(node, lambda: len(got) == 1, 10, proc)
+        assert got[0] == stamps[0] + 4_000_000_000
+        assert not spin_until(node, lambda: len(got) > 1, 0.3, proc)
+        future = params.set_parameters([Parameter("rate", value=5.0)])
+        assert spin_until(node, future.done, 10, proc) and future.result().results[0].successful
+        bad = params.set_parameters([Parameter("rate", value=-1.0)])
+        assert spin_until(node, bad.done, 10, proc) and not bad.result().results[0].successful
+        start = time.monotonic()
+        assert call("toggle_paused").message == "resumed"
+        assert spin_until(node, lambda: len(got) == stamps.size - 2000, 30, proc), len(got)
+        elapsed = time.monotonic() - start
+        proc.wait(timeout=20)
+    finally:
+        stop(proc)
+        node.destroy_node()
+    assert got == stamps[2000:].tolist()
+    assert 0.5 < elapsed < 2.5  # 4 s of bag at x5 = 0.8 s (+ discovery and start-up slack)
+    assert segments == ["sill", "asphalt"]
+    assert proc.returncode == 0
+
+
+def test_bad_input_is_one_line_and_exit_2(bag, tmp_path):
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (storage,) = [p for p in bag.iterdir() if p.suffix == ".mcap"]
+    (broken / "metadata.yaml").write_bytes((bag / "metadata.yaml").read_bytes())
+    (broken / storage.name).write_bytes(storage.read_bytes()[: storage.stat().st_size // 3])
+    (tmp_path / "notes.txt").write_text("x")
+    (tmp_path / "q.yaml").write_text("/wrc/ground_accel: {reliability: sure}")
+    cases = [([tmp_path / "nope"], "no such file or directory"),
+             ([tmp_path / "notes.txt"], "not a bag"),
+             ([bag, "--topics", "/imu"], "no topic '/imu'; the bag has: /wrc/frame_imu (sensor_msgs/msg/Imu)"),
+             ([bag, "--remap", "/a=/b"], "expected OLD:=NEW"),
+             ([bag, "--rate", "0"], "--rate '0' must be a finite number > 0"),
+             ([bag, "--qos-overrides", tmp_path / "q.yaml"], "reliability 'sure' unknown"),
+             ([bag, "--start-offset", "60"], "past the end"),
+             ([broken, "--rate", "50", "--quiet"], str(broken))]
+    for exe, prefix in ((REPLAY, "bag_replay: error: "), (CLI_REPLAY, None)):
+        for args, expected in cases:
+            run = subprocess.run(exe + [str(a) for a in args], capture_output=True, text=True, timeout=60,
+                                 start_new_session=True)
+            lines = [ln for ln in run.stderr.strip().splitlines() if ln]
+            assert run.returncode == 2 and len(lines) == 1, (args, run.returncode, run.stderr)
+            assert expected in lines[0] and (prefix is None or lines[0].startswith(prefix)), (args, lines)
+
+
+# -- end to end: generate -> replay -> vibration_node in another process == analyze ---------------------
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_replay_into_the_node_equals_offline_analysis(rclpy_context, course, reliable_overrides, tmp_path,
+                                                      storage):
+    cushion = "jay_j2_deep_contour"
+    bag_path = tmp_path / f"course_{storage}"
+    made = subprocess.run([sys.executable, "-m", "wc_vibration.cli", "profile", "--out", str(bag_path),
+                           "--course", str(_course_file(tmp_path)), "--storage", storage],
+                          capture_output=True, text=True, timeout=120)
+    assert made.returncode == 0, made.stderr
+    out = tmp_path / "analysis"
+    analyzed = subprocess.run([sys.executable, "-m", "wc_vibration.cli", "analyze", str(bag_path), "--topic",
+                               "/wrc/ground_accel", "--input-type", "accel", "--cushion", cushion, "--out", str(out),
+                               "--storage", storage], capture_output=True, text=True, timeout=300)
+    assert analyzed.returncode == 0, analyzed.stderr
+    segments = ("seat", "head_neck", "front_tire")
+    offline = {}
+    for segment in segments:
+        topic = f"/wc_vibration/accel/{segment}"
+        data = bags.read_topics(out / f"{cushion}_outputs", [topic])[topic]
+        offline[segment] = cdr.field_column(data.raw, "geometry_msgs/msg/AccelStamped", ["accel.linear.z"])
+    n = offline["seat"][0].size
+    probe = rclpy.create_node("replay_probe_e2e")
+    live = {s: {} for s in segments}
+    subs = [probe.create_subscription(AccelStamped, f"/wc_vibration/accel/{s}", lambda m, s=s: live[s].__setitem__(
+        m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.accel.linear.z), RELIABLE) for s in segments]
+    node_args = ["-p", "input.type:=accel", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000",
+                 "-p", "output.qos_depth:=5000", "-p", f"cushion.preset:={cushion}", "-r", "excitation:=/wrc/ground_accel"]
+    try:
+        with node_process(*node_args) as node_proc:
+            assert spin_until(probe, lambda: all(s.get_publisher_count() for s in subs), 30, node_proc)
+            player = _run([bag_path, "--topics", "/wrc/ground_accel", "--rate", "2", "--qos-overrides",
+                           reliable_overrides, "--wait-for-subscribers", "30"])
+            try:
+                assert spin_until(probe, lambda: min(len(v) for v in live.values()) >= n, 60, node_proc), \
+                    {s: len(v) for s, v in live.items()}
+                player.wait(timeout=20)
+            finally:
+                stop(player)
+    finally:
+        probe.destroy_node()
+    assert player.returncode == 0
+    for segment in segments:
+        stamps, values = offline[segment]
+        got = np.array([live[segment][t] for t in stamps.tolist()])
+        scale = np.max(np.abs(values))
+        assert np.max(np.abs(got - values[:, 0])) <= 1e-9 * scale, segment
+
+
+def _course_file(tmp_path: Path) -> Path:
+    path = tmp_path / "course.yaml"
+    path.write_text(yaml.safe_dump({"course": {"name": "e2e", "seed": 11, "rate_hz": RATE_HZ}, "segments": [
+        {"name": "concrete", "surface": "B", "length_m": 2},
+        {"name": "curb", "obstacle": "curb_drop", "height_m": 0.05, "length_m": 2},
+        {"name": "asphalt", "surface": "C", "length_m": 2}]}))
+    return path

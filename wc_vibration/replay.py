@@ -1,0 +1,393 @@
+"""Bag replay without ROS: options, the message source and the playback clock behind ``bag_replay``.
+
+The rclpy node (:mod:`wc_vibration.nodes.bag_replay`) only creates publishers and services and calls into
+this module, so the reading, selection, QoS and timing rules are testable without DDS.
+
+Reading: a bag directory is read storage file by storage file through each file's own topic table (the
+metadata/QoS mismatch trap of bags recorded by older rosbag2 releases, see :mod:`wc_vibration.bags`, cannot
+hide messages), a bare ``.mcap`` / ``.db3`` directly. Messages come out as raw CDR in bag-time order.
+"""
+
+from __future__ import annotations
+
+import argparse
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from .bags import BagError, _open, _reason
+
+#: QoS keys accepted in a ``--qos-overrides`` file (the format of ``ros2 bag play --qos-profile-overrides-path``).
+QOS_KEYS = {"history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
+            "liveliness_lease_duration", "avoid_ros_namespace_conventions"}
+QOS_CHOICES = {"history": ("keep_last", "keep_all", "system_default"),
+               "reliability": ("reliable", "best_effort", "system_default"),
+               "durability": ("volatile", "transient_local", "system_default"),
+               "liveliness": ("automatic", "manual_by_topic", "system_default")}
+#: History depth offered on replayed topics when the recording says 0 (``ros2 bag record`` writes 0) or less.
+DEFAULT_DEPTH = 1000
+CLOCK_TOPIC = "/clock"
+
+
+class ReplayError(BagError):
+    """Bad replay options or a bag that cannot be replayed as asked."""
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A QoS profile as plain values: ``reliability``/``durability``/``history`` as the lower-case names above,
+    durations in ns (0 = unset)."""
+
+    reliability: str = "reliable"
+    durability: str = "volatile"
+    history: str = "keep_last"
+    depth: int = DEFAULT_DEPTH
+    deadline_ns: int = 0
+    lifespan_ns: int = 0
+    liveliness: str = "system_default"
+    liveliness_lease_duration_ns: int = 0
+    avoid_ros_namespace_conventions: bool = False
+
+
+@dataclass
+class Options:
+    """Everything ``bag_replay`` / ``wc-vibration replay`` accept (times in s, ``rate`` a factor)."""
+
+    bag: str
+    rate: float = 1.0
+    loop: bool = False
+    start_offset: float = 0.0
+    duration: float | None = None
+    topics: list[str] = field(default_factory=list)
+    exclude_topics: list[str] = field(default_factory=list)
+    remap: dict[str, str] = field(default_factory=dict)
+    clock_hz: float | None = None
+    delay: float = 0.0
+    start_paused: bool = False
+    qos_overrides: dict[str, dict] = field(default_factory=dict)
+    wait_for_subscribers: float = 0.0
+    progress: bool = False
+    quiet: bool = False
+
+
+def _number(text: str, what: str, minimum: float, inclusive: bool) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} {text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")) or value < minimum or (not inclusive and value == minimum):
+        raise argparse.ArgumentTypeError(f"{what} {text!r} must be a finite number {'>=' if inclusive else '>'} {minimum:g}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The replay options, shared by the ``bag_replay`` executable and ``wc-vibration replay``."""
+    parser.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 (any rosbag2 bag)")
+    parser.add_argument("--rate", type=lambda s: _number(s, "--rate", 0.0, False), default=1.0,
+                        help="playback speed factor (default 1; also the node's 'rate' parameter)")
+    parser.add_argument("--loop", action="store_true", help="start again at the end, forever")
+    parser.add_argument("--start-offset", type=lambda s: _number(s, "--start-offset", 0.0, True), default=0.0,
+                        metavar="S", help="skip the first S seconds of the bag")
+    parser.add_argument("--duration", type=lambda s: _number(s, "--duration", 0.0, False), metavar="S",
+                        help="play S seconds of bag time from the start offset")
+    parser.add_argument("--topics", nargs="+", default=[], metavar="T", help="replay only these topics")
+    parser.add_argument("--exclude-topics", nargs="+", default=[], metavar="T", help="do not replay these")
+    parser.add_argument("--remap", nargs="+", default=[], metavar="OLD:=NEW", help="publish OLD as NEW")
+    parser.add_argument("--clock", nargs="?", const=40.0, type=lambda s: _number(s, "--clock", 0.0, False),
+                        metavar="HZ", help="publish /clock (rosgraph_msgs/Clock) at HZ (default 40)")
+    parser.add_argument("--delay", type=lambda s: _number(s, "--delay", 0.0, True), default=0.0, metavar="S",
+                        help="wait S seconds after start-up before playing")
+    parser.add_argument("--start-paused", action="store_true", help="start paused (~/resume, ~/play_next)")
+    parser.add_argument("--qos-overrides", metavar="FILE", help="YAML {topic: {reliability, durability, "
+                        "history, depth, ...}} as for ros2 bag play")
+    parser.add_argument("--wait-for-subscribers", type=lambda s: _number(s, "--wait-for-subscribers", 0.0, True),
+                        default=0.0, metavar="S", help="before playing, wait up to S seconds until every "
+                        "replayed topic has a subscriber (default 0: do not wait)")
+    parser.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+
+
+def options_from(args: argparse.Namespace) -> Options:
+    """Validated :class:`Options` from parsed arguments; ReplayError names the offending value."""
+    remap = {}
+    for item in args.remap:
+        old, sep, new = item.partition(":=")
+        if not sep or not old or not new:
+            raise ReplayError(f"--remap {item!r}: expected OLD:=NEW")
+        remap[_absolute(old)] = _absolute(new)
+    overrides = load_qos_overrides(args.qos_overrides) if args.qos_overrides else {}
+    return Options(bag=args.bag, rate=args.rate, loop=args.loop, start_offset=args.start_offset,
+                   duration=args.duration, topics=[_absolute(t) for t in args.topics],
+                   exclude_topics=[_absolute(t) for t in args.exclude_topics], remap=remap, clock_hz=args.clock,
+                   delay=args.delay, start_paused=args.start_paused, qos_overrides=overrides,
+                   wait_for_subscribers=args.wait_for_subscribers, progress=args.progress, quiet=args.quiet)
+
+
+def _absolute(topic: str) -> str:
+    return topic if topic.startswith("/") else "/" + topic
+
+
+def _duration_ns(value, where: str) -> int:
+    if isinstance(value, dict):
+        unknown = set(value) - {"sec", "nsec"}
+        if unknown:
+            raise ReplayError(f"{where}: unknown key(s) {sorted(unknown)}; expected sec, nsec")
+        sec, nsec = value.get("sec", 0), value.get("nsec", 0)
+        if not all(isinstance(v, int) and v >= 0 for v in (sec, nsec)):
+            raise ReplayError(f"{where}: sec and nsec must be integers >= 0, got {value!r}")
+        return int(sec) * 1_000_000_000 + int(nsec)
+    raise ReplayError(f"{where}: expected {{sec: S, nsec: N}}, got {value!r}")
+
+
+def load_qos_overrides(path: str | Path) -> dict[str, dict]:
+    """Parse a QoS override file: ``{topic: {history, depth, reliability, durability, deadline, ...}}``.
+
+    Returns ``{absolute topic: {Qos field: value}}`` holding only the keys the file gives (durations as
+    ``<key>_ns``); :func:`offered_qos` lays them over the recorded QoS. ReplayError names a bad key or value.
+    """
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as err:
+        raise ReplayError(f"--qos-overrides {path}: {err.strerror or err}") from None
+    except yaml.YAMLError as err:
+        raise ReplayError(f"--qos-overrides {path}: not valid YAML ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise ReplayError(f"--qos-overrides {path}: expected a mapping of topic names to QoS settings")
+    out = {}
+    for topic, settings in data.items():
+        where = f"--qos-overrides {path}: {topic}"
+        if not isinstance(settings, dict):
+            raise ReplayError(f"{where}: expected a mapping of QoS settings, got {settings!r}")
+        unknown = set(settings) - QOS_KEYS
+        if unknown:
+            raise ReplayError(f"{where}: unknown QoS key(s) {sorted(unknown)}; valid: {', '.join(sorted(QOS_KEYS))}")
+        values = {}
+        for key, value in settings.items():
+            if key in QOS_CHOICES:
+                if str(value).lower() not in QOS_CHOICES[key]:
+                    raise ReplayError(f"{where}: {key} {value!r} unknown; valid: {', '.join(QOS_CHOICES[key])}")
+                values[key] = str(value).lower()
+            elif key == "depth":
+                if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                    raise ReplayError(f"{where}: depth {value!r} must be an integer >= 1")
+                values[key] = value
+            elif key == "avoid_ros_namespace_conventions":
+                values[key] = bool(value)
+            else:
+                values[f"{key}_ns"] = _duration_ns(value, f"{where}: {key}")
+        out[_absolute(str(topic))] = values
+    return out
+
+
+_REL = {1: "reliable", 2: "best_effort"}
+_DUR = {1: "transient_local", 2: "volatile"}
+
+
+def offered_qos(recorded: Sequence, override: dict | None = None) -> tuple[Qos, str | None]:
+    """The QoS to offer on a replayed topic, and a warning if the recording is inconsistent.
+
+    Parameters
+    ----------
+    recorded : sequence of rosbags ``Qos``
+        The offered QoS profiles of the topic's recorded publishers.
+    override : dict, optional
+        Keys given for the topic in a QoS override file; they win.
+
+    Notes
+    -----
+    The recorded reliability and durability are offered when every recorded publisher agrees on them
+    (``ros2 bag play`` does the same); otherwise reliable / volatile with a warning. The history depth is the
+    recorded one for a transient-local topic (what a late joiner receives), otherwise at least
+    :data:`DEFAULT_DEPTH`, so a reliable subscriber that keeps up loses nothing.
+    """
+    warning = None
+    base: dict = {}
+    if recorded:
+        rels = {int(getattr(q.reliability, "value", q.reliability)) for q in recorded}
+        durs = {int(getattr(q.durability, "value", q.durability)) for q in recorded}
+        if len(rels) == 1 and len(durs) == 1 and rels <= set(_REL) and durs <= set(_DUR):
+            base["reliability"], base["durability"] = _REL[rels.pop()], _DUR[durs.pop()]
+        else:
+            warning = "recorded publishers disagree on reliability/durability; offering reliable, volatile"
+        depth = max(int(q.depth) for q in recorded)
+        # a latched topic keeps its recorded depth (what a late joiner gets); others at least DEFAULT_DEPTH
+        latched = base.get("durability") == "transient_local" and depth >= 1
+        base["depth"] = depth if latched else max(DEFAULT_DEPTH, depth)
+    base.update(override or {})
+    return Qos(**base), warning
+
+
+@dataclass
+class TopicPlan:
+    """One replayed topic: recorded name and type, the name it is published as, QoS, message count."""
+
+    topic: str
+    msgtype: str
+    out_topic: str
+    qos: Qos
+    count: int
+    warning: str | None = None
+
+
+class BagSource:
+    """The selected messages of a bag as ``(topic, bag time ns, raw CDR bytes)``, in time order.
+
+    Parameters
+    ----------
+    options : Options
+
+    Raises
+    ------
+    BagError
+        Missing path, not a bag, unreadable; ReplayError for a ``--topics`` name the bag lacks (the message
+        lists those it has), nothing left to replay, or a start offset past the end.
+    """
+
+    def __init__(self, options: Options) -> None:
+        self.path = Path(options.bag)
+        reader = _open(self.path)
+        self._reader = reader
+        try:
+            self.start_ns, self.end_ns = int(reader.start_time), int(reader.end_time)
+            storages = getattr(reader.storage, "storages", None) or [reader.storage]
+            self._compressed = getattr(getattr(reader.storage, "metadata", None), "compression_mode", None) == "message"
+            self._storages = storages
+            found: dict[str, dict] = {}
+            for storage in storages:
+                for conn in storage.connections:
+                    entry = found.setdefault(conn.topic, {"msgtype": conn.msgtype, "qos": [], "count": 0})
+                    entry["qos"] += list(getattr(conn.ext, "offered_qos_profiles", []) or [])
+                    entry["count"] += int(conn.msgcount or 0)
+            have = ", ".join(f"{t} ({found[t]['msgtype']})" for t in sorted(found)) or "none"
+            for topic in options.topics + options.exclude_topics + list(options.remap):
+                if topic not in found:
+                    raise ReplayError(f"{self.path}: no topic {topic!r}; the bag has: {have}")
+            selected = [t for t in sorted(found) if (not options.topics or t in options.topics)
+                        and t not in options.exclude_topics]
+            if not selected:
+                raise ReplayError(f"{self.path}: no topic left to replay (the bag has: {have})")
+            self.plans: dict[str, TopicPlan] = {}
+            for t in selected:
+                qos, warning = offered_qos(found[t]["qos"], options.qos_overrides.get(options.remap.get(t, t))
+                                           or options.qos_overrides.get(t))
+                self.plans[t] = TopicPlan(t, found[t]["msgtype"], options.remap.get(t, t), qos, found[t]["count"],
+                                          warning)
+            if sum(p.count for p in self.plans.values()) == 0:
+                raise ReplayError(f"{self.path}: the selected topics hold no messages (empty bag)")
+            self.begin_ns = self.start_ns + int(round(options.start_offset * 1e9))
+            if self.begin_ns >= self.end_ns:
+                raise ReplayError(f"{self.path}: --start-offset {options.start_offset:g} s is past the end of the "
+                                  f"bag ({(self.end_ns - self.start_ns) / 1e9:.3f} s long)")
+            self.stop_ns = self.end_ns if options.duration is None else min(
+                self.end_ns, self.begin_ns + int(round(options.duration * 1e9)))
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def total(self) -> int:
+        """Messages the selected topics hold in the whole bag (metadata / file counts)."""
+        return sum(p.count for p in self.plans.values())
+
+    def messages(self, start: int | None = None, stop: int | None = None,
+                 topics: set[str] | None = None) -> Iterator[tuple[str, int, bytes]]:
+        """Raw messages with ``start <= time < stop`` (ns), of ``topics`` (default: all selected)."""
+        wanted = set(self.plans) if topics is None else topics
+        try:
+            for storage in self._storages:
+                conns = [c for c in storage.connections if c.topic in wanted]
+                if not conns:
+                    continue
+                for conn, stamp, data in storage.messages(conns, start, stop):
+                    if self._compressed:
+                        from rosbags.rosbag2.reader import zstd
+
+                        data = zstd.decompress(data)
+                    yield conn.topic, stamp, bytes(data)
+        except BagError:
+            raise
+        except Exception as err:
+            raise BagError(f"{self.path}: cannot read messages ({_reason(err)}); the file may be truncated or "
+                           "corrupt") from None
+
+    def latched_before(self, begin_ns: int) -> list[tuple[str, int, bytes]]:
+        """The last ``depth`` messages before ``begin_ns`` of each transient-local topic (what a late-joining
+        subscriber of the recorded publisher would have received), in time order."""
+        latched = {t for t, p in self.plans.items() if p.qos.durability == "transient_local"}
+        if not latched or begin_ns <= self.start_ns:
+            return []
+        keep: dict[str, list] = {t: [] for t in latched}
+        for topic, stamp, data in self.messages(None, begin_ns, latched):
+            keep[topic].append((topic, stamp, data))
+            if len(keep[topic]) > self.plans[topic].qos.depth:
+                keep[topic].pop(0)
+        return sorted((m for msgs in keep.values() for m in msgs), key=lambda m: m[1])
+
+    def close(self) -> None:
+        if self._reader is not None:
+            try:
+                self._reader.close()
+            except Exception:
+                pass
+            self._reader = None
+
+
+class PlayClock:
+    """Bag time against wall time, with rate changes and pauses (thread-safe).
+
+    ``wall`` is ``time.monotonic``; bag time ``b`` is due at ``wall_anchor + (b - bag_anchor) / rate``.
+    A rate change or a resume re-anchors at the current bag time, so playback never jumps.
+    """
+
+    def __init__(self, bag_start_ns: int, rate: float, paused: bool = False, wall=time.monotonic) -> None:
+        self._wall = wall
+        self._lock = threading.Lock()
+        self.rate = float(rate)
+        self.paused = paused
+        self._bag_anchor = int(bag_start_ns)
+        self._wall_anchor = wall()
+        self.changed = threading.Event()
+
+    def now_ns(self) -> int:
+        """The current bag time [ns]."""
+        with self._lock:
+            return self._now_locked()
+
+    def _now_locked(self) -> int:
+        if self.paused:
+            return self._bag_anchor
+        return self._bag_anchor + int((self._wall() - self._wall_anchor) * self.rate * 1e9)
+
+    def wait_s(self, bag_ns: int) -> float | None:
+        """Seconds of wall time until ``bag_ns`` is due (<= 0: due now); None while paused."""
+        with self._lock:
+            if self.paused:
+                return None
+            return self._wall_anchor + (bag_ns - self._bag_anchor) / (self.rate * 1e9) - self._wall()
+
+    def set_rate(self, rate: float) -> None:
+        with self._lock:
+            now = self._now_locked()
+            self.rate, self._bag_anchor, self._wall_anchor = float(rate), now, self._wall()
+        self.changed.set()
+
+    def set_paused(self, paused: bool) -> bool:
+        """Pause or resume; returns whether the state changed."""
+        with self._lock:
+            if paused == self.paused:
+                return False
+            self._bag_anchor, self._wall_anchor = self._now_locked(), self._wall()
+            self.paused = paused
+        self.changed.set()
+        return True
+
+    def jump(self, bag_ns: int) -> None:
+        """Set the current bag time (start, loop, play_next)."""
+        with self._lock:
+            self._bag_anchor, self._wall_anchor = int(bag_ns), self._wall()
+        self.changed.set()
