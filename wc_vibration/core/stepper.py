@@ -71,13 +71,18 @@ def discretize_foh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarra
     return phi, g1 - g2, g2
 
 
+#: Samples per chunk of a block, so the recursions' outputs and their stacked lags (28 x 4096 doubles, ~1 MB)
+#: stay in cache (measured: 4096 is ~1.5x faster than 16384 or than one pass over 1M samples).
+_CHUNK = 4096
+
+
 class _Modal:
     """Eigen-decomposition ``A = V diag(lambda) V^-1`` for the vectorised block recursion.
 
     A real A has real eigenvalues and complex-conjugate pairs; only one member of each pair is integrated
-    (the other is its conjugate), and a pair's real and imaginary parts are two real second-order
-    recursions with the pair's common denominator, so a block costs one real ``lfilter`` per real mode,
-    two per pair and one real matrix product for the outputs. ``ok`` is False when A is (numerically)
+    (the other is its conjugate), and a pair's real and imaginary parts are FIR combinations of one real
+    all-pole second-order recursion, so a block costs one real ``lfilter`` per mode (pair or real) and
+    three real matrix products for the outputs. ``ok`` is False when A is (numerically)
     not diagonalisable; blocks then use a plain state loop.
     """
 
@@ -303,27 +308,32 @@ class StreamingIntegrator:
                 self.restarts += 1
             x0, u_prev = self._rest(float(u[0])), float(u[0])
             self._x, self._u, self._u2 = x0, u_prev, None
-            first = (self.ss.C @ x0 + self.ss.D * u[0])[rows]
-            rest = self._advance(x0, u_prev, u[1:], dt_ns, rows) if u.size > 1 else np.empty((0, rows.size))
-            outputs = np.vstack([first[None, :], rest])
+            outputs = np.empty((u.size, rows.size))
+            outputs[0] = (self.ss.C @ x0 + self.ss.D * u[0])[rows]
+            if u.size > 1:
+                self._advance(x0, u_prev, u[1:], dt_ns, rows, outputs[1:])
         elif gap_ns == dt_ns:
             outputs = self._advance(self._x, self._u, u, dt_ns, rows)
         else:
             head = self.step(t0_ns, float(u[0]))[rows]
-            tail = self._advance(self._x, self._u, u[1:], dt_ns, rows) if u.size > 1 else np.empty((0, rows.size))
-            outputs = np.vstack([head[None, :], tail])
+            outputs = np.empty((u.size, rows.size))
+            outputs[0] = head
+            if u.size > 1:
+                self._advance(self._x, self._u, u[1:], dt_ns, rows, outputs[1:])
         self._t_ns = int(t0_ns + (u.size - 1) * dt_ns)
         return outputs
 
-    def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int, rows: np.ndarray) -> np.ndarray:
-        """Outputs for samples ``u`` following state ``x0`` / input ``u_prev`` at spacing ``dt_ns``; sets the state."""
+    def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int, rows: np.ndarray,
+                 out: np.ndarray | None = None) -> np.ndarray:
+        """Outputs (N, len(rows)) for samples ``u`` following state ``x0`` / input ``u_prev`` at spacing ``dt_ns``,
+        written into ``out`` if given; sets the state."""
         d = self.discrete(dt_ns)
         if self._modal is None:
             self._modal = _Modal(self.ss)
         modal = self._modal
         udot = self._block_derivative(u_prev, u, dt_ns)
         if modal.ok:
-            outputs = self._advance_modal(modal, d, x0, u_prev, u, dt_ns, rows)
+            outputs = self._advance_modal(modal, d, x0, u_prev, u, dt_ns, rows, out)
         else:
             previous = np.concatenate([[u_prev], u[:-1]])
             drive = np.outer(previous, d.G0) + np.outer(u, d.G1)
@@ -334,6 +344,9 @@ class StreamingIntegrator:
                 states[k] = x
             self._x = states[-1].copy()
             outputs = states @ self.ss.C[rows].T
+            if out is not None:
+                out[:] = outputs
+                outputs = out
         self._u2, self._h2_ns = (float(u[-2]) if u.size > 1 else u_prev), dt_ns
         self._u = float(u[-1])
         for gain, signal in ((self.ss.D[rows], u), (self.ss.Ddot[rows], udot)):
@@ -343,7 +356,7 @@ class StreamingIntegrator:
         return outputs
 
     def _advance_modal(self, modal: _Modal, d: Discrete, x0: np.ndarray, u_prev: float, u: np.ndarray,
-                       dt_ns: int, rows: np.ndarray) -> np.ndarray:
+                       dt_ns: int, rows: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Block outputs ``C x`` (N, p) in modal coordinates; sets ``self._x`` to the last state.
 
         Mode i: ``xi[k] = p_i xi[k-1] + b0_i u[k-1] + b1_i u[k]``. Its response is the forced part from zero
@@ -355,40 +368,82 @@ class StreamingIntegrator:
         b0, b1 = modal.inverse @ d.G0, modal.inverse @ d.G1
         start = xi0 + b0 * u_prev / phi
         n = u.size
+        weights = modal.c_real[rows]  # (p, 2 npairs + nreal): [Re xi_pairs, Im xi_pairs, xi_real]
         count = len(modal.pairs)
-        states = np.empty((2 * count + len(modal.real), n))
-        last = np.zeros(len(modal.pairs), dtype=complex)
+        w_re, w_im, w_real = weights[:, :count], weights[:, count:2 * count], weights[:, 2 * count:]
+        # Pair i: (c1 + c0 z^-1) / (1 - p z^-1) = (c1 + (c0 - c1 conj p) z^-1 - c0 conj p z^-2) / |1 - p z^-1|^2.
+        # One real all-pole recursion r_i = u / |1 - p z^-1|^2 per pair; Re and Im of the mode are FIR
+        # combinations (lags 0-2) of r_i, folded into the output weights: y = sum_lag W_lag r[k - lag].
+        # Real modes are one first-order recursion each, weighted at lag 0. The block is worked through in
+        # chunks that stay in cache, the recursions' states (lfilter zi) carried from chunk to chunk.
+        nreal = len(modal.real)
+        lag_w = np.zeros((3, weights.shape[0], count + nreal))
+        nums = np.empty((count, 3), dtype=complex)
+        dens = []
         for k, i in enumerate(modal.pairs):
             p, c0, c1 = phi[i], b0[i], b1[i]
-            # (c1 + c0 z^-1) / (1 - p z^-1) = (c1 + (c0 - c1 conj p) z^-1 - c0 conj p z^-2) / |1 - p z^-1|^2
-            num = np.array([c1, c0 - c1 * np.conj(p), -c0 * np.conj(p)])
-            den = np.array([1.0, -2 * p.real, abs(p) ** 2])
-            states[k] = scipy.signal.lfilter(num.real, den, u)
-            states[count + k] = scipy.signal.lfilter(num.imag, den, u)
-            self._add_free(states[k], states[count + k], p, start[i])
-            last[k] = states[k, -1] + 1j * states[count + k, -1]
+            nums[k] = [c1, c0 - c1 * np.conj(p), -c0 * np.conj(p)]
+            dens.append(np.array([1.0, -2 * p.real, abs(p) ** 2]))
+            for lag in range(3):
+                lag_w[lag, :, k] = w_re[:, k] * nums[k, lag].real + w_im[:, k] * nums[k, lag].imag
+        reals = [(np.array([b1[i].real, b0[i].real]), np.array([1.0, -phi[i].real])) for i in modal.real]
+        for k in range(nreal):
+            lag_w[0, :, count + k] = w_real[:, k]
+        zi = np.zeros((count, 2))
+        zr = np.zeros((nreal, 1))
+        outputs = np.empty((n, weights.shape[0])) if out is None else out
+        chunk = _CHUNK
+        # rec: two leading columns r[k-2], r[k-1] before the chunk; stacked: the lag-1 and lag-2 views of the
+        # pairs' rows, so one matrix product per chunk gives the outputs.
+        width = min(n, chunk) + 2
+        rec = np.zeros((count + nreal, width))
+        stacked_w = np.hstack([lag_w[0], lag_w[1, :, :count], lag_w[2, :, :count]]).T.copy()  # (m_rows, p)
+        stacked = np.empty((count + nreal + 2 * count, width - 2))
+        m_prev = 0
+        for lo in range(0, n, chunk):
+            uc = u[lo:lo + chunk]
+            m = uc.size
+            if lo:
+                rec[:count, :2] = rec[:count, m_prev:m_prev + 2]
+            for k in range(count):
+                rec[k, 2:m + 2], zi[k] = scipy.signal.lfilter([1.0], dens[k], uc, zi=zi[k])
+            for k, (num, den) in enumerate(reals):
+                rec[count + k, 2:m + 2], zr[k] = scipy.signal.lfilter(num, den, uc, zi=zr[k])
+            block = stacked[:, :m]
+            block[:count + nreal] = rec[:, 2:m + 2]
+            block[count + nreal:2 * count + nreal] = rec[:count, 1:m + 1]
+            block[2 * count + nreal:] = rec[:count, :m]
+            np.matmul(block.T, stacked_w, out=outputs[lo:lo + m])
+            m_prev = m
+        last = np.zeros(count, dtype=complex)
+        for k, i in enumerate(modal.pairs):
+            tail = rec[k, m_prev + 1:m_prev - 2:-1]  # r[N-1], r[N-2], r[N-3] (zeros before the block)
+            last[k] = np.dot(nums[k], tail) + self._free(outputs, w_re[:, k], w_im[:, k], phi[i], start[i])
+        real_last = np.empty(nreal)
         for k, i in enumerate(modal.real):
-            row = states[2 * count + k]
-            row[:] = scipy.signal.lfilter([b1[i].real, b0[i].real], [1.0, -phi[i].real], u)
-            self._add_free(row, None, phi[i].real, start[i].real)
-        self._x = modal.full(last, states[2 * count:, -1])
-        return np.dot(states.T, modal.c_real[rows].T)  # (N, len(rows)), C-ordered
+            free = self._free(outputs, w_real[:, k], None, phi[i].real, start[i].real)
+            real_last[k] = rec[count + k, m_prev + 1] + free.real
+        self._x = modal.full(last, real_last)
+        return outputs
 
     @staticmethod
-    def _add_free(re: np.ndarray, im: np.ndarray | None, p: complex, xi0: complex) -> None:
-        """Add ``p^(k+1) xi0`` to a mode's response in place (re, and im for a complex mode)."""
+    def _free(outputs: np.ndarray, w_re: np.ndarray, w_im: np.ndarray | None, p: complex, xi0: complex) -> complex:
+        """Add the free response ``p^(k+1) xi0`` of one mode to ``outputs`` (N, p) through its output weights
+        (``w_re`` on the real part, ``w_im`` on the imaginary part); returns its value at the last sample.
+
+        It is evaluated only while ``|p|^(k+1) |xi0|`` is above 1e-18 of ``|xi0|``, i.e. for
+        ``log(1e-18) / log|p|`` samples.
+        """
+        n = outputs.shape[0]
         if xi0 == 0:
-            return
+            return 0j
         magnitude = abs(p)
-        if magnitude >= 1.0:
-            k = re.size
-        else:
-            # until |p|^k |xi0| is below 1e-18 of the mode's scale: log(1e-18) / log|p| samples
-            k = min(re.size, int(np.ceil(-41.5 / np.log(magnitude))) + 1)
+        k = n if magnitude >= 1.0 else min(n, int(np.ceil(-41.5 / np.log(magnitude))) + 1)
         powers = p ** np.arange(1, k + 1) * xi0
-        re[:k] += powers.real
-        if im is not None:
-            im[:k] += powers.imag
+        outputs[:k] += np.outer(powers.real, w_re)
+        if w_im is not None:
+            outputs[:k] += np.outer(powers.imag, w_im)
+        return complex(powers[-1]) if k == n else 0j
 
     def _block_derivative(self, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
         """du/dt at every sample of a block (see :meth:`_derivative`), vectorised; shape (N,)."""
