@@ -27,9 +27,10 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q test
 
-# Benchmarks print a table of ratios and figures measured side by side in one run (a few minutes).
+# Benchmarks print tables of ratios and figures measured side by side in one run (about 5 minutes).
 bench: $(STAMP)
 	$(PY) bench/bench_node.py
+	$(PY) bench/bench_bags.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build install log .pytest_cache

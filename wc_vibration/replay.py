@@ -11,6 +11,7 @@ hide messages), a bare ``.mcap`` / ``.db3`` directly. Messages come out as raw C
 from __future__ import annotations
 
 import argparse
+import queue
 import threading
 import time
 from collections.abc import Iterator, Sequence
@@ -335,6 +336,82 @@ class BagSource:
             except Exception:
                 pass
             self._reader = None
+
+
+class ReadAhead:
+    """Messages of ``source.messages(start, stop, topics)`` read by a background thread, up to ``depth`` ahead.
+
+    Reading a storage chunk costs milliseconds at once; read ahead, it never delays a message that is due
+    (the read-ahead queue of ``ros2 bag play``). A read error is raised by :meth:`__next__` in the consumer.
+    """
+
+    _END = object()
+    BATCH = 100
+
+    def __init__(self, source: BagSource, start: int | None, stop: int | None, topics: set[str] | None,
+                 depth: int = 20_000) -> None:
+        self._queue: queue.Queue = queue.Queue(maxsize=max(depth // self.BATCH, 1))
+        self._halt = threading.Event()
+        self._batch: list = []
+        self._pos = 0
+        self._thread = threading.Thread(target=self._fill, args=(source, start, stop, topics), daemon=True,
+                                        name="bag_read_ahead")
+        self._thread.start()
+
+    def _put(self, item) -> bool:
+        while not self._halt.is_set():
+            try:
+                self._queue.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def _fill(self, source: BagSource, start, stop, topics) -> None:
+        batch = []
+        try:
+            for message in source.messages(start, stop, topics):
+                batch.append(message)
+                if len(batch) == self.BATCH:
+                    if not self._put(batch):
+                        return
+                    batch = []
+            if batch and not self._put(batch):
+                return
+            self._put(self._END)
+        except Exception as err:  # handed to the consumer, raised there
+            self._put(err)
+
+    def __iter__(self) -> ReadAhead:
+        return self
+
+    def __next__(self) -> tuple[str, int, bytes]:
+        if self._pos >= len(self._batch):
+            while True:
+                try:
+                    item = self._queue.get(timeout=0.1)
+                    break
+                except queue.Empty:
+                    if self._halt.is_set():  # closed: nothing more will come
+                        raise StopIteration from None
+            if item is self._END:
+                self._queue.put(self._END)  # stay exhausted
+                raise StopIteration
+            if isinstance(item, Exception):
+                raise item
+            self._batch, self._pos = item, 0
+        self._pos += 1
+        return self._batch[self._pos - 1]
+
+    def close(self) -> None:
+        """Stop the reader thread (it may be blocked on a full queue) and wait for it."""
+        self._halt.set()
+        while self._thread.is_alive():
+            try:
+                self._queue.get(timeout=0.05)
+            except queue.Empty:
+                pass
+        self._thread.join()
 
 
 class PlayClock:

@@ -12,6 +12,7 @@ under one lock. See :mod:`wc_vibration.replay` for the ROS-free parts.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 import threading
@@ -31,7 +32,8 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ..core.errors import WcVibrationError
-from ..replay import CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReplayError, add_arguments, options_from
+from ..replay import (CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead, ReplayError, add_arguments,
+                      options_from)
 
 NAME = "bag_replay"
 EXIT_ERROR = 2
@@ -79,7 +81,7 @@ class BagReplay(Node):
         self.loops = 0
         self.state = "starting"
         self._pending = None
-        self._iter = iter(())
+        self._iter = iter(())  # a ReadAhead once play() starts
         self.publishers_: dict[str, object] = {}
         skipped = []
         for topic, plan in source.plans.items():
@@ -226,11 +228,14 @@ class BagReplay(Node):
         self.state = "playing"
         while ok():
             with self._lock:
-                self._iter = self.source.messages(self.source.begin_ns, self.source.stop_ns, wanted)
+                self._iter = ReadAhead(self.source, self.source.begin_ns, self.source.stop_ns, wanted)
                 self._pending = None
                 self.clock.jump(self.source.begin_ns)
-            if not self._play_once(ok):
-                return 0
+            try:
+                if not self._play_once(ok):
+                    return 0
+            finally:
+                self._iter.close()
             if not self.options.loop:
                 break
             self.loops += 1
@@ -289,6 +294,9 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
     except WcVibrationError as err:
         print(f"{NAME}: error: {err}", file=sys.stderr)
         return EXIT_ERROR
+    # The read-ahead and executor threads hold the GIL for up to the switch interval (default 5 ms) when
+    # the player's next message is due; 0.5 ms keeps that below the timing budget.
+    sys.setswitchinterval(0.0005)
     rclpy.init(args=list(ros_args) if ros_args else [NAME])
     node = executor = spinner = None
     try:
@@ -304,6 +312,11 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
 
         spinner = threading.Thread(target=spin, name="bag_replay_executor", daemon=True)
         spinner.start()
+        # Start-up objects live as long as the process: keep them out of the collector's full passes, and
+        # collect the young generation less often (the player makes one tuple per message, no cycles).
+        gc.collect()
+        gc.freeze()
+        gc.set_threshold(50_000, 20, 100)
         return node.play()
     except KeyboardInterrupt:
         return 0
