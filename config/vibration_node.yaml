@@ -17,6 +17,10 @@
       qos_depth: 100
     output:
       qos_depth: 100         # reliable outputs: samples kept for a slow subscriber or a repair (README)
+    exposure:
+      weighting: wk          # ISO 2631-1 weighting (wk vertical seated, wd horizontal, wb)
+      daily_hours: 8.0       # daily exposure for the Annex B health guidance zone (8 h: the standard's reference)
+      reset_on_switch: false # keep accumulating across cushion switches (figures are also kept per cushion)
     transmissibility:
       window_s: 30.0
       segment_s: 4.0

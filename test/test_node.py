@@ -327,3 +327,63 @@ def test_transmissibility_estimate_converges(rclpy_context):
     assert good.sum() >= 40
     np.testing.assert_allclose(magnitude[good], seat_transmissibility(cushions.get(cushion).parameters(), f[good]),
                                rtol=0.05)
+
+
+def test_live_exposure_matches_the_offline_figures(rclpy_context):
+    """~/exposure/seat against ISO 2631-1 figures computed here from the seat outputs the node published;
+    per-cushion figures across a switch, daily_hours, and ~/reset_exposure."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from std_srvs.srv import Trigger
+
+    from wc_vibration.core import exposure, weighting
+
+    old, new = "roho_high_profile", "comfort_mate_foam"
+    t = np.arange(int(6 * FS)) / FS
+    u = np.sin(2 * np.pi * 4.0 * t) + 0.5 * np.random.default_rng(2).standard_normal(t.size)
+    with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", f"cushion.preset:={old}") as proc:
+        probe = Probe("accel", segments=("seat",))
+        client = AsyncParameterClient(probe.node, "wc_vibration")
+        reset = probe.node.create_client(Trigger, "/wc_vibration/reset_exposure")
+        latest = {}
+        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
+                                       lambda m: latest.update(m=m, v={kv.key: kv.value for kv in m.values}), 10)
+        try:
+            assert client.wait_for_services(timeout_sec=20.0) and reset.wait_for_service(timeout_sec=20.0)
+            probe.connect(proc)
+            switched = {}
+
+            def switch(k: int) -> None:
+                if k == int(3 * FS):
+                    switched["future"] = client.set_parameters([Parameter("cushion.preset", value=new)])
+
+            probe.stream(proc, u, on_sample=switch)
+            assert spin_until(probe.node, lambda: latest.get("v", {}).get("samples") == str(u.size), 5, proc)
+            v = latest["v"]
+            seat = probe.series("seat")
+            offline = exposure.metrics(weighting.apply("wk", seat, FS), FS, "wk", 8.0)
+            for key, expected in (("a_w [m/s^2]", offline.a_w), ("vdv [m/s^1.75]", offline.vdv),
+                                  ("mtvv [m/s^2]", offline.mtvv), ("crest_factor", offline.crest_factor),
+                                  ("a8 [m/s^2]", offline.health_zone["a8"])):
+                assert float(v[key]) == pytest.approx(expected, rel=2e-3), key
+            assert v["comfort"] == offline.comfort and v["health_zone"] == offline.health_zone["zone"]
+            assert latest["m"].message.startswith(offline.comfort)
+            # per cushion: the two parts make up the whole (a_w^2 weighted by duration)
+            a_old, a_new = float(v[f"a_w [m/s^2] {old}"]), float(v[f"a_w [m/s^2] {new}"])
+            d_old, d_new = float(v[f"duration_s {old}"]), float(v[f"duration_s {new}"])
+            assert d_old + d_new == pytest.approx(u.size / FS, abs=1e-6)
+            assert 2.0 < d_old < 3.5  # the request left at 3 s, between samples; topics and services are not ordered
+            assert (a_old ** 2 * d_old + a_new ** 2 * d_new) / (d_old + d_new) == pytest.approx(offline.a_w ** 2,
+                                                                                                  rel=5e-3)
+            # daily hours: a8 = a_w sqrt(T/8)
+            done = client.set_parameters([Parameter("exposure.daily_hours", value=2.0)])
+            assert spin_until(probe.node, done.done, 10) and done.result().results[0].successful
+            latest.clear()
+            assert spin_until(probe.node, lambda: "v" in latest, 5, proc)
+            assert float(latest["v"]["a8 [m/s^2]"]) == pytest.approx(offline.a_w * 0.5, rel=2e-3)
+            future = reset.call_async(Trigger.Request())
+            assert spin_until(probe.node, future.done, 10) and future.result().success
+            latest.clear()
+            assert spin_until(probe.node, lambda: "m" in latest, 5, proc)
+            assert latest["m"].message == "no samples yet"
+        finally:
+            probe.destroy()

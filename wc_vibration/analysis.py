@@ -144,6 +144,23 @@ def summarize(cushion: str, segments: tuple[str, ...], stamps: np.ndarray, accel
     return summary
 
 
+def exposure_summary(segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray, daily_hours: float) -> dict:
+    """ISO 2631-1 (Wk, exact weighting) figures of seat and head; ``exposure_note`` says why if not computable
+    (an unevenly sampled or too short record)."""
+    from .comparison import sample_rate
+    from .core import exposure as ex
+
+    try:
+        fs = sample_rate(stamps, "excitation")
+        seat = ex.exposure(accel[:, segments.index("seat")], fs, "wk", daily_hours)
+        head = ex.exposure(accel[:, segments.index("head_neck")], fs, "wk", daily_hours)
+    except WcVibrationError as err:
+        return {"seat_a_w": None, "exposure_note": str(err)}
+    return {"seat_a_w": seat.a_w, "seat_mtvv": seat.mtvv, "seat_vdv": seat.vdv, "seat_crest_factor": seat.crest_factor,
+            "head_a_w": head.a_w, "head_vdv": head.vdv, "seat_comfort": seat.comfort,
+            "health_zone": seat.health_zone["zone"], "daily_hours": daily_hours}
+
+
 def write_outputs_bag(path: Path, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray,
                       storage: str = "mcap", progress=None) -> None:
     """The node's per-sample topics (``/wc_vibration/accel/<segment>``) for one cushion."""
@@ -191,7 +208,8 @@ class Progress:
 
 def write_csv(path: Path, rows: list[dict]) -> None:
     keys = ["cushion", "samples", "seat_rms", "seat_peak", "head_rms", "head_peak", "model_f_res_hz",
-            "model_t_peak", "est_f_res_hz", "est_t_peak"]
+            "model_t_peak", "est_f_res_hz", "est_t_peak", "seat_a_w", "seat_mtvv", "seat_vdv", "seat_crest_factor",
+            "head_a_w", "head_vdv", "seat_comfort", "health_zone"]
     with open(path, "w", newline="", encoding="utf-8") as stream:
         writer = csv.DictWriter(stream, keys, extrasaction="ignore")
         writer.writeheader()

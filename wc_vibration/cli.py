@@ -195,6 +195,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     for name in names:
         segments, accel, restarts = analysis.integrate(exc, name, args.point, args.input_type)
         summary = analysis.summarize(name, segments, exc.stamps_ns, accel)
+        summary.update(analysis.exposure_summary(segments, exc.stamps_ns, accel, args.hours))
         summary["gap_restarts"] = restarts
         summary["rejected"] = dict(exc.rejected)
         if out is not None:
@@ -219,8 +220,140 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                          ("est T_peak", "est_t", "s"), ("model f_res", "model_f_res_hz", ".2f"),
                          ("model T_peak", "model_t_peak", ".3f")])
     print("accelerations in m/s^2 (absolute, vertical)")
+    if rows and rows[0].get("seat_a_w") is not None:
+        print(f"ISO 2631-1 (Wk; health guidance for {args.hours:g} h/day):")
+        _print_table(rows, [("cushion", "cushion", "s"), ("seat a_w", "seat_a_w", ".3f"),
+                            ("seat MTVV", "seat_mtvv", ".3f"), ("seat VDV", "seat_vdv", ".2f"),
+                            ("crest", "seat_crest_factor", ".2f"), ("head a_w", "head_a_w", ".3f"),
+                            ("head VDV", "head_vdv", ".2f")])
+        for r in rows:
+            print(f"  {r['cushion']}: {r['seat_comfort']}; {r['health_zone']}")
+    elif rows:
+        print(f"ISO 2631-1 figures not computed: {rows[0]['exposure_note']}")
     if out is not None:
         print(f"wrote {out}/summary.csv, {out}/<cushion>.png and {out}/<cushion>_outputs/ (bags)")
+    return 0
+
+
+def cmd_weighting(args: argparse.Namespace) -> int:
+    from .core import weighting as wt
+
+    w = wt.get(args.weighting)
+    top = min(80.0, 0.45 * args.rate)
+    analog = wt.factor(w.name, wt.NOMINAL_HZ)
+    inband = wt.NOMINAL_HZ <= top
+    digital = np.full(wt.NOMINAL_HZ.size, np.nan)
+    digital[inband] = np.abs(wt.digital_response(w.name, args.rate, wt.NOMINAL_HZ[inband]))
+    rows = [{"frequency_hz": float(f), "analog": float(a), "digital": None if np.isnan(d) else float(d),
+             "error_percent": None if np.isnan(d) else float(100 * (d / a - 1))}
+            for f, a, d in zip(wt.NOMINAL_HZ, analog, digital)]
+    worst = 100 * wt.digital_error(w.name, args.rate)
+    if args.json:
+        print(json.dumps({"weighting": w.name, "rate_hz": args.rate, "max_error_percent": worst,
+                          "band_hz": [0.5, top], "factors": rows}, indent=2))
+        return 0
+    print(f"ISO 2631-1 weighting {w.name.upper()}: analog factor and as applied digitally at {args.rate:g} Hz")
+    print(f"{'f [Hz]':>7}  {'analog':>7}  {'digital':>7}  {'error':>8}")
+    for r in rows:
+        d = "n/a" if r["digital"] is None else f"{r['digital']:.4f}"
+        e = "above 0.45 fs" if r["error_percent"] is None else f"{r['error_percent']:+.2f} %"
+        print(f"{r['frequency_hz']:7.2f}  {r['analog']:7.4f}  {d:>7}  {e:>8}")
+    print(f"largest digital error over 0.5-{top:g} Hz: {worst:.2f} % (offline tools apply the analog response "
+          "exactly)")
+    return 0
+
+
+def _exposure_record(args: argparse.Namespace) -> tuple[np.ndarray, float, str]:
+    from pathlib import Path
+
+    from . import comparison
+
+    if args.topic:
+        from . import analysis, bags
+
+        available = bags.topics(args.file)
+        kinds = {"sensor_msgs/msg/Imu": "imu", "geometry_msgs/msg/AccelStamped": "accel"}
+        if args.topic in available and available[args.topic][0] not in kinds:
+            raise CliError(f"{args.file}: topic {args.topic!r} is {available[args.topic][0]}; supported: "
+                           + ", ".join(kinds))
+        kind = kinds.get(available.get(args.topic, ("",))[0], "accel")
+        exc = analysis.load_excitation(args.file, args.topic, kind)
+        return exc.values, comparison.sample_rate(exc.stamps_ns, f"{args.file} {args.topic}"), args.topic
+    if Path(args.file).is_dir() or Path(args.file).suffix in (".mcap", ".db3"):
+        raise CliError(f"{args.file} is a bag: name the topic with --topic")
+    t, values, name = comparison.read_csv(args.file, args.column)
+    return values, comparison.sample_rate(t, f"{args.file} time column"), name
+
+
+def cmd_exposure(args: argparse.Namespace) -> int:
+    from .core import exposure as ex
+
+    values, fs, name = _exposure_record(args)
+    e = ex.exposure(values, fs, args.weighting, args.hours)
+    if args.json:
+        out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict()}
+        print(json.dumps(out, indent=2))
+        return 0
+    zone = e.health_zone
+    print(f"{args.file} [{name}]: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting "
+          f"{e.weighting.upper()}")
+    lines = [("a_w (weighted r.m.s.)", f"{e.a_w:.3f} m/s^2"), ("MTVV (max 1 s running r.m.s.)", f"{e.mtvv:.3f} m/s^2"),
+             ("VDV", f"{e.vdv:.3f} m/s^1.75"), ("crest factor", f"{e.crest_factor:.2f}"),
+             ("eVDV (1.4 a_w T^1/4)", f"{e.evdv:.3f} m/s^1.75"),
+             ("MTVV / a_w, VDV / (a_w T^1/4)", f"{e.mtvv_ratio:.2f} (limit 1.5), {e.vdv_ratio:.2f} (limit 1.75)"),
+             ("r.m.s. method sufficient", "yes" if e.rms_sufficient else "no: use VDV / MTVV (ISO 2631-1 6.3.3)"),
+             ("comfort (Annex C)", e.comfort),
+             (f"health guidance zone, {args.hours:g} h/day (Annex B)",
+              f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
+              f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})")]
+    width = max(len(k) for k, _ in lines)
+    for key, value in lines:
+        print(f"  {key.ljust(width)}  {value}")
+    return 0
+
+
+def _comparison_excitation(args: argparse.Namespace):
+    from pathlib import Path
+
+    from . import analysis, comparison
+    from .core import profiles
+
+    if args.bag:
+        if args.course:
+            raise CliError("give a BAG or --course, not both")
+        if not args.topic or not args.input_type:
+            raise CliError("a BAG needs --topic and --input-type")
+        return analysis.load_excitation(args.bag, args.topic, args.input_type), f"{args.bag} {args.topic}"
+    path = Path(args.course) if args.course else profiles.default_course_path()
+    course = profiles.load_course(path)
+    args.input_type, args.point = "accel", "ground"
+    return comparison.course_excitation(course), f"course {course.name} ({path.name})"
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from . import comparison
+
+    names = list(cushions.presets()) if args.cushions == ["all"] else [cushions.get(n).name for n in args.cushions]
+    exc, source = _comparison_excitation(args)
+    rows = comparison.compare(exc, names, args.point, args.input_type, args.hours)
+    if args.plot:
+        from .plots import plot_comparison
+
+        plot_comparison(rows, args.plot, f"{source}: ISO 2631-1 Wk, {args.hours:g} h/day")
+    if args.json:
+        print(json.dumps([{k: v for k, v in r.items() if k not in ("seat", "head")} for r in rows], indent=2))
+        return 0
+    print(f"{source}: {exc.stamps_ns.size} samples; every cushion on the same excitation, ranked by seat VDV")
+    _print_table(rows, [("cushion", "cushion", "s"), ("rank", "rank", "d"), ("seat a_w", "seat_a_w", ".3f"),
+                        ("seat VDV", "seat_vdv", ".2f"), ("head a_w", "head_a_w", ".3f"),
+                        ("SEAT %", "seat_percent", ".1f"), ("T_peak", "t_peak", ".3f"),
+                        ("f_res [Hz]", "f_res_hz", ".2f"), ("group", "group", "s")])
+    print(f"a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
+    for r in rows:
+        print(f"  {r['rank']}. {r['cushion']}: {r['comfort']}; health guidance ({args.hours:g} h/day): "
+              f"{r['health_zone']}")
+    if args.plot:
+        print(f"wrote plot: {args.plot}")
     return 0
 
 
@@ -276,9 +409,39 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--cushion", default="all", help="preset name or 'all' (default all)")
     an.add_argument("--out", metavar="DIR", help="write per-cushion output bags, summary.csv and plots here")
     an.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage of output bags")
+    an.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the ISO 2631-1 "
+                    "health guidance zone (default 8)")
     an.add_argument("--json", action="store_true", help="print JSON")
     an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
     an.set_defaults(func=cmd_analyze)
+
+    we = sub.add_parser("weighting", help="ISO 2631-1 weighting factors, analog and digital at a rate")
+    we.add_argument("--weighting", default="wk", choices=["wk", "wd", "wb"], help="weighting (default wk)")
+    we.add_argument("--rate", type=positive_float, default=1000.0, help="sampling rate [Hz] (default 1000)")
+    we.add_argument("--json", action="store_true", help="print JSON")
+    we.set_defaults(func=cmd_weighting)
+
+    ex = sub.add_parser("exposure", help="ISO 2631-1 figures of an acceleration record (CSV or bag topic)")
+    ex.add_argument("file", metavar="FILE", help="CSV (header; time [s], then acceleration [m/s^2] columns) or bag")
+    ex.add_argument("--column", help="CSV column to use (default: the second)")
+    ex.add_argument("--topic", help="bag topic (sensor_msgs/Imu or geometry_msgs/AccelStamped; z axis)")
+    ex.add_argument("--weighting", default="wk", choices=["wk", "wd", "wb"], help="weighting (default wk)")
+    ex.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the health zone "
+                    "(default 8, the standard's reference)")
+    ex.add_argument("--json", action="store_true", help="print JSON")
+    ex.set_defaults(func=cmd_exposure)
+
+    co = sub.add_parser("compare", help="all cushions on one excitation, ranked by ISO 2631-1 seat VDV")
+    co.add_argument("bag", nargs="?", metavar="BAG", help="bag with the excitation (default: the default course)")
+    co.add_argument("--topic", help="excitation topic of BAG")
+    co.add_argument("--input-type", choices=["imu", "accel", "displacement"], help="how to read --topic")
+    co.add_argument("--point", choices=["ground", "frame"], default="ground", help="where the input acts")
+    co.add_argument("--course", metavar="FILE", help="course YAML to generate instead of a bag")
+    co.add_argument("--cushions", nargs="+", default=["all"], help="preset names or 'all' (default all)")
+    co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
+    co.add_argument("--json", action="store_true", help="print JSON")
+    co.add_argument("--plot", metavar="FILE.png", help="write the ranking and T_seat curves")
+    co.set_defaults(func=cmd_compare)
 
     from .replay import add_arguments
 

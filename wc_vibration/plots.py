@@ -82,3 +82,43 @@ def plot_analysis(path, cushion: str, segments: Sequence[str], exc, accel: np.nd
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_comparison(rows: Sequence[dict], path, title: str) -> None:
+    """Cushions ranked by seat VDV (bars: seat VDV and seat / head a_w) beside their T_seat curves.
+
+    ``rows`` are the ranked dicts of :func:`wc_vibration.comparison.compare`.
+    """
+    from .core.cushions import get
+    from .core.frequency import seat_transmissibility
+
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
+    names = [f"{r['rank']}. {r['cushion']}" for r in rows]
+    y = np.arange(len(rows))[::-1]
+    ax.barh(y + 0.2, [r["seat_vdv"] for r in rows], 0.4, color="C0", label="seat VDV [m/s^1.75]")
+    ax2 = ax.twiny()
+    ax2.barh(y - 0.2, [r["seat_a_w"] for r in rows], 0.2, color="C1", label="seat a_w [m/s²]")
+    ax2.barh(y - 0.4, [r["head_a_w"] for r in rows], 0.2, color="C3", label="head a_w [m/s²]")
+    ax.set_yticks(y, names, fontsize=8)
+    ax.set_xlabel("seat VDV [m/s^1.75] (Wk)")
+    ax2.set_xlabel("a_w [m/s²] (Wk)")
+    for yi, r in zip(y, rows):
+        ax.text(r["seat_vdv"], yi + 0.2, f" {r['comfort']}", va="center", fontsize=7)
+    handles = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+    ax.legend(handles, [h.get_label() for h in handles], loc="upper center", bbox_to_anchor=(0.5, -0.12),
+              ncol=3, fontsize=7)
+    ax.set_xlim(0, 1.6 * max(r["seat_vdv"] for r in rows))  # room for the comfort labels
+    ax2.set_xlim(0, 1.6 * max(max(r["seat_a_w"], r["head_a_w"]) for r in rows))
+    ax.set_title("ranked by seat VDV (1 = lowest)", fontsize=9)
+    f = np.linspace(0.1, 20.0, 400)
+    for r in rows:
+        bx.plot(f, seat_transmissibility(get(r["cushion"]).parameters(), f), lw=1.2, label=f"{r['rank']}. {r['cushion']}")
+    bx.axvspan(*RESONANCE_BAND_HZ, color="0.9")
+    bx.set_xlabel("frequency [Hz]")
+    bx.set_ylabel("T_seat = |Z4/Z3|")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -26,10 +26,13 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
                        qos_profile_sensor_data)
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_srvs.srv import Trigger
 
 from ..core import cushions
 from ..core.config import load_yaml
 from ..core.errors import InputError, WcVibrationError
+from ..core.exposure import ExposureTracker
+from ..core import weighting as wt
 from ..core.frequency import find_peak, seat_transmissibility
 from ..core.model import ModelParameters, UNITS
 from ..core.spectral import StreamingH1
@@ -43,6 +46,10 @@ INPUT_TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, 
 MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamped",
             "displacement": "geometry_msgs/msg/PointStamped"}
 G_STANDARD = 9.80665
+#: Segments whose ISO 2631-1 exposure the node keeps (seat surface, pelvis, head).
+EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
+_ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
+               "above caution zone": DiagnosticStatus.WARN}
 
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
@@ -93,8 +100,13 @@ class VibrationNode(Node):
         self._rows = {s: self.ss.output_index("acceleration", s) for s in self.ss.segments}
         self._choose_estimate_channels()
 
+        self.exposure = ExposureTracker(EXPOSURE_SEGMENTS, self._p("exposure.weighting"))
+        self.exposure.set_cushion(self._cushion_label())
+        self._exposure_rows = tuple(self._rows[s] for s in EXPOSURE_SEGMENTS)
+        self._exposure_restarts = 0
         self._setup_publishers()
         self._setup_subscription()
+        self.create_service(Trigger, "~/reset_exposure", self._reset_exposure)
         self._publish_model_transmissibility()
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(self._p("transmissibility.period_s"), self._publish_estimate)
@@ -155,6 +167,13 @@ class VibrationNode(Node):
             "estimate publication period [s]", low=0.05, high=60.0, **ro))
         self.declare_parameter("transmissibility.fmax_hz", 20.0, _descriptor(
             "highest frequency of both transmissibility topics [Hz]", low=1.0, high=500.0, **ro))
+        self.declare_parameter("exposure.weighting", "wk", _descriptor(
+            f"ISO 2631-1 frequency weighting of the exposure figures: {', '.join(wt.WEIGHTINGS)}", **ro))
+        self.declare_parameter("exposure.daily_hours", 8.0, _descriptor(
+            "daily exposure duration [h] for the ISO 2631-1 Annex B health guidance zone", low=0.01, high=24.0))
+        self.declare_parameter("exposure.reset_on_switch", False, _descriptor(
+            "restart the cumulative exposure on a cushion switch (default: keep it; figures are also kept per "
+            "cushion)"))
         self.input_type = self._p("input.type")
         self.point = self._p("input.point")
         if self.input_type not in INPUT_TYPES:
@@ -163,6 +182,7 @@ class VibrationNode(Node):
             raise WcVibrationError(f"input.point {self.point!r} unknown; valid: ground, frame")
         if self._p("input.axis") not in ("x", "y", "z"):
             raise WcVibrationError(f"input.axis {self._p('input.axis')!r} unknown; valid: x, y, z")
+        wt.get(self._p("exposure.weighting"))
         if self._p("input.qos_reliability") not in ("best_effort", "reliable"):
             raise WcVibrationError(f"input.qos_reliability {self._p('input.qos_reliability')!r} unknown; "
                                    "valid: best_effort, reliable")
@@ -214,12 +234,43 @@ class VibrationNode(Node):
             self.integrator.set_model(ss)
             self.window.reset()
             self._estimate_peak = None
+            self.exposure.set_cushion(self._cushion_label(), reset=self._p("exposure.reset_on_switch"))
             self._publish_model_transmissibility()
             self.get_logger().info(f"model switched: cushion {self._p(cp.PRESET)} "
                                    f"(c4 {params['c4']:g} N*s/m, k4 {params['k4']:g} N/m, m4 {params['m4']:g} kg)")
         for p in parameters:
             if p.name == "input.max_gap_s":
                 self.integrator.max_gap_ns = int(round(p.value * NS_PER_S))
+
+    def _cushion_label(self) -> str:
+        preset = self._p(cp.PRESET)
+        if preset != cp.CUSTOM:
+            return preset
+        return (f"custom(c4={self._p('cushion.damping'):g},k4={self._p('cushion.stiffness'):g},"
+                f"m4={self._p('cushion.mass'):g})")
+
+    # -- exposure --------------------------------------------------------------------------
+    def _exposure_statuses(self) -> list[DiagnosticStatus]:
+        """Flush the buffered samples into the exposure figures; publish ``~/exposure/*``; statuses for
+        /diagnostics."""
+        gap = self.integrator.restarts != self._exposure_restarts
+        self._exposure_restarts = self.integrator.restarts
+        self.exposure.flush(gap=gap)
+        hours = self._p("exposure.daily_hours")
+        statuses = []
+        for segment in EXPOSURE_SEGMENTS:
+            status = exposure_status(self.get_name(), segment, self.exposure.figures(segment, hours), self.exposure,
+                                     self._cushion_label())
+            self.exposure_pubs[segment].publish(status)
+            statuses.append(status)
+        return statuses
+
+    def _reset_exposure(self, _request, response):
+        self.exposure.flush()
+        self.exposure.reset()
+        response.success, response.message = True, "exposure figures reset"
+        self.get_logger().info("exposure figures reset")
+        return response
 
     # -- wiring ----------------------------------------------------------------------------
     def _setup_publishers(self) -> None:
@@ -246,6 +297,8 @@ class VibrationNode(Node):
         self.estimate_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/estimate", 10,
                                                   event_callbacks=quiet)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10, event_callbacks=quiet)
+        self.exposure_pubs = {s: self.create_publisher(DiagnosticStatus, f"~/exposure/{s}", 10, event_callbacks=quiet)
+                              for s in EXPOSURE_SEGMENTS}
         self.window = StreamingH1(self._p("transmissibility.segment_s"), self._p("transmissibility.overlap"),
                                   max(self._p("transmissibility.window_s"), self._p("transmissibility.segment_s")),
                                   self._p("transmissibility.fmax_hz"))
@@ -311,6 +364,8 @@ class VibrationNode(Node):
             self.window.reset()
         source, ref, resp = self._est
         self.window.push(t_ns, out[ref] if source == "out" else u, out[resp])
+        r0, r1, r2 = self._exposure_rows
+        self.exposure.push(t_ns, (out[r0], out[r1], out[r2]))
         self.processed += 1
         self._busy_ns += time.perf_counter_ns() - start
 
@@ -345,6 +400,7 @@ class VibrationNode(Node):
         source, ref, resp = self._est
         stamps = t0 + dt_ns * np.arange(data.size, dtype=np.int64)
         self.window.push_block(stamps, out[:, ref] if source == "out" else data, out[:, resp])
+        self.exposure.push_block(stamps, out[:, list(self._exposure_rows)])
         self.processed += data.size
         self._busy_ns += time.perf_counter_ns() - start
 
@@ -392,9 +448,46 @@ class VibrationNode(Node):
         }
         values.update({f"rejected_{reason}": str(n) for reason, n in sorted(self.rejected.items())})
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        array = DiagnosticArray(status=[status])
+        array = DiagnosticArray(status=[status] + self._exposure_statuses())
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.4g}" if np.isfinite(value) else "n/a"
+
+
+def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTracker, cushion: str) -> DiagnosticStatus:
+    """The ``~/exposure/<segment>`` message: ISO 2631-1 figures as a diagnostic_msgs/DiagnosticStatus.
+
+    ``message`` is the comfort band (or "no samples yet"); ``level`` OK below the health guidance caution
+    zone, WARN inside or above it; ``values`` hold the figures as text with units in the keys.
+    """
+    status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=segment)
+    if not figures.get("samples"):
+        status.level, status.message = DiagnosticStatus.OK, "no samples yet"
+        return status
+    zone = figures["health_zone"]
+    status.level = _ZONE_LEVEL[zone["zone"]]
+    status.message = f"{figures['comfort']}; health guidance: {zone['zone']}"
+    values = {
+        "weighting": tracker.weighting, "cushion": cushion, "samples": str(figures["samples"]),
+        "duration_s": f"{figures['duration_s']:.1f}", "sample_rate_hz": f"{tracker.fs_hz:.1f}",
+        "running_a_w_1s [m/s^2]": _fmt(figures["running_a_w"]), "a_w [m/s^2]": _fmt(figures["a_w"]),
+        "mtvv [m/s^2]": _fmt(figures["mtvv"]), "vdv [m/s^1.75]": _fmt(figures["vdv"]),
+        "crest_factor": _fmt(figures["crest_factor"]), "comfort": figures["comfort"],
+        "health_zone": zone["zone"], "health_zone_rms_rule": zone["rms_rule"],
+        "health_zone_vdv_rule": zone["vdv_rule"], "daily_vdv [m/s^1.75]": _fmt(zone["daily_vdv"]),
+        "a8 [m/s^2]": _fmt(zone["a8"]),
+        "weighting_max_error_percent": _fmt(100 * wt.digital_error(tracker.weighting, tracker.fs_hz)),
+        "rate_changes": str(tracker.rate_changes),
+    }
+    for other, fig in figures["per_cushion"].items():
+        values[f"a_w [m/s^2] {other}"] = _fmt(fig["a_w"])
+        values[f"vdv [m/s^1.75] {other}"] = _fmt(fig["vdv"])
+        values[f"duration_s {other}"] = f"{fig['duration_s']:.6f}"
+    status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+    return status
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,0 +1,132 @@
+"""ISO 2631-1 exposure figures against closed forms, the standard's bands and zones, and the streaming path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wc_vibration.core import exposure as ex
+from wc_vibration.core import weighting as wt
+from wc_vibration.core.errors import InputError
+
+FS = 1000.0
+
+
+def sine(rms: float, f: float, seconds: float, fs: float = FS) -> np.ndarray:
+    t = np.arange(int(seconds * fs)) / fs
+    return np.sqrt(2) * rms * np.sin(2 * np.pi * f * t)
+
+
+@pytest.mark.parametrize("weighting", ["wk", "wd", "wb"])
+@pytest.mark.parametrize("f", [1.0, 4.0, 8.0, 16.0])
+def test_weighted_rms_of_a_sine_is_rms_times_the_factor(weighting, f):
+    x = sine(0.5, f, 120.0)
+    expected = 0.5 * float(wt.factor(weighting, f))
+    # the record starts abruptly: the 0.4 Hz band limit's transient costs up to ~0.15 % over 120 s (1 Hz)
+    assert ex.exposure(x, FS, weighting).a_w == pytest.approx(expected, rel=2e-3)
+    assert ex.exposure(x, FS, weighting, method="digital").a_w == pytest.approx(expected, rel=5e-3)
+
+
+def test_metrics_of_a_weighted_sine_follow_the_closed_forms():
+    a, seconds = 0.8, 100.0
+    e = ex.metrics(sine(a, 5.0, seconds), FS)
+    assert e.a_w == pytest.approx(a, rel=1e-9)
+    assert e.crest_factor == pytest.approx(np.sqrt(2), rel=1e-4)
+    assert e.vdv == pytest.approx((1.5 * seconds) ** 0.25 * a, rel=1e-6)
+    assert e.mtvv == pytest.approx(a, rel=1e-3)  # every full 1 s window holds 5 periods
+    assert e.evdv == pytest.approx(1.4 * a * seconds ** 0.25)
+    assert e.vdv_ratio == pytest.approx(1.5 ** 0.25, rel=1e-6) and e.rms_sufficient
+
+
+def test_shocks_trip_the_ratio_rules():
+    x = sine(0.3, 5.0, 60.0)
+    x[30_000:30_050] += 25.0  # one 50 ms shock
+    e = ex.metrics(x, FS)
+    assert e.crest_factor > ex.CREST_FACTOR_LIMIT and e.mtvv_ratio > ex.MTVV_RATIO_LIMIT
+    assert not e.rms_sufficient
+    # running r.m.s. closed form: 50 samples of ~25 in a 1000-sample window
+    assert e.mtvv == pytest.approx(np.sqrt((50 * 25.0 ** 2 + 950 * 0.3 ** 2) / 1000), rel=0.05)
+
+
+@pytest.mark.parametrize("a_w, band", [
+    (0.2, "not uncomfortable"), (0.4, "a little uncomfortable"),
+    (0.55, "a little uncomfortable to fairly uncomfortable"), (0.7, "fairly uncomfortable"),
+    (0.9, "fairly uncomfortable to uncomfortable"), (1.3, "uncomfortable to very uncomfortable"),
+    (2.2, "very uncomfortable to extremely uncomfortable"), (3.0, "extremely uncomfortable")])
+def test_comfort_bands_of_annex_c(a_w, band):
+    assert ex.comfort_band(a_w) == band
+
+
+def test_health_guidance_zone_of_annex_b():
+    seconds = 8 * 3600.0
+    # 8 h: r.m.s. rule 0.45-0.9; a sine's daily VDV is (1.5 T)^1/4 a_w
+    zone = ex.health_zone(0.6, (1.5 * seconds) ** 0.25 * 0.6, seconds, 8.0)
+    assert zone["rms_limits"] == pytest.approx([0.45, 0.9])
+    assert zone["rms_rule"] == "caution zone" and zone["vdv_rule"] == "caution zone"
+    assert zone["daily_vdv"] == pytest.approx((1.5 * seconds) ** 0.25 * 0.6)
+    # 2 h: the r.m.s. zone doubles (a_w T^1/2 constant): 0.6 is below it
+    short = ex.health_zone(0.6, 1.0, 60.0, 2.0)
+    assert short["rms_limits"] == pytest.approx([0.9, 1.8]) and short["rms_rule"] == "below caution zone"
+    # VDV extrapolated from 60 s to 2 h: 1.0 * 120^1/4 = 3.3 < 8.5
+    assert short["daily_vdv"] == pytest.approx(120 ** 0.25) and short["zone"] == "below caution zone"
+    assert ex.health_zone(1.2, 30.0, 3600.0, 8.0)["zone"] == "above caution zone"
+    with pytest.raises(InputError, match="daily exposure"):
+        ex.health_zone(1.0, 1.0, 1.0, 0.0)
+
+
+def test_streaming_accumulator_equals_the_whole_record():
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(25_000) * 0.5 + sine(0.4, 6.0, 25.0)
+    whole = ex.metrics(wt.apply("wk", x, FS), FS)
+    running = ex.RunningExposure(FS, "wk")
+    for lo in range(0, x.size, 333):
+        running.add(x[lo:lo + 333])
+    got = running.figures(daily_hours=8.0)
+    assert got["a_w"] == pytest.approx(whole.a_w, rel=1e-12)
+    assert got["vdv"] == pytest.approx(whole.vdv, rel=1e-12)
+    assert got["mtvv"] == pytest.approx(whole.mtvv, rel=1e-12)
+    assert got["crest_factor"] == pytest.approx(whole.crest_factor, rel=1e-12)
+    weighted = wt.apply("wk", x, FS)
+    assert got["running_a_w"] == pytest.approx(np.sqrt(np.mean(weighted[-1000:] ** 2)), rel=1e-9)
+    assert got["health_zone"]["zone"] in ("below caution zone", "caution zone", "above caution zone")
+    running.reset()
+    assert running.figures() == {"samples": 0}
+
+
+def test_seat_percent_and_bad_records():
+    assert ex.seat_percent(0.6, 0.8) == pytest.approx(75.0)
+    with pytest.raises(InputError, match="seat-base a_w"):
+        ex.seat_percent(0.6, 0.0)
+    with pytest.raises(InputError, match="non-finite"):
+        ex.exposure(np.array([0.0, np.nan, 1.0]), FS)
+    with pytest.raises(InputError, match="at least 2 samples"):
+        ex.exposure(np.array([1.0]), FS)
+    with pytest.raises(InputError, match="unknown weighting 'wz'"):
+        ex.exposure(np.zeros(10), FS, "wz")
+
+
+def test_tracker_splits_by_cushion_and_restarts_on_a_rate_change():
+    tracker = ex.ExposureTracker(("seat", "head_neck"))
+    tracker.set_cushion("a")
+    x = sine(0.5, 4.0, 4.0)
+    stamps = 1_000_000_000 + np.arange(x.size) * 1_000_000
+    for k in range(x.size):
+        tracker.push(int(stamps[k]), (x[k], 2 * x[k]))
+        if k == 1999:
+            tracker.set_cushion("b")
+        elif k % 500 == 499:
+            tracker.flush()
+    tracker.flush()
+    weighted = wt.apply("wk", x, FS)
+    seat = tracker.figures("seat", 8.0)
+    assert seat["a_w"] == pytest.approx(np.sqrt(np.mean(weighted ** 2)), rel=1e-12)
+    assert tracker.figures("head_neck")["a_w"] == pytest.approx(2 * seat["a_w"], rel=1e-12)
+    parts = seat["per_cushion"]
+    assert parts["a"]["a_w"] == pytest.approx(np.sqrt(np.mean(weighted[:2000] ** 2)), rel=1e-12)
+    assert parts["b"]["duration_s"] == pytest.approx(2.0)
+    # the same stream at 500 Hz: new rate, figures restart
+    slow = stamps[-1] + np.arange(1, 1001) * 2_000_000
+    tracker.push_block(slow, np.column_stack([x[:1000], x[:1000]]))
+    tracker.flush()
+    assert tracker.rate_changes == 1 and tracker.fs_hz == pytest.approx(500.0)
+    assert tracker.figures("seat")["samples"] == 1000

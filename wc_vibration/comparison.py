@@ -1,0 +1,114 @@
+"""ISO 2631-1 figures per cushion on one excitation (``wc-vibration compare``, ``analyze``, ``exposure``).
+
+Every cushion is driven by the same excitation through the same integrator as ``analyze``; the seat, head
+and frame (seat base) accelerations are weighted exactly (the analog weighting in the frequency domain) and
+summarised. Cushions are ranked by seat VDV, then seat a_w: VDV, being fourth-power, keeps the shocks of
+obstacles that r.m.s. averages away (the crest factors of obstacle courses, 3.4-6.1, are where ISO 2631-1
+asks for it).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from .analysis import Excitation, integrate
+from .core import cushions, profiles
+from .core import exposure as ex
+from .core.errors import InputError
+from .core.frequency import find_peak
+
+#: Daily exposure assumed for the health guidance zone when none is given: the standard's 8 h reference.
+DEFAULT_DAILY_HOURS = 8.0
+UNIFORM_TOLERANCE = 0.05
+
+
+def sample_rate(stamps_ns: np.ndarray, what: str) -> float:
+    """The sampling rate [Hz] of uniformly spaced stamps; InputError naming the first gap or jitter."""
+    if stamps_ns.size < 2:
+        raise InputError(f"{what}: needs at least 2 samples, got {stamps_ns.size}")
+    d = np.diff(stamps_ns.astype(np.int64) if stamps_ns.dtype.kind == "i" else stamps_ns)
+    if np.any(d <= 0):
+        i = int(np.flatnonzero(d <= 0)[0])
+        raise InputError(f"{what}: time does not increase at sample {i + 1}")
+    median = float(np.median(d))
+    bad = np.flatnonzero(np.abs(d - median) > UNIFORM_TOLERANCE * median)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"{what}: not uniformly sampled (interval {d[i] / median:.3g}x the median at sample "
+                         f"{i + 1}, {bad.size} such); ISO 2631-1 figures need an even rate: resample or split")
+    scale = 1e9 if stamps_ns.dtype.kind == "i" else 1.0
+    return scale / median
+
+
+def course_excitation(course: profiles.Course) -> Excitation:
+    """Ground acceleration of a generated course as an :class:`~wc_vibration.analysis.Excitation`."""
+    profile = profiles.generate(course)
+    stamps = np.round(profile.t * 1e9).astype(np.int64)
+    markers = [(int(round(t0 * 1e9)), name) for name, t0 in profile.segment_starts]
+    return Excitation(stamps, profile.a, Counter(), markers)
+
+
+def figures(exc: Excitation, cushion: str, point: str = "ground", input_type: str = "accel",
+            daily_hours: float = DEFAULT_DAILY_HOURS, weighting: str = "wk") -> dict:
+    """ISO 2631-1 figures of one cushion on ``exc``: seat, head and seat-base exposure, SEAT %, model peak."""
+    fs = sample_rate(exc.stamps_ns, "excitation")
+    segments, accel, restarts = integrate(exc, cushion, point, input_type)
+    col = {name: accel[:, segments.index(name)] for name in ("seat", "head_neck", "frame")}
+    seat = ex.exposure(col["seat"], fs, weighting, daily_hours)
+    head = ex.exposure(col["head_neck"], fs, weighting, daily_hours)
+    base = ex.exposure(col["frame"], fs, weighting, daily_hours)
+    preset = cushions.get(cushion)
+    peak = find_peak(preset.parameters())
+    return {
+        "cushion": cushion, "label": preset.label, "seat_a_w": seat.a_w, "seat_vdv": seat.vdv,
+        "seat_mtvv": seat.mtvv, "seat_crest_factor": seat.crest_factor, "head_a_w": head.a_w,
+        "head_vdv": head.vdv, "base_a_w": base.a_w, "seat_percent": ex.seat_percent(seat.a_w, base.a_w),
+        "t_peak": peak.t_peak, "f_res_hz": peak.f_res_hz, "group": cushions.group(preset.damping, preset.stiffness),
+        "comfort": seat.comfort, "health_zone": seat.health_zone["zone"], "daily_vdv": seat.daily_vdv,
+        "rms_sufficient": seat.rms_sufficient, "duration_s": seat.duration_s, "daily_hours": daily_hours,
+        "gap_restarts": restarts, "seat": seat.to_dict(), "head": head.to_dict(),
+    }
+
+
+def compare(exc: Excitation, names: list[str], point: str = "ground", input_type: str = "accel",
+            daily_hours: float = DEFAULT_DAILY_HOURS) -> list[dict]:
+    """:func:`figures` for each cushion, ranked (1 = lowest seat VDV, ties by seat a_w)."""
+    rows = [figures(exc, name, point, input_type, daily_hours) for name in names]
+    rows.sort(key=lambda r: (r["seat_vdv"], r["seat_a_w"]))
+    for rank, row in enumerate(rows, start=1):
+        row["rank"] = rank
+    return rows
+
+
+def read_csv(path: str | Path, column: str | None = None) -> tuple[np.ndarray, np.ndarray, str]:
+    """Time [s] (first column) and one acceleration column [m/s²] of a CSV with a header row.
+
+    Returns (time, values, column name). InputError for a missing file, column or non-numeric cell.
+    """
+    path = Path(path)
+    try:
+        with open(path, encoding="utf-8-sig") as stream:
+            header = [h.strip() for h in stream.readline().strip().split(",")]
+            body = stream.read()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: cannot be read as text ({err})") from None
+    if len(header) < 2:
+        raise InputError(f"{path}: expected a header row 'time, <acceleration columns...>', got {header!r}")
+    name = column or header[1]
+    if name not in header[1:]:
+        raise InputError(f"{path}: no column {name!r}; columns: {', '.join(header[1:])}")
+    try:
+        data = np.loadtxt(body.splitlines(), delimiter=",", ndmin=2, usecols=(0, header.index(name)))
+    except ValueError as err:
+        raise InputError(f"{path}: {str(err).splitlines()[0]}") from None
+    if data.shape[0] < 2:
+        raise InputError(f"{path}: needs at least 2 rows of data, got {data.shape[0]}")
+    if not np.all(np.isfinite(data)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
+        raise InputError(f"{path}: non-finite value in data row {row + 1}")
+    return data[:, 0], data[:, 1], name

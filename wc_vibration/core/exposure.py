@@ -1,0 +1,341 @@
+"""ISO 2631-1 exposure figures of a weighted acceleration: a_w, running r.m.s., MTVV, VDV, crest factor,
+eVDV, the ratio rules, the Annex C comfort band and the Annex B health guidance caution zone; SEAT %.
+
+All accelerations in m/s², VDV in m/s^1.75, durations in s unless named ``_hours``. The signal passed to
+:func:`exposure` is unweighted; it is weighted here (exactly in the frequency domain by default, or by the
+digital sections as a streaming logger would).
+
+What these figures mean and what they do not (README, "ISO 2631-1 exposure"): they describe the vibration
+reaching a seated person through the seat in the vertical axis. The comfort bands are the standard's
+indicative reactions of passengers, not a diagnosis; the health guidance zone (Annex B) is based on
+seated, healthy adults exposed daily, and says nothing certain about wheelchair users, whose tolerance is
+not established; the standard itself gives no limits.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import weighting as wt
+from .errors import InputError
+
+#: ISO 2631-1 Annex C: indicative comfort reactions (lower, upper bound of a_w in m/s²). The ranges overlap.
+COMFORT_BANDS: tuple[tuple[str, float, float], ...] = (
+    ("not uncomfortable", 0.0, 0.315),
+    ("a little uncomfortable", 0.315, 0.63),
+    ("fairly uncomfortable", 0.5, 1.0),
+    ("uncomfortable", 0.8, 1.6),
+    ("very uncomfortable", 1.25, 2.5),
+    ("extremely uncomfortable", 2.0, np.inf),
+)
+#: ISO 2631-1 Annex B (Figure B.1): caution zone for 8 h daily exposure, r.m.s. rule (eq. B.1) [m/s²].
+CAUTION_RMS_8H = (0.45, 0.90)
+#: ISO 2631-1 Annex B, VDV rule (eq. B.2): caution zone of the daily VDV [m/s^1.75].
+CAUTION_VDV = (8.5, 17.0)
+#: ISO 2631-1 6.3.3: when a ratio exceeds these, the r.m.s. method underestimates and VDV or MTVV is used.
+MTVV_RATIO_LIMIT = 1.5
+VDV_RATIO_LIMIT = 1.75
+CREST_FACTOR_LIMIT = 9.0
+#: Integration time of the running r.m.s. (ISO 2631-1 6.3.1, "slow" = 1 s) [s].
+RUNNING_TAU_S = 1.0
+
+
+@dataclass(frozen=True)
+class Exposure:
+    """ISO 2631-1 figures of one weighted acceleration record; see :func:`exposure`."""
+
+    weighting: str
+    duration_s: float
+    a_w: float
+    mtvv: float
+    vdv: float
+    crest_factor: float
+    peak: float
+    evdv: float
+    mtvv_ratio: float
+    vdv_ratio: float
+    rms_sufficient: bool
+    comfort: str
+    daily_hours: float | None
+    daily_vdv: float | None
+    health_zone: dict | None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def comfort_band(a_w: float) -> str:
+    """The Annex C reaction(s) whose range holds ``a_w`` (two joined by " to " where the ranges overlap)."""
+    names = [name for name, lo, hi in COMFORT_BANDS if lo <= a_w < hi or (hi == np.inf and a_w >= lo)]
+    return " to ".join(names) if len(names) > 1 else names[0]
+
+
+def _zone(value: float, lower: float, upper: float) -> str:
+    if value < lower:
+        return "below caution zone"
+    return "caution zone" if value <= upper else "above caution zone"
+
+
+def health_zone(a_w: float, vdv: float, duration_s: float, daily_hours: float) -> dict:
+    """The Annex B health guidance zone for ``daily_hours`` of exposure like the measured one.
+
+    The r.m.s. rule (eq. B.1, a_w T^1/2 constant) scales the 8 h zone 0.45-0.9 m/s² to the daily duration;
+    the VDV rule (eq. B.2) extrapolates the measured VDV to the day, ``VDV (T_day / T_meas)^1/4``, and
+    compares it with 8.5-17 m/s^1.75. ``zone`` is the more severe of the two.
+    """
+    if not (np.isfinite(daily_hours) and daily_hours > 0):
+        raise InputError(f"daily exposure {daily_hours!r} h must be a finite number > 0")
+    scale = np.sqrt(8.0 / daily_hours)
+    rms_limits = (CAUTION_RMS_8H[0] * scale, CAUTION_RMS_8H[1] * scale)
+    daily_vdv = vdv * (daily_hours * 3600.0 / duration_s) ** 0.25
+    by_rms = _zone(a_w, *rms_limits)
+    by_vdv = _zone(daily_vdv, *CAUTION_VDV)
+    order = ["below caution zone", "caution zone", "above caution zone"]
+    return {"zone": max(by_rms, by_vdv, key=order.index), "rms_rule": by_rms, "vdv_rule": by_vdv,
+            "rms_limits": [float(v) for v in rms_limits], "vdv_limits": list(CAUTION_VDV),
+            "daily_vdv": float(daily_vdv), "a8": float(a_w * np.sqrt(daily_hours / 8.0))}
+
+
+def running_rms(weighted: np.ndarray, fs_hz: float, tau_s: float = RUNNING_TAU_S) -> np.ndarray:
+    """Running r.m.s. with linear integration over the last ``tau_s`` (ISO 2631-1 eq. 2), shape (N,).
+
+    The window before the first sample counts as zero, so the first ``tau_s`` read low (as a logger's).
+    """
+    x = np.asarray(weighted, dtype=float)
+    n = max(int(round(tau_s * fs_hz)), 1)
+    energy = np.concatenate([[0.0], np.cumsum(x * x)])
+    window = energy[1:] - energy[np.maximum(np.arange(1, x.size + 1) - n, 0)]
+    return np.sqrt(np.maximum(window, 0.0) / n)
+
+
+def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None) -> Exposure:
+    """Exposure figures of an already weighted acceleration ``weighted`` (N,) sampled at ``fs_hz``."""
+    x = np.asarray(weighted, dtype=float)
+    if x.ndim != 1 or x.size < 2:
+        raise InputError(f"an exposure needs a 1-D record of at least 2 samples, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"record holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
+    if not (np.isfinite(fs_hz) and fs_hz > 0):
+        raise InputError(f"sampling rate {fs_hz!r} Hz must be finite and > 0")
+    duration = x.size / fs_hz
+    a_w = float(np.sqrt(np.mean(x * x)))
+    mtvv = float(np.max(running_rms(x, fs_hz)))
+    vdv = float((np.sum(x ** 4) / fs_hz) ** 0.25)
+    peak = float(np.max(np.abs(x)))
+    crest = peak / a_w if a_w > 0 else float("nan")
+    mtvv_ratio = mtvv / a_w if a_w > 0 else float("nan")
+    vdv_ratio = vdv / (a_w * duration ** 0.25) if a_w > 0 else float("nan")
+    sufficient = bool(a_w > 0 and crest <= CREST_FACTOR_LIMIT and mtvv_ratio <= MTVV_RATIO_LIMIT
+                      and vdv_ratio <= VDV_RATIO_LIMIT)
+    zone = health_zone(a_w, vdv, duration, daily_hours) if daily_hours is not None else None
+    return Exposure(weighting, duration, a_w, mtvv, vdv, crest, peak, 1.4 * a_w * duration ** 0.25, mtvv_ratio,
+                    vdv_ratio, sufficient, comfort_band(a_w), daily_hours, zone["daily_vdv"] if zone else None, zone)
+
+
+def exposure(signal: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,
+             method: str = "exact") -> Exposure:
+    """ISO 2631-1 figures of an unweighted acceleration ``signal`` (N,) [m/s²] sampled at ``fs_hz``.
+
+    Parameters
+    ----------
+    weighting : {"wk", "wd", "wb"}
+    daily_hours : float, optional
+        Daily exposure duration for the health guidance zone; None leaves it out.
+    method : {"exact", "digital"}
+        ``exact`` applies the analog weighting in the frequency domain (offline); ``digital`` the second-order
+        sections, as the live node does.
+    """
+    x = np.asarray(signal, dtype=float)
+    if x.ndim != 1 or x.size < 2:
+        raise InputError(f"an exposure needs a 1-D record of at least 2 samples, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"record holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
+    wt.get(weighting)
+    x = x - np.mean(x)  # gravity or a sensor offset: the weighting's high pass removes it anyway
+    if method == "exact":
+        weighted = wt.apply_exact(weighting, x, fs_hz)
+    elif method == "digital":
+        weighted = wt.apply(weighting, x, fs_hz)
+    else:
+        raise InputError(f"weighting method {method!r} unknown; valid: exact, digital")
+    return metrics(weighted, fs_hz, weighting, daily_hours)
+
+
+def seat_percent(seat_a_w: float, base_a_w: float) -> float:
+    """SEAT % (ISO 10326-1): 100 a_w(seat) / a_w(seat base)."""
+    if not base_a_w > 0:
+        raise InputError(f"SEAT %: the seat-base a_w {base_a_w!r} must be > 0")
+    return 100.0 * seat_a_w / base_a_w
+
+
+class Accumulator:
+    """Exposure sums of an already weighted stream, fed block by block; :meth:`figures` reads them out."""
+
+    def __init__(self, fs_hz: float) -> None:
+        self.fs_hz = float(fs_hz)
+        self._window = max(int(round(RUNNING_TAU_S * fs_hz)), 1)
+        self.reset()
+
+    def reset(self) -> None:
+        self.n = 0
+        self.sum2 = self.sum4 = 0.0
+        self.peak = 0.0
+        self.mtvv = 0.0
+        self.running = 0.0
+        self._recent: deque = deque()  # squared weighted samples covering the last window, in blocks
+        self._recent_n = 0
+
+    def add(self, weighted: np.ndarray) -> None:
+        """Accumulate weighted samples (N,)."""
+        x = np.asarray(weighted, dtype=float)
+        if x.size == 0:
+            return
+        sq = x * x
+        self.n += x.size
+        self.sum2 += float(np.sum(sq))
+        self.sum4 += float(np.sum(sq * sq))
+        self.peak = max(self.peak, float(np.max(np.abs(x))))
+        # running r.m.s. at every new sample, its window reaching back into earlier blocks
+        history = np.concatenate(list(self._recent) + [sq]) if self._recent else sq
+        energy = np.concatenate([[0.0], np.cumsum(history)])
+        ends = np.arange(history.size - x.size + 1, history.size + 1)
+        window = np.maximum(energy[ends] - energy[np.maximum(ends - self._window, 0)], 0.0) / self._window
+        self.mtvv = max(self.mtvv, float(np.sqrt(window.max())))
+        self.running = float(np.sqrt(window[-1]))
+        self._recent.append(sq)
+        self._recent_n += sq.size
+        while self._recent and self._recent_n - self._recent[0].size >= self._window:
+            self._recent_n -= self._recent.popleft().size
+
+    def figures(self, daily_hours: float | None = None) -> dict:
+        """a_w, 1 s running r.m.s., MTVV, VDV, crest factor, comfort band (and health zone) as a dict."""
+        if self.n == 0:
+            return {"samples": 0}
+        duration = self.n / self.fs_hz
+        a_w = float(np.sqrt(self.sum2 / self.n))
+        vdv = float((self.sum4 / self.fs_hz) ** 0.25)
+        out = {"samples": self.n, "duration_s": duration, "running_a_w": self.running, "a_w": a_w,
+               "mtvv": self.mtvv, "vdv": vdv, "crest_factor": self.peak / a_w if a_w > 0 else float("nan"),
+               "comfort": comfort_band(a_w)}
+        if daily_hours is not None:
+            out["health_zone"] = health_zone(a_w, vdv, duration, daily_hours)
+        return out
+
+
+class RunningExposure(Accumulator):
+    """An :class:`Accumulator` with the digital weighting in front: fed unweighted blocks.
+
+    Parameters
+    ----------
+    fs_hz : float
+        Sampling rate; the digital weighting is designed for it.
+    weighting : str
+    """
+
+    def __init__(self, fs_hz: float, weighting: str = "wk") -> None:
+        self.weighting = weighting
+        self.filter = wt.StreamingWeighting(weighting, fs_hz)
+        super().__init__(fs_hz)
+
+    def reset(self) -> None:
+        self.filter.reset()
+        super().reset()
+
+    def add(self, samples: np.ndarray) -> None:  # type: ignore[override]
+        """Weight and accumulate a block of unweighted samples (N,)."""
+        super().add(self.filter.block(np.asarray(samples, dtype=float)))
+
+
+class ExposureTracker:
+    """Live exposure of several body segments: cumulative and per cushion (the node's bookkeeping).
+
+    Samples are buffered by :meth:`push` (cheap, per sample) and weighted in blocks by :meth:`flush`. The
+    sampling rate is taken from the stamps; a rate change of more than 1 % restarts the figures (they are
+    only defined for one rate) and is counted in ``rate_changes``. A gap (``gap=True`` at the next flush)
+    restarts the weighting filters, not the sums.
+
+    Parameters
+    ----------
+    segments : sequence of str
+    weighting : str
+    """
+
+    def __init__(self, segments, weighting: str = "wk") -> None:
+        self.segments = tuple(segments)
+        self.weighting = wt.get(weighting).name
+        self.fs_hz: float | None = None
+        self.rate_changes = 0
+        self.cushion: str | None = None
+        self._stamps: list[int] = []
+        self._values: list[tuple] = []
+        self._last_stamp: int | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every accumulated figure (the weighting filters keep running)."""
+        self.total = {s: Accumulator(self.fs_hz) for s in self.segments} if self.fs_hz else {}
+        self.per_cushion: dict[str, dict[str, Accumulator]] = {}
+
+    def set_cushion(self, name: str, reset: bool = False) -> None:
+        """Samples from now on belong to cushion ``name``; ``reset`` also restarts the cumulative figures."""
+        self.flush()
+        if reset:
+            self.reset()
+        self.cushion = name
+
+    def push(self, t_ns: int, values: tuple) -> None:
+        """One sample per segment (in ``segments`` order) at stamp ``t_ns``."""
+        self._stamps.append(t_ns)
+        self._values.append(values)
+
+    def push_block(self, stamps_ns: np.ndarray, values: np.ndarray) -> None:
+        """Samples (N,) stamps and (N, segments) values at once."""
+        self._stamps.extend(np.asarray(stamps_ns, dtype=np.int64).tolist())
+        self._values.extend(map(tuple, np.asarray(values, dtype=float)))
+
+    def _restart(self, fs: float) -> None:
+        self.fs_hz = fs
+        self.filters = {s: wt.StreamingWeighting(self.weighting, fs) for s in self.segments}
+        self.reset()
+
+    def flush(self, gap: bool = False) -> None:
+        """Weight and accumulate the buffered samples."""
+        if not self._stamps:
+            return
+        stamps = np.asarray(self._stamps, dtype=np.int64)
+        values = np.asarray(self._values, dtype=float).reshape(stamps.size, len(self.segments))
+        self._stamps, self._values = [], []
+        if self._last_stamp is not None:
+            d = np.diff(np.concatenate([[self._last_stamp], stamps]))
+        else:
+            d = np.diff(stamps)
+        self._last_stamp = int(stamps[-1])
+        if d.size:
+            fs = 1e9 / float(np.median(d))
+            if self.fs_hz is None or abs(fs / self.fs_hz - 1) > 0.01:
+                if self.fs_hz is not None:
+                    self.rate_changes += 1
+                self._restart(fs)
+        if self.fs_hz is None:
+            return  # one sample so far: the rate is not known yet (it is dropped)
+        if gap:
+            for f in self.filters.values():
+                f.reset()
+        cushion = self.per_cushion.setdefault(self.cushion or "", {s: Accumulator(self.fs_hz) for s in self.segments})
+        for j, s in enumerate(self.segments):
+            weighted = self.filters[s].block(values[:, j])
+            self.total[s].add(weighted)
+            cushion[s].add(weighted)
+
+    def figures(self, segment: str, daily_hours: float | None = None) -> dict:
+        """Cumulative figures of ``segment`` plus ``per_cushion`` {cushion: {a_w, vdv, duration_s}}."""
+        if segment not in self.total:
+            return {"samples": 0}
+        out = self.total[segment].figures(daily_hours)
+        out["per_cushion"] = {name: {k: v for k, v in acc[segment].figures().items()
+                                     if k in ("a_w", "vdv", "duration_s")}
+                              for name, acc in self.per_cushion.items() if acc[segment].n}
+        return out
