@@ -9,9 +9,12 @@
 #   ramps: 1:12 is the steepest accessible slope (ADA / ISO 21542)
 #   5-in caster (radius 63.5 mm): rounds a 50 mm edge over ~62 mm
 # The roughness is low-passed by the wheel's enveloping over contact_length_m (see core/profiles.py) and
-# extended past ISO 8608's 2.83 cycle/m to band_cycles_per_m. With the default cushion this course gives a
-# seat Wk-weighted r.m.s. of 1.18 m/s^2 (0.20 without the obstacles), inside the 0.5-1.6 m/s^2 measured on
-# real manual wheelchairs; a test keeps it there.
+# extended past ISO 8608's 2.83 cycle/m to band_cycles_per_m. A step up is rounded over the wheel's contact
+# span with the edge; a drop (curb, the far side of a threshold or slat) is ridden: free fall at -g from the
+# edge, then a landing over contact_length_m (a wheel cannot follow the ground down faster than gravity).
+# With the default cushion this course gives a seat Wk-weighted r.m.s. of 0.79 m/s^2 (unweighted 0.98 m/s^2;
+# 0.20 without the obstacles), inside the 0.5-1.6 m/s^2 measured on real manual wheelchairs; a test keeps it
+# there.
 course:
   name: wrc_like_default
   speed_m_s: 1.0          # manual propulsion

@@ -28,9 +28,11 @@ def test_displacement_velocity_acceleration_are_consistent():
     assert np.max(np.abs(stencil - p.v[2:-2])) < 5e-3 * np.max(np.abs(p.v))
     assert np.sqrt(np.mean((stencil - p.v[2:-2]) ** 2)) < 2e-3 * np.sqrt(np.mean(p.v ** 2))
     # Obstacle edges are only C2 (the jerk jumps), where differentiating a twice is inexact; integrating is not.
-    for f, df in ((p.z, p.v), (p.v, p.a)):
+    # A drop's free fall starts and ends with a jump of a by g; the trapezoid rule errs by up to h*g/2 at each.
+    jumps = int(np.count_nonzero(np.abs(np.diff(p.a)) > 0.5 * 9.80665))
+    for f, df, allowance in ((p.z, p.v, 0.0), (p.v, p.a, jumps * h * 9.80665 / 2)):
         integrated = f[0] + cumulative_trapezoid(df, dx=h, initial=0.0)
-        assert np.max(np.abs(integrated - f)) < 5e-3 * np.max(np.abs(f - f[0]))  # trapezoid drift over 60 s
+        assert np.max(np.abs(integrated - f)) < 5e-3 * np.max(np.abs(f - f[0])) + allowance  # drift over 60 s
 
 
 def test_roughness_variance_matches_the_iso8608_class():
@@ -64,9 +66,16 @@ def test_obstacles_have_their_heights_and_wheel_rounded_spans():
     assert p.z[x < 2.9] == pytest.approx(0.0, abs=1e-6)
     assert p.z[(x > 3.2) & (x < 5.9)] == pytest.approx(-0.05, abs=1e-6)
     assert p.z[x > 5].max() == pytest.approx(-0.05 + 0.02, abs=1e-6)  # the sill on the lower level
-    moving = np.flatnonzero(np.abs(p.v[(x > 2.5) & (x < 4.0)]) > 1e-4)
+    # a step up is rounded over the wheel's contact span with the edge, sqrt(h (2R - h)): the sill's 20 mm, ~46 mm
+    moving = np.flatnonzero(np.abs(p.v[(x > 5.9) & (x < 6.07)]) > 1e-4)
     span = (moving[-1] - moving[0] + 1) / c.rate_hz * c.speed_m_s
-    assert span == pytest.approx(np.sqrt(0.05 * (2 * 0.0635 - 0.05)), abs=2e-3)  # ~62 mm (field notes)
+    assert span == pytest.approx(np.sqrt(0.02 * (2 * 0.0635 - 0.02)), abs=2e-3)
+    # a drop is ridden: free fall at exactly -g from the edge, never faster, then the landing
+    g = 9.80665
+    assert p.a[(x > 2.5) & (x < 4.0)].min() >= -g - 1e-4  # (the 1e-15 roughness adds ~1e-5)
+    falling = (x > 3.0 + 1e-3) & (x < 3.0 + 0.05)
+    assert p.a[falling] == pytest.approx(-g, abs=1e-4)
+    assert p.a[(x > 3.0) & (x < 3.3)].max() > 2 * g  # the landing impact
     assert [name for name, _ in p.segment_starts] == ["flat", "curb", "sill"]
     assert [t for _, t in p.segment_starts] == pytest.approx([0.0, 2.0, 5.0])
 

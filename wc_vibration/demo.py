@@ -1,8 +1,14 @@
-"""The streaming demo behind ``make run``: vibration_node in its own process, fed a synthetic
-excitation in real time, with a cushion switch halfway through and a printed summary.
+"""The demo behind ``make run``: the default road course replayed from a bag into vibration_node, with a
+cushion switch halfway, then the live figures beside the offline comparison of the same two cushions.
 
-The excitation is broadband ground acceleration (band-limited white noise, 0.5-40 Hz, 1 m/s^2 r.m.s.)
-plus a 20 mm door-threshold bump every 4 s, at 1 kHz. A later issue replaces it with bag replay.
+1. ``out/wrc_default`` (the default course, config/course.yaml) is generated with ``wc-vibration profile``
+   unless it exists;
+2. ``vibration_node`` and ``bag_replay`` run as two processes (each in its own process group, stopped by
+   pid), the bag's ground acceleration remapped onto the node's input, over DDS on loopback;
+3. halfway through, the cushion is switched with a SetParameters request, as a user would;
+4. printed: the node's live ISO 2631-1 seat figures per cushion, and the offline ``compare`` of both
+   cushions over the whole course (the fair comparison: both on the same excitation); written: a plot of
+   the live seat and head acceleration and the comparison plot.
 """
 
 from __future__ import annotations
@@ -12,114 +18,174 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
-import scipy.signal
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import AccelStamped
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from .core import cushions
-from .core.frequency import find_peak
-
-SEGMENTS = ("frame", "seat", "head_neck")
+SEGMENTS = ("seat", "head_neck")
+INPUT_TOPIC = "/wrc/ground_accel"
 
 
-def excitation(duration_s: float, fs: float, seed: int = 1) -> np.ndarray:
-    """Ground acceleration (m/s^2), shape (N,): noise plus haversine threshold bumps (20 mm, 0.1 s)."""
-    rng = np.random.default_rng(seed)
-    n = int(duration_s * fs)
-    noise = scipy.signal.sosfilt(scipy.signal.butter(4, [0.5, 40.0], "bandpass", fs=fs, output="sos"),
-                                 rng.standard_normal(n))
-    accel = noise / noise.std()
-    width = int(0.1 * fs)
-    tau = np.arange(width) / width
-    bump_acc = 0.010 * (2 * np.pi / 0.1) ** 2 * np.cos(2 * np.pi * tau)  # d2/dt2 of 10 mm (1 - cos)
-    for start in range(int(2 * fs), n - width, int(4 * fs)):
-        accel[start:start + width] += bump_acc
-    return accel
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
 
 
-def run(duration_s: float, first: str, second: str, fs: float) -> int:
-    node_cmd = [str(Path(sys.executable).with_name("vibration_node")), "--ros-args",
-                "-p", "input.type:=accel", "-p", f"cushion.preset:={first}", "-p", "input.qos_reliability:=reliable"]
-    proc = subprocess.Popen(node_cmd, start_new_session=True)
+def ensure_bag(path: Path) -> None:
+    """Write the default course bag at ``path`` unless it exists."""
+    if path.exists():
+        print(f"using {path} (delete it to generate the course again)")
+        return
+    from .core import profiles
+    from .recording import write_profile_bag
+
+    course_file = profiles.default_course_path()
+    course = profiles.load_course(course_file)
+    write_profile_bag(profiles.generate(course), path, "mcap", course_file.read_text(encoding="utf-8"))
+    print(f"wrote {path}: course {course.name}, {course.length_m:g} m at {course.speed_m_s:g} m/s, "
+          f"{course.rate_hz:g} Hz (wc-vibration profile)")
+
+
+def run(bag: Path, first: str, second: str, out: Path) -> int:
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from . import analysis, bags, cdr, comparison
+    from .core import cushions
+    from .plots import plot_comparison, plot_replay
+
+    for name in (first, second):
+        cushions.get(name)
+    total = bags.topics(bag)[INPUT_TOPIC][1]
+    bin_dir = Path(sys.executable).parent
+    node_cmd = [str(bin_dir / "vibration_node"), "--ros-args", "-p", "input.type:=accel",
+                "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000",
+                "-p", "output.qos_depth:=3000", "-p", f"cushion.preset:={first}", "-r", f"excitation:={INPUT_TOPIC}"]
+    node_proc = subprocess.Popen(node_cmd, start_new_session=True)
+    replay_proc = None
     rclpy.init()
     node = rclpy.create_node("wc_vibration_demo")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
     try:
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        pub = node.create_publisher(AccelStamped, "excitation", qos)
+        qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
         received = {s: [] for s in SEGMENTS}
-        for segment in SEGMENTS:
-            node.create_subscription(AccelStamped, f"wc_vibration/accel/{segment}",
-                                     lambda m, s=segment: received[s].append(m.accel.linear.z), qos)
+        subs = [node.create_subscription(AccelStamped, f"/wc_vibration/accel/{s}",
+                                         lambda raw, s=s: received[s].append(
+                                             cdr.read_float(raw, "geometry_msgs/msg/AccelStamped", "accel.linear.z")),
+                                         qos, raw=True) for s in SEGMENTS]
+        exposure = {}
+        node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
+                                 lambda m: exposure.update({kv.key: kv.value for kv in m.values}), 10)
         client = AsyncParameterClient(node, "wc_vibration")
-        if not client.wait_for_services(timeout_sec=30.0):
-            print("wc_vibration demo: error: vibration_node did not start", file=sys.stderr)
+        spinner.start()
+        deadline = time.monotonic() + 30
+        while not (client.services_are_ready() and all(s.get_publisher_count() for s in subs)):
+            if time.monotonic() > deadline or node_proc.poll() is not None:
+                print("wc_vibration demo: error: vibration_node did not come up", file=sys.stderr)
+                return 1
+            time.sleep(0.05)
+        with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as qos_file:
+            qos_file.write(f"{INPUT_TOPIC}: {{reliability: reliable, depth: 5000}}\n")
+        replay_cmd = [str(bin_dir / "bag_replay"), str(bag), "--topics", INPUT_TOPIC, "--qos-overrides", qos_file.name,
+                      "--wait-for-subscribers", "30"]
+        print(f"replaying {total} samples of {INPUT_TOPIC} in real time into vibration_node; cushion {first}, "
+              f"then {second} from halfway")
+        replay_proc = subprocess.Popen(replay_cmd, start_new_session=True)
+        switch = None
+        deadline = None
+        while len(received["seat"]) < total:
+            if switch is None and len(received["seat"]) >= total // 2:
+                switch = {"stamp": received["seat"][-1][0], "future": client.set_parameters(
+                    [Parameter("cushion.preset", value=second)])}
+            if replay_proc.poll() is not None:
+                deadline = deadline or time.monotonic() + 5
+                if time.monotonic() > deadline:
+                    break
+            if node_proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        time.sleep(1.5)  # one more exposure report (1 Hz)
+        os.unlink(qos_file.name)
+        ok = switch is not None and switch["future"].done() and switch["future"].result().results[0].successful
+        n = min(len(received[s]) for s in SEGMENTS)
+        print(f"cushion switch {'accepted' if ok else 'FAILED'}; received {n} of {total} samples per segment")
+        if not ok or n < total:
             return 1
-        deadline = time.monotonic() + 10
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        u = excitation(duration_s, fs)
-        half = u.size // 2
-        print(f"streaming {duration_s:.0f} s of ground acceleration at {fs:.0f} Hz in real time; "
-              f"cushion {first}, then {second} at {duration_s / 2:.0f} s")
-        start = time.monotonic()
-        t0 = node.get_clock().now().nanoseconds
-        msg = AccelStamped()
-        switch_future = None
-        marks = {}
-        for k, value in enumerate(u):
-            while time.monotonic() - start < k / fs:
-                rclpy.spin_once(node, timeout_sec=0.0005)
-            t_ns = t0 + int(k * 1e9 / fs)
-            msg.header.stamp = Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
-            msg.accel.linear.z = float(value)
-            pub.publish(msg)
-            if k == half:
-                marks["switch"] = len(received["seat"])
-                switch_future = client.set_parameters([Parameter("cushion.preset", value=second)])
-        deadline = time.monotonic() + 5
-        while len(received["seat"]) < u.size and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.01)
-        ok = switch_future is not None and switch_future.done() and switch_future.result().results[0].successful
-        print(f"cushion switch {'accepted' if ok else 'FAILED'}; received {len(received['seat'])} of {u.size} "
-              f"samples per segment")
-        cut = marks.get("switch", half)
-        settle = int(2 * fs)
-        print(f"{'cushion':<36} {'f_res [Hz]':>10} {'T_peak':>7} {'frame rms':>10} {'seat rms':>9} "
-              f"{'head rms':>9}  [m/s^2, unweighted]")
-        for name, part in ((first, slice(settle, cut)), (second, slice(cut + settle, None))):
-            peak = find_peak(cushions.get(name).parameters())
-            rms = {s: float(np.sqrt(np.mean(np.square(np.asarray(received[s][part]))))) for s in SEGMENTS}
-            print(f"{cushions.get(name).label:<36} {peak.f_res_hz:10.2f} {peak.t_peak:7.3f} {rms['frame']:10.3f} "
-                  f"{rms['seat']:9.3f} {rms['head_neck']:9.3f}")
-        return 0 if ok and len(received["seat"]) == u.size else 1
+        stamps = np.array([t for t, _ in received["seat"]], dtype=np.int64)
+        seat = np.array([v for _, v in received["seat"]])
+        head = np.array([v for _, v in received["head_neck"]])
+        cut = int(np.searchsorted(stamps, switch["stamp"], side="right"))
+
+        print("\nlive, from the node's ~/exposure/seat (ISO 2631-1 Wk, per cushion, each on its half of the course):")
+        print(f"  {'cushion':<36} {'seat a_w [m/s^2]':>17} {'seat VDV [m/s^1.75]':>20} {'duration [s]':>13}")
+        for name in (first, second):
+            print(f"  {name:<36} {exposure.get(f'a_w [m/s^2] {name}', 'n/a'):>17} "
+                  f"{exposure.get(f'vdv [m/s^1.75] {name}', 'n/a'):>20} {float(exposure.get(f'duration_s {name}', 0)):13.1f}")
+        print(f"  whole run: a_w {exposure.get('a_w [m/s^2]')} m/s^2, VDV {exposure.get('vdv [m/s^1.75]')}, "
+              f"{exposure.get('comfort')}")
+
+        exc = analysis.load_excitation(bag, INPUT_TOPIC, "accel")
+        rows = comparison.compare(exc, [first, second])
+        print("\noffline (wc-vibration compare): both cushions over the whole course, the fair comparison:")
+        print(f"  {'rank':<5}{'cushion':<36} {'seat a_w':>9} {'seat VDV':>9} {'head a_w':>9} {'SEAT %':>7} "
+              f"{'T_peak':>7} {'f_res':>6}  comfort")
+        for r in rows:
+            print(f"  {r['rank']:<5}{r['cushion']:<36} {r['seat_a_w']:9.3f} {r['seat_vdv']:9.2f} {r['head_a_w']:9.3f} "
+                  f"{r['seat_percent']:7.1f} {r['t_peak']:7.3f} {r['f_res_hz']:6.2f}  {r['comfort']}")
+        # the live first half is the offline first cushion, sample for sample
+        segments, accel, _ = analysis.integrate(exc, first, "ground", "accel")
+        offline_seat = accel[:, segments.index("seat")]
+        same = np.max(np.abs(seat[:cut] - offline_seat[:cut])) / np.max(np.abs(offline_seat))
+        print(f"\nlive seat acceleration before the switch vs offline {first}: max difference "
+              f"{same:.1e} of the peak")
+        out.mkdir(parents=True, exist_ok=True)
+        plot_replay(out / "replay_live.png", (stamps - stamps[0]) / 1e9, seat, head, (stamps[cut - 1] - stamps[0]) / 1e9,
+                    [((t - stamps[0]) / 1e9, label) for t, label in exc.segments], first, second)
+        plot_comparison(rows, out / "compare.png", f"{bag.name}: {first} vs {second}, ISO 2631-1 Wk, 8 h/day")
+        print(f"wrote {out / 'replay_live.png'} and {out / 'compare.png'}")
+        return 0 if same < 1e-6 else 1
     finally:
+        if replay_proc is not None:
+            _stop(replay_proc)
+        executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
+        _stop(node_proc)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m wc_vibration.demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=20.0, help="seconds of excitation (default 20)")
-    parser.add_argument("--rate", type=float, default=1000.0, help="sample rate [Hz] (default 1000)")
+    parser.add_argument("--bag", default="out/wrc_default", help="course bag (generated if absent)")
     parser.add_argument("--first", default="jay_j2_deep_contour", help="cushion for the first half")
     parser.add_argument("--second", default="comfort_mate_foam", help="cushion for the second half")
+    parser.add_argument("--out", default="out", help="folder for the plots")
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    return run(args.duration, args.first, args.second, args.rate)
+    bag = Path(args.bag)
+    bag.parent.mkdir(parents=True, exist_ok=True)
+    from .core.errors import WcVibrationError
+
+    try:
+        ensure_bag(bag)
+        return run(bag, args.first, args.second, Path(args.out))
+    except WcVibrationError as err:
+        print(f"wc_vibration demo: error: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

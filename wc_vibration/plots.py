@@ -122,3 +122,24 @@ def plot_comparison(rows: Sequence[dict], path, title: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_replay(path, t: np.ndarray, seat: np.ndarray, head: np.ndarray, switch_s: float,
+                markers: Sequence[tuple[float, str]], first: str, second: str) -> None:
+    """Live seat and head acceleration (N,) over time t [s] from a bag replay, the cushion switch marked."""
+    fig, ax = plt.subplots(figsize=(11, 4.8))
+    step = max(1, t.size // 20000)
+    ax.plot(t[::step], seat[::step], "C0", lw=0.6, label="seat")
+    ax.plot(t[::step], head[::step], "C3", lw=0.6, alpha=0.8, label="head_neck")
+    ax.axvline(switch_s, color="k", lw=1.5)
+    ax.text(switch_s, 0.02, f" switch: {first} -> {second}", transform=ax.get_xaxis_transform(), fontsize=8)
+    for x, label in markers:
+        ax.axvline(x, color="0.6", lw=0.6, ls="--")
+        ax.text(x, 1.0, f" {label}", rotation=90, va="top", ha="left", fontsize=7, transform=ax.get_xaxis_transform())
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("vertical acceleration [m/s²]")
+    ax.set_title("vibration_node live outputs during bag_replay of the course")
+    ax.legend(loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

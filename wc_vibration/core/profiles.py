@@ -196,6 +196,42 @@ def _step(x: np.ndarray, x0: float, length: float, height: float, out: tuple[np.
     z[hi:] += height
 
 
+def _drop(x: np.ndarray, x0: float, depth: float, speed: float, landing: float, out: tuple[np.ndarray, ...],
+          g: float = 9.80665) -> None:
+    """Add a drop of ``depth`` at ``x0`` as the wheel rides it: ballistic, then landing (in place).
+
+    A wheel cannot follow the ground down faster than gravity: past the edge it falls at -g (a 5-in caster
+    at 1 m/s leaves the edge at once, since v^2/R > g), then lands, its downward velocity taken out over
+    ``landing`` metres (the tyre's contact length) by a raised-cosine deceleration. The fall height h_f
+    is chosen so that fall plus landing descend exactly ``depth``: ``h_f + s landing / 2 = depth`` with
+    the landing slope ``s = sqrt(2 g h_f) / v``.
+    """
+    z, dz, d2z = out
+    b = landing * np.sqrt(2 * g) / (2 * speed)
+    fall_h = ((-b + np.sqrt(b * b + 4 * depth)) / 2) ** 2
+    curv = g / speed ** 2  # d2z/dx2 during the fall
+    fall_len = np.sqrt(2 * fall_h / curv)
+    slope = curv * fall_len  # = sqrt(2 g h_f) / v
+    x1 = x0 + fall_len
+    lo, mid, hi = np.searchsorted(x, [x0, x1, x1 + landing])
+    xi = x[lo:mid] - x0
+    z[lo:mid] -= curv * xi ** 2 / 2
+    dz[lo:mid] -= curv * xi
+    d2z[lo:mid] -= curv
+    tau = (x[mid:hi] - x1) / landing
+    # slope -s rising to 0: ds = s (tau - sin(2 pi tau)/(2 pi)); its integral from x1
+    z[mid:hi] -= fall_h + slope * (x[mid:hi] - x1) - slope * landing * (tau ** 2 / 2 + (np.cos(2 * np.pi * tau) - 1)
+                                                                        / (4 * np.pi ** 2))
+    dz[mid:hi] -= slope * (1 - (tau - np.sin(2 * np.pi * tau) / (2 * np.pi)))
+    d2z[mid:hi] += slope / landing * (1 - np.cos(2 * np.pi * tau))
+    z[hi:] -= depth
+
+
+def _is_drop(length: float, height: float, speed: float, g: float = 9.80665) -> bool:
+    """Whether a cycloidal step down would need more than g of downward acceleration (peak 2 pi h v^2 / L^2)."""
+    return height < 0 and (length <= 0 or 2 * np.pi * -height * speed ** 2 / length ** 2 > g)
+
+
 MIN_SPAN_M = 0.01  # even a tiny edge is spread over >= 10 mm by the tyre's own deflection
 
 
@@ -311,7 +347,11 @@ def generate(course: Course) -> Profile:
                                                             f"({seg.name})")
         pos += seg.length_m
     z, dz, d2z = a[0] * r, a[1] * r + a[0] * dr, a[2] * r + 2 * a[1] * dr + a[0] * d2r
-    for p, length, height in steps:
-        _step(x, p, length, height, (z, dz, d2z))
     v = course.speed_m_s
+    landing = max(course.contact_length_m, MIN_SPAN_M, 4 * v / course.rate_hz)
+    for p, length, height in steps:
+        if _is_drop(length, height, v):
+            _drop(x, p, -height, v, landing, (z, dz, d2z))
+        else:
+            _step(x, p, length, height, (z, dz, d2z))
     return Profile(t, z, v * dz, v * v * d2z, starts, course)
