@@ -124,9 +124,34 @@ def test_tracker_splits_by_cushion_and_restarts_on_a_rate_change():
     parts = seat["per_cushion"]
     assert parts["a"]["a_w"] == pytest.approx(np.sqrt(np.mean(weighted[:2000] ** 2)), rel=1e-12)
     assert parts["b"]["duration_s"] == pytest.approx(2.0)
-    # the same stream at 500 Hz: new rate, figures restart
-    slow = stamps[-1] + np.arange(1, 1001) * 2_000_000
-    tracker.push_block(slow, np.column_stack([x[:1000], x[:1000]]))
+    assert tracker.method == "sections"
+    # the same stream at 2 kHz: new rate, figures restart
+    fast = stamps[-1] + np.arange(1, 1001) * 500_000
+    tracker.push_block(fast, np.column_stack([x[:1000], x[:1000]]))
     tracker.flush()
-    assert tracker.rate_changes == 1 and tracker.fs_hz == pytest.approx(500.0)
+    assert tracker.rate_changes == 1 and tracker.fs_hz == pytest.approx(2000.0)
     assert tracker.figures("seat")["samples"] == 1000
+
+
+def test_tracker_weights_low_rates_exactly():
+    """At 100 Hz (a typical seat IMU) the live figures equal the offline exact ones, 2 s late."""
+    fs = 100.0
+    x = sine(0.5, 18.0, 60.0, fs) + np.random.default_rng(1).standard_normal(6000) * 0.3
+    tracker = ex.ExposureTracker(("seat",))
+    stamps = np.arange(x.size) * 10_000_000
+    tracker.set_cushion("a")
+    for lo in range(0, x.size, 100):
+        tracker.push_block(stamps[lo:lo + 100], x[lo:lo + 100, None])
+        tracker.flush()
+        if lo == 2900:
+            tracker.set_cushion("b")  # from sample 3000 on, although the weighting is 2 s behind
+    assert tracker.method == "exact" and tracker.weighting_error == 0.0
+    got = tracker.figures("seat")
+    assert got["samples"] == x.size - 200
+    assert got["per_cushion"]["a"]["duration_s"] == pytest.approx(30.0)
+    assert got["per_cushion"]["b"]["duration_s"] == pytest.approx(28.0)
+    offline = wt.apply_exact("wk", x, fs)[: x.size - 200]
+    assert got["a_w"] == pytest.approx(np.sqrt(np.mean(offline ** 2)), rel=1e-3)
+    assert got["vdv"] == pytest.approx((np.sum(offline ** 4) / fs) ** 0.25, rel=1e-3)
+    # the sections would have been about 7 % low at 18 Hz
+    assert abs(wt.digital_response("wk", fs, np.array([18.0]))[0]) < 0.95 * wt.factor("wk", 18.0)

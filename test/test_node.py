@@ -357,10 +357,13 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
                     switched["future"] = client.set_parameters([Parameter("cushion.preset", value=new)])
 
             probe.stream(proc, u, on_sample=switch)
-            assert spin_until(probe.node, lambda: latest.get("v", {}).get("samples") == str(u.size), 5, proc)
+            # at 500 Hz the node weights exactly (an FIR of the analog response): figures lag 2 s
+            lag = int(2 * FS)
+            assert spin_until(probe.node, lambda: latest.get("v", {}).get("samples") == str(u.size - lag), 5, proc)
             v = latest["v"]
+            assert v["weighting_method"].startswith("exact")
             seat = probe.series("seat")
-            offline = exposure.metrics(weighting.apply("wk", seat, FS), FS, "wk", 8.0)
+            offline = exposure.metrics(weighting.apply_exact("wk", seat, FS)[:u.size - lag], FS, "wk", 8.0)
             for key, expected in (("a_w [m/s^2]", offline.a_w), ("vdv [m/s^1.75]", offline.vdv),
                                   ("mtvv [m/s^2]", offline.mtvv), ("crest_factor", offline.crest_factor),
                                   ("a8 [m/s^2]", offline.health_zone["a8"])):
@@ -370,7 +373,7 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
             # per cushion: the two parts make up the whole (a_w^2 weighted by duration)
             a_old, a_new = float(v[f"a_w [m/s^2] {old}"]), float(v[f"a_w [m/s^2] {new}"])
             d_old, d_new = float(v[f"duration_s {old}"]), float(v[f"duration_s {new}"])
-            assert d_old + d_new == pytest.approx(u.size / FS, abs=1e-6)
+            assert d_old + d_new == pytest.approx((u.size - lag) / FS, abs=1e-6)
             assert 2.0 < d_old < 3.5  # the request left at 3 s, between samples; topics and services are not ordered
             assert (a_old ** 2 * d_old + a_new ** 2 * d_new) / (d_old + d_new) == pytest.approx(offline.a_w ** 2,
                                                                                                   rel=5e-3)

@@ -44,3 +44,27 @@ def test_exact_application_of_a_sine():
 def test_unknown_weighting_is_named():
     with pytest.raises(ValueError, match="unknown weighting 'wz'; valid: wk, wd, wb"):
         weighting.factor("wz", [1.0])
+
+
+@pytest.mark.parametrize("fs", [100.0, 1000.0])
+def test_exact_streaming_weighting_equals_the_offline_exact_one(fs):
+    """Block by block, with no frequency warping: equal to apply_exact on the whole record at 100 Hz too."""
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal(int(120 * fs))
+    offline = weighting.apply_exact("wk", x, fs)
+    stream = weighting.ExactStreamingWeighting("wk", fs)
+    parts = [stream.block(x[lo:lo + 777]) for lo in range(0, x.size, 777)]
+    live = np.concatenate(parts)
+    assert live.size == x.size - stream.delay
+    scale = np.sqrt(np.mean(offline ** 2))
+    # Sample by sample within a few % (the response reaches Nyquist, where Wk is not 0, so its band-limited
+    # impulse response rings on beyond the 2 s lead as 1/n); the figures, within 1e-3.
+    assert np.max(np.abs(live - offline[:live.size])) < 3e-2 * scale
+    assert np.sqrt(np.mean(live ** 2)) == pytest.approx(np.sqrt(np.mean(offline[:live.size] ** 2)), rel=1e-3)
+    assert np.sum(live ** 4) ** 0.25 == pytest.approx(np.sum(offline[:live.size] ** 4) ** 0.25, rel=1e-3)
+    # a sine at 20 Hz sampled at 100 Hz: weighted by |Wk(20 Hz)|, where the sections are 8 % low
+    t = np.arange(int(60 * fs)) / fs
+    sine = np.sin(2 * np.pi * 20.0 * t)
+    stream.reset()
+    y = stream.block(sine)[int(10 * fs):]
+    assert np.sqrt(np.mean(y ** 2)) == pytest.approx(weighting.factor("wk", 20.0) / np.sqrt(2), rel=1e-3)

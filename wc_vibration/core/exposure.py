@@ -249,13 +249,21 @@ class RunningExposure(Accumulator):
         super().add(self.filter.block(np.asarray(samples, dtype=float)))
 
 
+#: Below this rate the live weighting is the exact FIR (:class:`~wc_vibration.core.weighting.ExactStreamingWeighting`,
+#: figures 2 s late); at and above it the second-order sections (error <= 1.4 % to 80 Hz, 0.06 % to 20 Hz at
+#: 1 kHz; cheaper: the FIR of a 1 kHz stream has 22,000 taps).
+EXACT_BELOW_HZ = 999.0
+
+
 class ExposureTracker:
     """Live exposure of several body segments: cumulative and per cushion (the node's bookkeeping).
 
     Samples are buffered by :meth:`push` (cheap, per sample) and weighted in blocks by :meth:`flush`. The
     sampling rate is taken from the stamps; a rate change of more than 1 % restarts the figures (they are
     only defined for one rate) and is counted in ``rate_changes``. A gap (``gap=True`` at the next flush)
-    restarts the weighting filters, not the sums.
+    restarts the weighting filters, not the sums (with the exact FIR the last 2 s before the gap are lost).
+    Below :data:`EXACT_BELOW_HZ` the weighting is exact; ``method`` and ``weighting_error`` say which and how
+    far the sections are from the analog weighting.
 
     Parameters
     ----------
@@ -268,67 +276,112 @@ class ExposureTracker:
         self.weighting = wt.get(weighting).name
         self.fs_hz: float | None = None
         self.rate_changes = 0
-        self.cushion: str | None = None
+        self.cushion: str = ""
         self._stamps: list[int] = []
         self._values: list[tuple] = []
+        self._blocks: list[tuple[np.ndarray, np.ndarray]] = []
+        self.buffered = 0  # samples pushed in blocks since the last flush
+        self.filters: dict = {}
+        self.method = "sections"
+        self.weighting_error = float("nan")
         self._last_stamp: int | None = None
         self.reset()
 
     def reset(self) -> None:
-        """Forget every accumulated figure (the weighting filters keep running)."""
+        """Forget every accumulated figure and restart the weighting (samples not yet weighted are dropped)."""
         self.total = {s: Accumulator(self.fs_hz) for s in self.segments} if self.fs_hz else {}
         self.per_cushion: dict[str, dict[str, Accumulator]] = {}
+        for f in self.filters.values():
+            f.reset()
+        self._unweighted = np.empty(0, dtype=np.int64)  # stamps pushed into the filters, not yet out of them
+        self._switches: list[tuple[int, str]] = [(-1, self.cushion)]  # (first stamp, cushion)
+
+    def _newest_stamp(self) -> int:
+        if self._stamps:
+            return int(self._stamps[-1])
+        if self._blocks:
+            return int(self._blocks[-1][0][-1])
+        return -1 if self._last_stamp is None else self._last_stamp
 
     def set_cushion(self, name: str, reset: bool = False) -> None:
-        """Samples from now on belong to cushion ``name``; ``reset`` also restarts the cumulative figures."""
-        self.flush()
-        if reset:
-            self.reset()
+        """Samples after the newest one pushed belong to cushion ``name``; ``reset`` restarts every figure."""
         self.cushion = name
+        if reset:
+            self.flush()
+            self.reset()
+        else:
+            self._switches.append((self._newest_stamp() + 1, name))
 
     def push(self, t_ns: int, values: tuple) -> None:
         """One sample per segment (in ``segments`` order) at stamp ``t_ns``."""
         self._stamps.append(t_ns)
         self._values.append(values)
 
+    def _pending_block(self) -> None:
+        if self._stamps:
+            self._blocks.append((np.asarray(self._stamps, dtype=np.int64),
+                                 np.asarray(self._values, dtype=float).reshape(len(self._stamps), -1)))
+            self._stamps, self._values = [], []
+
     def push_block(self, stamps_ns: np.ndarray, values: np.ndarray) -> None:
         """Samples (N,) stamps and (N, segments) values at once."""
-        self._stamps.extend(np.asarray(stamps_ns, dtype=np.int64).tolist())
-        self._values.extend(map(tuple, np.asarray(values, dtype=float)))
+        self._pending_block()
+        self._blocks.append((np.asarray(stamps_ns, dtype=np.int64), np.asarray(values, dtype=float)))
+        self.buffered += len(stamps_ns)
 
     def _restart(self, fs: float) -> None:
         self.fs_hz = fs
-        self.filters = {s: wt.StreamingWeighting(self.weighting, fs) for s in self.segments}
+        exact = fs < EXACT_BELOW_HZ
+        self.method = "exact" if exact else "sections"
+        make = wt.ExactStreamingWeighting if exact else wt.StreamingWeighting
+        self.filters = {s: make(self.weighting, fs) for s in self.segments}
+        self.weighting_error = 0.0 if exact else wt.digital_error(self.weighting, fs)
         self.reset()
 
     def flush(self, gap: bool = False) -> None:
-        """Weight and accumulate the buffered samples."""
-        if not self._stamps:
+        """Weight and accumulate the buffered samples, each for the cushion in use at its stamp."""
+        self._pending_block()
+        if not self._blocks:
             return
-        stamps = np.asarray(self._stamps, dtype=np.int64)
-        values = np.asarray(self._values, dtype=float).reshape(stamps.size, len(self.segments))
-        self._stamps, self._values = [], []
-        if self._last_stamp is not None:
-            d = np.diff(np.concatenate([[self._last_stamp], stamps]))
-        else:
-            d = np.diff(stamps)
+        stamps = np.concatenate([b[0] for b in self._blocks])
+        values = np.concatenate([b[1] for b in self._blocks]).reshape(stamps.size, len(self.segments))
+        self._blocks = []
+        self.buffered = 0
+        d = np.diff(stamps if self._last_stamp is None else np.concatenate([[self._last_stamp], stamps]))
         self._last_stamp = int(stamps[-1])
         if d.size:
             fs = 1e9 / float(np.median(d))
             if self.fs_hz is None or abs(fs / self.fs_hz - 1) > 0.01:
                 if self.fs_hz is not None:
                     self.rate_changes += 1
+                switches = self._switches
                 self._restart(fs)
+                self._switches = switches
         if self.fs_hz is None:
             return  # one sample so far: the rate is not known yet (it is dropped)
         if gap:
             for f in self.filters.values():
                 f.reset()
-        cushion = self.per_cushion.setdefault(self.cushion or "", {s: Accumulator(self.fs_hz) for s in self.segments})
+            self._unweighted = self._unweighted[:0]
+        weighted = [self.filters[s].block(values[:, j]) for j, s in enumerate(self.segments)]
+        queue = np.concatenate([self._unweighted, stamps])
+        done, self._unweighted = queue[:weighted[0].size], queue[weighted[0].size:]
         for j, s in enumerate(self.segments):
-            weighted = self.filters[s].block(values[:, j])
-            self.total[s].add(weighted)
-            cushion[s].add(weighted)
+            self.total[s].add(weighted[j])
+        # split what came out by the cushion in use at each sample's stamp
+        starts = np.array([b for b, _ in self._switches], dtype=np.int64)
+        owner = np.searchsorted(starts, done, side="right") - 1
+        for k in np.unique(owner):
+            name = self._switches[k][1]
+            acc = self.per_cushion.setdefault(name, {s: Accumulator(self.fs_hz) for s in self.segments})
+            mask = owner == k
+            for j, s in enumerate(self.segments):
+                acc[s].add(weighted[j][mask])
+        if self._unweighted.size:  # switches no sample still waiting can belong to are no longer needed
+            keep = max(int(np.searchsorted(starts, self._unweighted[0], side="right")) - 1, 0)
+            self._switches = self._switches[keep:]
+        else:
+            self._switches = self._switches[-1:]
 
     def figures(self, segment: str, daily_hours: float | None = None) -> dict:
         """Cumulative figures of ``segment`` plus ``per_cushion`` {cushion: {a_w, vdv, duration_s}}."""

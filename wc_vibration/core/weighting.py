@@ -167,3 +167,49 @@ class StreamingWeighting:
 
     def reset(self) -> None:
         self.zi[:] = 0.0
+
+
+class ExactStreamingWeighting:
+    """The analog weighting applied to a stream as exactly as :func:`apply_exact` applies it offline.
+
+    The filter is the discrete impulse response of the analog response sampled up to Nyquist (the inverse
+    FFT of H on a fine grid), kept from ``-lead_s`` to ``history_s``: its band-limiting ringing reaches
+    both ways, so outputs come ``lead_s`` late. :meth:`block` convolves by FFT (overlap-add) and returns
+    only final samples, i.e. the weighted signal up to ``lead_s`` before the newest input. Unlike the
+    second-order sections this has no frequency warping at low rates (the live node's choice).
+
+    Parameters
+    ----------
+    weighting : str
+    fs_hz : float
+    history_s, lead_s : float
+        Causal and non-causal lengths kept [s]; the defaults leave < 1e-4 of the response's energy out.
+    """
+
+    def __init__(self, weighting: str, fs_hz: float, history_s: float = 20.0, lead_s: float = 2.0) -> None:
+        if not (np.isfinite(fs_hz) and fs_hz > 0):
+            raise InputError(f"sampling rate {fs_hz!r} Hz must be finite and > 0")
+        causal, lead = max(int(round(history_s * fs_hz)), 1), max(int(round(lead_s * fs_hz)), 1)
+        n_fft = 1 << int(np.ceil(np.log2(4 * (causal + lead))))
+        h = np.fft.irfft(analog_response(weighting, np.fft.rfftfreq(n_fft, 1 / fs_hz)), n_fft)
+        self.taps = np.concatenate([h[-lead:], h[:causal]])  # taps[j] is the response at lag j - lead
+        self.delay = lead
+        self.reset()
+
+    def reset(self) -> None:
+        self._carry = np.zeros(self.taps.size - 1)
+        self._skip = self.delay  # the first outputs belong to times before the stream began
+
+    def block(self, x: np.ndarray) -> np.ndarray:
+        """Weighted samples that became final with ``x`` (N,): those of inputs up to ``delay`` samples before
+        the last one; fewer than N at the start, N in the steady state."""
+        x = np.asarray(x, dtype=float)
+        if x.size == 0:
+            return x
+        full = scipy.signal.oaconvolve(x, self.taps)
+        full[: self._carry.size] += self._carry
+        out, self._carry = full[: x.size], full[x.size:]
+        if self._skip:
+            cut = min(self._skip, out.size)
+            out, self._skip = out[cut:], self._skip - cut
+        return out

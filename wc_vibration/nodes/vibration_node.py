@@ -48,6 +48,8 @@ MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamp
 G_STANDARD = 9.80665
 #: Segments whose ISO 2631-1 exposure the node keeps (seat surface, pelvis, head).
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
+#: accel_array input faster than real time: weight the exposure every this many samples, not only at 1 Hz.
+EXPOSURE_FLUSH_SAMPLES = 20_000
 _ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
                "above caution zone": DiagnosticStatus.WARN}
 
@@ -253,9 +255,7 @@ class VibrationNode(Node):
     def _exposure_statuses(self) -> list[DiagnosticStatus]:
         """Flush the buffered samples into the exposure figures; publish ``~/exposure/*``; statuses for
         /diagnostics."""
-        gap = self.integrator.restarts != self._exposure_restarts
-        self._exposure_restarts = self.integrator.restarts
-        self.exposure.flush(gap=gap)
+        self._flush_exposure()
         hours = self._p("exposure.daily_hours")
         statuses = []
         for segment in EXPOSURE_SEGMENTS:
@@ -264,6 +264,11 @@ class VibrationNode(Node):
             self.exposure_pubs[segment].publish(status)
             statuses.append(status)
         return statuses
+
+    def _flush_exposure(self) -> None:
+        gap = self.integrator.restarts != self._exposure_restarts
+        self._exposure_restarts = self.integrator.restarts
+        self.exposure.flush(gap=gap)
 
     def _reset_exposure(self, _request, response):
         self.exposure.flush()
@@ -401,6 +406,8 @@ class VibrationNode(Node):
         stamps = t0 + dt_ns * np.arange(data.size, dtype=np.int64)
         self.window.push_block(stamps, out[:, ref] if source == "out" else data, out[:, resp])
         self.exposure.push_block(stamps, out[:, list(self._exposure_rows)])
+        if self.exposure.buffered >= EXPOSURE_FLUSH_SAMPLES:  # faster than real time: bound the 1 Hz stall
+            self._flush_exposure()
         self.processed += data.size
         self._busy_ns += time.perf_counter_ns() - start
 
@@ -479,7 +486,9 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
         "health_zone": zone["zone"], "health_zone_rms_rule": zone["rms_rule"],
         "health_zone_vdv_rule": zone["vdv_rule"], "daily_vdv [m/s^1.75]": _fmt(zone["daily_vdv"]),
         "a8 [m/s^2]": _fmt(zone["a8"]),
-        "weighting_max_error_percent": _fmt(100 * wt.digital_error(tracker.weighting, tracker.fs_hz)),
+        "weighting_method": ("exact FIR of the analog response (figures lag 2 s)" if tracker.method == "exact"
+                             else "second-order sections"),
+        "weighting_max_error_percent": _fmt(100 * tracker.weighting_error),
         "rate_changes": str(tracker.rate_changes),
     }
     for other, fig in figures["per_cushion"].items():
