@@ -71,19 +71,17 @@ def discretize_foh(a: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarra
     return phi, g1 - g2, g2
 
 
-#: Samples per chunk of a block, so the recursions' outputs and their stacked lags (28 x 4096 doubles, ~1 MB)
-#: stay in cache (measured: 4096 is ~1.5x faster than 16384 or than one pass over 1M samples).
-_CHUNK = 4096
+#: Samples per block of the vectorised path (measured: 64 and 128 are fastest for 1M samples, 8 outputs).
+_BLOCK = 64
 
 
 class _Modal:
     """Eigen-decomposition ``A = V diag(lambda) V^-1`` for the vectorised block recursion.
 
     A real A has real eigenvalues and complex-conjugate pairs; only one member of each pair is integrated
-    (the other is its conjugate), and a pair's real and imaginary parts are FIR combinations of one real
-    all-pole second-order recursion, so a block costs one real ``lfilter`` per mode (pair or real) and
-    three real matrix products for the outputs. ``ok`` is False when A is (numerically)
-    not diagonalisable; blocks then use a plain state loop.
+    (the other is its conjugate; the output weight of the one kept doubles). See
+    :meth:`StreamingIntegrator._advance_modal`. ``ok`` is False when A is (numerically) not diagonalisable;
+    blocks then use a plain state loop.
     """
 
     def __init__(self, ss: StateSpace) -> None:
@@ -155,6 +153,7 @@ class StreamingIntegrator:
         self.ss = ss
         self._cache: OrderedDict[int, Discrete] = OrderedDict()
         self._modal: _Modal | None = None
+        self._plans: dict = {}  # block matrices per (spacing, outputs), see _block_plan
         m = len(ss.segments)
         self._vel = slice(m, 2 * m)
         self._disp = slice(2 * m, 3 * m)
@@ -308,10 +307,7 @@ class StreamingIntegrator:
                 self.restarts += 1
             x0, u_prev = self._rest(float(u[0])), float(u[0])
             self._x, self._u, self._u2 = x0, u_prev, None
-            outputs = np.empty((u.size, rows.size))
-            outputs[0] = (self.ss.C @ x0 + self.ss.D * u[0])[rows]
-            if u.size > 1:
-                self._advance(x0, u_prev, u[1:], dt_ns, rows, outputs[1:])
+            outputs = self._advance(x0, u_prev, u, dt_ns, rows, at_first=True)  # row 0: C x0 + D u[0]
         elif gap_ns == dt_ns:
             outputs = self._advance(self._x, self._u, u, dt_ns, rows)
         else:
@@ -319,131 +315,109 @@ class StreamingIntegrator:
             outputs = np.empty((u.size, rows.size))
             outputs[0] = head
             if u.size > 1:
-                self._advance(self._x, self._u, u[1:], dt_ns, rows, outputs[1:])
+                outputs[1:] = self._advance(self._x, self._u, u[1:], dt_ns, rows)
         self._t_ns = int(t0_ns + (u.size - 1) * dt_ns)
         return outputs
 
     def _advance(self, x0: np.ndarray, u_prev: float, u: np.ndarray, dt_ns: int, rows: np.ndarray,
-                 out: np.ndarray | None = None) -> np.ndarray:
-        """Outputs (N, len(rows)) for samples ``u`` following state ``x0`` / input ``u_prev`` at spacing ``dt_ns``,
-        written into ``out`` if given; sets the state."""
+                 at_first: bool = False) -> np.ndarray:
+        """Outputs (N, len(rows)) for samples ``u`` following state ``x0`` / input ``u_prev`` at spacing
+        ``dt_ns`` (``at_first``: ``x0`` is the state at ``u[0]`` itself); sets the state."""
         d = self.discrete(dt_ns)
         if self._modal is None:
             self._modal = _Modal(self.ss)
         modal = self._modal
         udot = self._block_derivative(u_prev, u, dt_ns)
         if modal.ok:
-            outputs = self._advance_modal(modal, d, x0, u_prev, u, dt_ns, rows, out)
+            outputs = self._advance_modal(modal, d, x0, u_prev, u, dt_ns, rows, at_first)  # D u included
+            feedthrough = ((self.ss.Ddot[rows], udot),)
         else:
+            feedthrough = ((self.ss.D[rows], u), (self.ss.Ddot[rows], udot))
             previous = np.concatenate([[u_prev], u[:-1]])
             drive = np.outer(previous, d.G0) + np.outer(u, d.G1)
             states = np.empty_like(drive)
             x = x0
             for k in range(len(u)):
-                x = d.Phi @ x + drive[k]
+                x = x0 if at_first and k == 0 else d.Phi @ x + drive[k]
                 states[k] = x
             self._x = states[-1].copy()
             outputs = states @ self.ss.C[rows].T
-            if out is not None:
-                out[:] = outputs
-                outputs = out
         self._u2, self._h2_ns = (float(u[-2]) if u.size > 1 else u_prev), dt_ns
         self._u = float(u[-1])
-        for gain, signal in ((self.ss.D[rows], u), (self.ss.Ddot[rows], udot)):
+        for gain, signal in feedthrough:
             columns = np.flatnonzero(gain)
             if columns.size:
                 outputs[:, columns] += signal[:, None] * gain[columns]
         return outputs
 
+    def _block_plan(self, modal: _Modal, d: Discrete, dt_ns: int, rows: np.ndarray) -> dict:
+        """The matrices of :meth:`_advance_modal` for one spacing and output selection (cached)."""
+        key = (dt_ns, rows.tobytes())
+        plan = self._plans.get(key)
+        if plan is not None:
+            return plan
+        L = _BLOCK
+        modes = np.concatenate([modal.pairs, modal.real])
+        p = np.exp(modal.eigenvalues[modes] * dt_ns / NS_PER_S)
+        b0, b1 = (modal.inverse @ d.G0)[modes], (modal.inverse @ d.G1)[modes]
+        w = modal.c_v[np.ix_(rows, modes)].copy()  # y = sum over modes of Re(w xi); a pair counts twice
+        w[:, :len(modal.pairs)] *= 2.0
+        n_out, nm = len(rows), len(modes)
+        lag = np.arange(L)
+        # g[k]: a mode's zero-state response k samples after a unit input sample
+        g = np.where(lag[:, None] == 0, b1[None, :], p[None, :] ** (np.maximum(lag, 1) - 1)[:, None] * (p * b1 + b0))
+        response = (g @ w.T).real  # (lag, output)
+        toeplitz = np.zeros((L, L, n_out))  # [input i, output sample j, output o] = response[j - i, o]
+        for k in range(L):
+            toeplitz[np.arange(L - k), np.arange(k, L), :] = response[k]
+        toeplitz[np.arange(L), np.arange(L), :] += self.ss.D[rows]  # the direct feed-through, D u
+        free = (w[None, :, :] * (p[None, :] ** np.arange(1, L + 1)[:, None])[:, None, :]).reshape(L * n_out, nm)
+        plan = {"modes": modes, "p": p, "b0": b0, "g": g, "pL": p ** L,
+                "B": np.vstack([toeplitz.reshape(L, L * n_out), free.real.T, -free.imag.T]),
+                "G": np.hstack([g[::-1].real, g[::-1].imag])}
+        if len(self._plans) >= self.cache_size:
+            self._plans.pop(next(iter(self._plans)))
+        self._plans[key] = plan
+        return plan
+
     def _advance_modal(self, modal: _Modal, d: Discrete, x0: np.ndarray, u_prev: float, u: np.ndarray,
-                       dt_ns: int, rows: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Block outputs ``C x`` (N, p) in modal coordinates; sets ``self._x`` to the last state.
+                       dt_ns: int, rows: np.ndarray, at_first: bool = False) -> np.ndarray:
+        """Block outputs ``C x + D u`` (N, len(rows)) in modal coordinates; sets ``self._x`` to the last state.
 
-        Mode i: ``xi[k] = p_i xi[k-1] + b0_i u[k-1] + b1_i u[k]``. Its response is the forced part from zero
-        state (an IIR filter of u) plus the free part ``p_i^(k+1) xi0'`` with ``xi0' = xi0 + b0_i u_prev / p_i``
-        (the previous input folded into the state), evaluated only while ``|p_i|^(k+1)`` is above rounding.
+        Mode m: ``xi[n] = p xi[n-1] + b0 u[n-1] + b1 u[n]``. The samples are cut into blocks of L; with the
+        state folded before block k, ``S_k = xi[kL-1] + b0 u[kL-1] / p``, a sample inside it is
+        ``xi[kL+j] = p^(j+1) S_k + sum_(i<=j) g[j-i] u[kL+i]`` and ``S_(k+1) = p^L S_k + F_k``. So the
+        outputs of every block are one matrix product, ``[u block, Re S_k, Im S_k] @ B`` (B: the outputs'
+        L x L Toeplitz impulse responses stacked on the free responses), and the only recursion left is
+        over the N/L block states, one ``lfilter`` per mode. Exact (no truncation), in real arithmetic.
         """
-        phi = np.exp(modal.eigenvalues * dt_ns / NS_PER_S)
-        xi0 = modal.inverse @ x0
-        b0, b1 = modal.inverse @ d.G0, modal.inverse @ d.G1
-        start = xi0 + b0 * u_prev / phi
+        plan = self._block_plan(modal, d, dt_ns, rows)
+        L, p, b0, pL, nm = _BLOCK, plan["p"], plan["b0"], plan["pL"], len(plan["modes"])
         n = u.size
-        weights = modal.c_real[rows]  # (p, 2 npairs + nreal): [Re xi_pairs, Im xi_pairs, xi_real]
-        count = len(modal.pairs)
-        w_re, w_im, w_real = weights[:, :count], weights[:, count:2 * count], weights[:, 2 * count:]
-        # Pair i: (c1 + c0 z^-1) / (1 - p z^-1) = (c1 + (c0 - c1 conj p) z^-1 - c0 conj p z^-2) / |1 - p z^-1|^2.
-        # One real all-pole recursion r_i = u / |1 - p z^-1|^2 per pair; Re and Im of the mode are FIR
-        # combinations (lags 0-2) of r_i, folded into the output weights: y = sum_lag W_lag r[k - lag].
-        # Real modes are one first-order recursion each, weighted at lag 0. The block is worked through in
-        # chunks that stay in cache, the recursions' states (lfilter zi) carried from chunk to chunk.
-        nreal = len(modal.real)
-        lag_w = np.zeros((3, weights.shape[0], count + nreal))
-        nums = np.empty((count, 3), dtype=complex)
-        dens = []
-        for k, i in enumerate(modal.pairs):
-            p, c0, c1 = phi[i], b0[i], b1[i]
-            nums[k] = [c1, c0 - c1 * np.conj(p), -c0 * np.conj(p)]
-            dens.append(np.array([1.0, -2 * p.real, abs(p) ** 2]))
-            for lag in range(3):
-                lag_w[lag, :, k] = w_re[:, k] * nums[k, lag].real + w_im[:, k] * nums[k, lag].imag
-        reals = [(np.array([b1[i].real, b0[i].real]), np.array([1.0, -phi[i].real])) for i in modal.real]
-        for k in range(nreal):
-            lag_w[0, :, count + k] = w_real[:, k]
-        zi = np.zeros((count, 2))
-        zr = np.zeros((nreal, 1))
-        outputs = np.empty((n, weights.shape[0])) if out is None else out
-        chunk = _CHUNK
-        # rec: two leading columns r[k-2], r[k-1] before the chunk; stacked: the lag-1 and lag-2 views of the
-        # pairs' rows, so one matrix product per chunk gives the outputs.
-        width = min(n, chunk) + 2
-        rec = np.zeros((count + nreal, width))
-        stacked_w = np.hstack([lag_w[0], lag_w[1, :, :count], lag_w[2, :, :count]]).T.copy()  # (m_rows, p)
-        stacked = np.empty((count + nreal + 2 * count, width - 2))
-        m_prev = 0
-        for lo in range(0, n, chunk):
-            uc = u[lo:lo + chunk]
-            m = uc.size
-            if lo:
-                rec[:count, :2] = rec[:count, m_prev:m_prev + 2]
-            for k in range(count):
-                rec[k, 2:m + 2], zi[k] = scipy.signal.lfilter([1.0], dens[k], uc, zi=zi[k])
-            for k, (num, den) in enumerate(reals):
-                rec[count + k, 2:m + 2], zr[k] = scipy.signal.lfilter(num, den, uc, zi=zr[k])
-            block = stacked[:, :m]
-            block[:count + nreal] = rec[:, 2:m + 2]
-            block[count + nreal:2 * count + nreal] = rec[:count, 1:m + 1]
-            block[2 * count + nreal:] = rec[:count, :m]
-            np.matmul(block.T, stacked_w, out=outputs[lo:lo + m])
-            m_prev = m
-        last = np.zeros(count, dtype=complex)
-        for k, i in enumerate(modal.pairs):
-            tail = rec[k, m_prev + 1:m_prev - 2:-1]  # r[N-1], r[N-2], r[N-3] (zeros before the block)
-            last[k] = np.dot(nums[k], tail) + self._free(outputs, w_re[:, k], w_im[:, k], phi[i], start[i])
-        real_last = np.empty(nreal)
-        for k, i in enumerate(modal.real):
-            free = self._free(outputs, w_real[:, k], None, phi[i].real, start[i].real)
-            real_last[k] = rec[count + k, m_prev + 1] + free.real
-        self._x = modal.full(last, real_last)
+        blocks = -(-n // L)
+        a = np.empty((blocks, L + 2 * nm))  # [u block (zero-padded at the end), Re S, Im S]
+        padded = np.zeros(blocks * L)
+        padded[:n] = u
+        a[:, :L] = padded.reshape(blocks, L)
+        ublocks = a[:, :L]
+        fg = ublocks @ plan["G"]
+        forcing = fg[:, :nm] + 1j * fg[:, nm:] + (b0 / p)[None, :] * ublocks[:, -1:]
+        xi0 = (modal.inverse @ x0)[plan["modes"]]
+        # folded state before the first sample; at_first: chosen so that the first sample's state is xi0
+        start = (xi0 - plan["g"][0] * u[0]) / p if at_first else xi0 + b0 * u_prev / p
+        states = np.empty((blocks, nm), dtype=complex)
+        states[0] = start
+        if blocks > 1:
+            for m in range(nm):
+                states[1:, m] = scipy.signal.lfilter([1.0], [1.0, -pL[m]], forcing[:-1, m], zi=[pL[m] * start[m]])[0]
+        a[:, L:L + nm] = states.real
+        a[:, L + nm:] = states.imag
+        outputs = (a @ plan["B"]).reshape(blocks * L, len(rows))[:n]
+        k, j = divmod(n - 1, L)
+        last = p ** (j + 1) * states[k] + (plan["g"][:j + 1][::-1] * ublocks[k, :j + 1, None]).sum(axis=0)
+        npairs = len(modal.pairs)
+        self._x = modal.full(last[:npairs], last[npairs:].real)
         return outputs
-
-    @staticmethod
-    def _free(outputs: np.ndarray, w_re: np.ndarray, w_im: np.ndarray | None, p: complex, xi0: complex) -> complex:
-        """Add the free response ``p^(k+1) xi0`` of one mode to ``outputs`` (N, p) through its output weights
-        (``w_re`` on the real part, ``w_im`` on the imaginary part); returns its value at the last sample.
-
-        It is evaluated only while ``|p|^(k+1) |xi0|`` is above 1e-18 of ``|xi0|``, i.e. for
-        ``log(1e-18) / log|p|`` samples.
-        """
-        n = outputs.shape[0]
-        if xi0 == 0:
-            return 0j
-        magnitude = abs(p)
-        k = n if magnitude >= 1.0 else min(n, int(np.ceil(-41.5 / np.log(magnitude))) + 1)
-        powers = p ** np.arange(1, k + 1) * xi0
-        outputs[:k] += np.outer(powers.real, w_re)
-        if w_im is not None:
-            outputs[:k] += np.outer(powers.imag, w_im)
-        return complex(powers[-1]) if k == n else 0j
 
     def _block_derivative(self, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
         """du/dt at every sample of a block (see :meth:`_derivative`), vectorised; shape (N,)."""
