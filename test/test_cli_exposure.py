@@ -44,8 +44,10 @@ def test_weighting_lists_analog_and_achieved_digital_factors(rate):
             achieved = abs(wt.digital_response("wd", rate, np.array([f]))[0])
             assert r["digital"] == pytest.approx(achieved) and r["error_percent"] == pytest.approx(100 * (achieved / r["analog"] - 1))
     assert out["max_error_percent"] == pytest.approx(100 * wt.digital_error("wd", rate))
+    assert out["live_node_uses"] == ("exact_fir" if rate < 999 else "digital")
+    assert all(abs(r["exact_fir_error_percent"]) < 0.25 for r in rows.values() if r["exact_fir"] is not None)
     text = run(["weighting", "--rate", rate]).stdout
-    assert "largest digital error" in text and "WK" in text
+    assert "largest error of the sections" in text and "the live node uses" in text and "WK" in text
 
 
 def test_exposure_of_a_logger_csv(tmp_path):

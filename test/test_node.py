@@ -390,3 +390,34 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
             assert latest["m"].message == "no samples yet"
         finally:
             probe.destroy()
+
+
+def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    old, new = "roho_high_profile", "jay_j2_deep_contour"
+    t = np.arange(int(6 * FS)) / FS
+    u = np.sin(2 * np.pi * 4.0 * t)
+    args = (*NODE_ARGS, "-p", "input.type:=accel", "-p", f"cushion.preset:={old}",
+            "-p", "exposure.reset_on_switch:=true")
+    with node_process(*args) as proc:
+        probe = Probe("accel", segments=("seat",))
+        client = AsyncParameterClient(probe.node, "wc_vibration")
+        latest = {}
+        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
+                                       lambda m: latest.update(v={kv.key: kv.value for kv in m.values}), 10)
+        try:
+            assert client.wait_for_services(timeout_sec=20.0)
+            probe.connect(proc)
+            futures = []
+            probe.stream(proc, u, on_sample=lambda k: futures.append(client.set_parameters(
+                [Parameter("cushion.preset", value=new)])) if k == int(3 * FS) else None)
+            assert spin_until(probe.node, lambda: futures[0].done(), 10, proc)
+            assert futures[0].result().results[0].successful
+            spin_until(probe.node, lambda: False, 2.5, proc)  # two more reports
+            v = latest["v"]
+        finally:
+            probe.destroy()
+    assert [k for k in v if k.startswith("a_w [m/s^2] ")] == [f"a_w [m/s^2] {new}"]
+    # only what came after the switch (~3 s), less the 2 s the exact weighting still held: ~1 s, not 4 s
+    assert 0 < int(v["samples"]) < int(2 * FS)

@@ -68,3 +68,16 @@ def test_exact_streaming_weighting_equals_the_offline_exact_one(fs):
     stream.reset()
     y = stream.block(sine)[int(10 * fs):]
     assert np.sqrt(np.mean(y ** 2)) == pytest.approx(weighting.factor("wk", 20.0) / np.sqrt(2), rel=1e-3)
+
+
+@pytest.mark.parametrize("fs", [100.0, 1000.0, 5000.0])
+def test_exact_streaming_filter_follows_the_analog_response_up_to_its_band(fs):
+    """The live node's weighting below 1 kHz (and usable at any rate): within 0.25 % of the analog
+    response at every nominal frequency from 0.5 Hz to min(80 Hz, 0.45 fs), at 100 Hz sampling too."""
+    f = weighting.NOMINAL_HZ[weighting.NOMINAL_HZ <= min(80.0, 0.45 * fs)]
+    for name in weighting.WEIGHTINGS:
+        fir = weighting.ExactStreamingWeighting(name, fs)
+        got = fir.response(f)
+        assert np.max(np.abs(np.abs(got) / weighting.factor(name, f) - 1)) < 2.5e-3, name  # 0.2 % at 0.4 fs
+        # and the phase of the analog filter, not a linear-phase approximation
+        assert np.max(np.abs(np.angle(got / weighting.analog_response(name, f)))) < 1e-2, name

@@ -242,24 +242,35 @@ def cmd_weighting(args: argparse.Namespace) -> int:
     top = min(80.0, 0.45 * args.rate)
     analog = wt.factor(w.name, wt.NOMINAL_HZ)
     inband = wt.NOMINAL_HZ <= top
+    from .core.exposure import EXACT_BELOW_HZ
+
     digital = np.full(wt.NOMINAL_HZ.size, np.nan)
     digital[inband] = np.abs(wt.digital_response(w.name, args.rate, wt.NOMINAL_HZ[inband]))
+    fir = np.full(wt.NOMINAL_HZ.size, np.nan)
+    fir[inband] = np.abs(wt.ExactStreamingWeighting(w.name, args.rate).response(wt.NOMINAL_HZ[inband]))
+    pct = lambda v, a: None if np.isnan(v) else float(100 * (v / a - 1))  # noqa: E731
     rows = [{"frequency_hz": float(f), "analog": float(a), "digital": None if np.isnan(d) else float(d),
-             "error_percent": None if np.isnan(d) else float(100 * (d / a - 1))}
-            for f, a, d in zip(wt.NOMINAL_HZ, analog, digital)]
+             "error_percent": pct(d, a), "exact_fir": None if np.isnan(x) else float(x),
+             "exact_fir_error_percent": pct(x, a)}
+            for f, a, d, x in zip(wt.NOMINAL_HZ, analog, digital, fir)]
     worst = 100 * wt.digital_error(w.name, args.rate)
+    live = "exact_fir" if args.rate < EXACT_BELOW_HZ else "digital"
     if args.json:
         print(json.dumps({"weighting": w.name, "rate_hz": args.rate, "max_error_percent": worst,
-                          "band_hz": [0.5, top], "factors": rows}, indent=2))
+                          "band_hz": [0.5, top], "live_node_uses": live, "factors": rows}, indent=2))
         return 0
-    print(f"ISO 2631-1 weighting {w.name.upper()}: analog factor and as applied digitally at {args.rate:g} Hz")
-    print(f"{'f [Hz]':>7}  {'analog':>7}  {'digital':>7}  {'error':>8}")
+    print(f"ISO 2631-1 weighting {w.name.upper()}: analog factor; digitally at {args.rate:g} Hz by second-order "
+          "sections and by the exact FIR")
+    print(f"{'f [Hz]':>7}  {'analog':>7}  {'sections':>8}  {'error':>9}  {'FIR':>7}  {'error':>8}")
     for r in rows:
-        d = "n/a" if r["digital"] is None else f"{r['digital']:.4f}"
-        e = "above 0.45 fs" if r["error_percent"] is None else f"{r['error_percent']:+.2f} %"
-        print(f"{r['frequency_hz']:7.2f}  {r['analog']:7.4f}  {d:>7}  {e:>8}")
-    print(f"largest digital error over 0.5-{top:g} Hz: {worst:.2f} % (offline tools apply the analog response "
-          "exactly)")
+        if r["digital"] is None:
+            print(f"{r['frequency_hz']:7.2f}  {r['analog']:7.4f}  {'above 0.45 fs':>8}")
+            continue
+        print(f"{r['frequency_hz']:7.2f}  {r['analog']:7.4f}  {r['digital']:8.4f}  {r['error_percent']:+8.2f}%  "
+              f"{r['exact_fir']:7.4f}  {r['exact_fir_error_percent']:+7.2f}%")
+    print(f"largest error of the sections over 0.5-{top:g} Hz: {worst:.2f} %; the live node uses "
+          f"{'the exact FIR' if live == 'exact_fir' else 'the sections'} at this rate; offline tools apply the "
+          "analog response exactly")
     return 0
 
 

@@ -194,7 +194,14 @@ class ExactStreamingWeighting:
         h = np.fft.irfft(analog_response(weighting, np.fft.rfftfreq(n_fft, 1 / fs_hz)), n_fft)
         self.taps = np.concatenate([h[-lead:], h[:causal]])  # taps[j] is the response at lag j - lead
         self.delay = lead
+        self.fs_hz = float(fs_hz)
         self.reset()
+
+    def response(self, f_hz: np.ndarray) -> np.ndarray:
+        """Complex frequency response of the FIR at ``f_hz`` (Hz), the ``lead_s`` delay taken out."""
+        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
+        lags = np.arange(self.taps.size) - self.delay
+        return np.exp(-2j * np.pi * np.outer(f, lags) / self.fs_hz) @ self.taps
 
     def reset(self) -> None:
         self._carry = np.zeros(self.taps.size - 1)
