@@ -345,6 +345,8 @@ class StreamingIntegrator:
         self._u2, self._h2_ns = (float(u[-2]) if u.size > 1 else u_prev), dt_ns
         self._u = float(u[-1])
         for gain, signal in feedthrough:
+            if signal is None:
+                continue
             columns = np.flatnonzero(gain)
             if columns.size:
                 outputs[:, columns] += signal[:, None] * gain[columns]
@@ -396,12 +398,17 @@ class StreamingIntegrator:
         n = u.size
         blocks = -(-n // L)
         a = np.empty((blocks, L + 2 * nm))  # [u block (zero-padded at the end), Re S, Im S]
-        padded = np.zeros(blocks * L)
-        padded[:n] = u
-        a[:, :L] = padded.reshape(blocks, L)
+        whole = (n // L) * L
+        a[: n // L, :L] = u[:whole].reshape(-1, L)
+        if whole < n:
+            a[-1, :L] = 0.0
+            a[-1, : n - whole] = u[whole:]
         ublocks = a[:, :L]
         fg = ublocks @ plan["G"]
-        forcing = fg[:, :nm] + 1j * fg[:, nm:] + (b0 / p)[None, :] * ublocks[:, -1:]
+        forcing = np.empty((blocks, nm), dtype=complex)
+        forcing.real = fg[:, :nm]
+        forcing.imag = fg[:, nm:]
+        forcing += (b0 / p)[None, :] * ublocks[:, -1:]
         xi0 = (modal.inverse @ x0)[plan["modes"]]
         # folded state before the first sample; at_first: chosen so that the first sample's state is xi0
         start = (xi0 - plan["g"][0] * u[0]) / p if at_first else xi0 + b0 * u_prev / p
@@ -419,10 +426,11 @@ class StreamingIntegrator:
         self._x = modal.full(last[:npairs], last[npairs:].real)
         return outputs
 
-    def _block_derivative(self, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray:
-        """du/dt at every sample of a block (see :meth:`_derivative`), vectorised; shape (N,)."""
+    def _block_derivative(self, u_prev: float, u: np.ndarray, dt_ns: int) -> np.ndarray | None:
+        """du/dt at every sample of a block (see :meth:`_derivative`), vectorised; shape (N,); None when no
+        output needs it."""
         if not np.any(self.ss.Ddot):
-            return np.zeros(u.size)
+            return None
         first = self._derivative(float(u[0]), dt_ns)
         if u.size == 1:
             return np.array([first])
