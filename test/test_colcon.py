@@ -54,7 +54,7 @@ def test_ament_index_finds_the_package(workspace):
 
 def test_executables_in_lib_and_share_holds_package_xml_and_config(workspace):
     prefix = workspace / "install" / "wc_vibration"
-    for name in ("wc-vibration", "vibration_node"):
+    for name in ("wc-vibration", "vibration_node", "bag_replay"):
         exe = prefix / "lib" / "wc_vibration" / name
         assert exe.is_file() and os.access(exe, os.X_OK)
     share = prefix / "share" / "wc_vibration"
@@ -74,6 +74,10 @@ def test_installed_executable_runs_as_ros2_run_would(workspace):
                                 'print(g("wc_vibration"))\')/lib/wc_vibration/wc-vibration"; "$exe" cushions --json')
     assert result.returncode == 0, result.stderr
     assert '"roho_high_profile"' in result.stdout
+    # and the replayer: a missing bag is its one-line error, exit 2, before any ROS set-up
+    result = sourced(workspace, 'exe="$(python -c \'from ament_index_python.packages import get_package_prefix as g; '
+                                'print(g("wc_vibration"))\')/lib/wc_vibration/bag_replay"; "$exe" /no/such/bag')
+    assert result.returncode == 2 and "bag_replay: error: /no/such/bag: no such file" in result.stderr, result.stderr
 
 
 def test_installed_node_runs_with_the_shipped_params_file(workspace, rclpy_context, tmp_path):
