@@ -18,9 +18,8 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from .bags import BagError, _open, _reason
+from .core.config import read_mapping
 
 #: QoS keys accepted in a ``--qos-overrides`` file (the format of ``ros2 bag play --qos-profile-overrides-path``).
 QOS_KEYS = {"history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
@@ -151,14 +150,7 @@ def load_qos_overrides(path: str | Path) -> dict[str, dict]:
     ``<key>_ns``); :func:`offered_qos` lays them over the recorded QoS. ReplayError names a bad key or value.
     """
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as err:
-        raise ReplayError(f"--qos-overrides {path}: {err.strerror or err}") from None
-    except yaml.YAMLError as err:
-        raise ReplayError(f"--qos-overrides {path}: not valid YAML ({str(err).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise ReplayError(f"--qos-overrides {path}: expected a mapping of topic names to QoS settings")
+    data = read_mapping(path, ReplayError, f"--qos-overrides {path}", "a mapping of topic names to QoS settings")
     out = {}
     for topic, settings in data.items():
         where = f"--qos-overrides {path}: {topic}"

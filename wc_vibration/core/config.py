@@ -51,6 +51,34 @@ def config_dir() -> Path:
     )
 
 
+def read_mapping(path: str | os.PathLike[str], error: type[Exception] = ConfigError,
+                 label: str | None = None, holds: str = "a mapping") -> dict[str, Any]:
+    """Read a YAML file that must hold a mapping; every failure is one ``error`` naming the file.
+
+    Parameters
+    ----------
+    error : exception class
+        Raised for a missing or unreadable file, invalid YAML, or a document that is not a mapping.
+    label : str, optional
+        How the message names the file (default: ``config file <path>``).
+    holds : str
+        What the mapping should be, for the message (e.g. "a mapping of topic names to QoS settings").
+    """
+    path = Path(path)
+    label = label or f"config file {path}"
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise error(f"{label}: not found") from None
+    except OSError as err:
+        raise error(f"{label}: {err.strerror or err}") from None
+    except yaml.YAMLError as err:
+        raise error(f"{label}: not valid YAML ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise error(f"{label}: expected {holds}, got {type(data).__name__}")
+    return data
+
+
 def load_yaml(name: str | os.PathLike[str]) -> dict[str, Any]:
     """Load a YAML mapping, either a path or a file name inside :func:`config_dir`.
 
@@ -62,13 +90,4 @@ def load_yaml(name: str | os.PathLike[str]) -> dict[str, Any]:
     path = Path(name)
     if not path.is_absolute() and not path.exists():
         path = config_dir() / path
-    try:
-        with path.open(encoding="utf-8") as stream:
-            data = yaml.safe_load(stream)
-    except FileNotFoundError as err:
-        raise ConfigError(f"config file not found: {path}") from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f"config file {path} is not valid YAML: {err}") from err
-    if not isinstance(data, dict):
-        raise ConfigError(f"config file {path} must hold a mapping, got {type(data).__name__}")
-    return data
+    return read_mapping(path)
