@@ -33,11 +33,14 @@ stiffness:
   k7: 10000.0
   k8: 134400.0
   k75: 192000.0
-# Sanity bounds used to validate every value (overrides included): a value must be finite, > 0 and
-# <= the bound. They are generous physical limits, not fitted ranges: no lumped wheelchair or body
-# segment weighs more than 500 kg; 1e5 N*s/m and 1e8 N/m are two orders of magnitude above the stiffest
-# tire/joint values of Table 1.
+# Bounds of every value (overrides, node parameters and fits included): a value must be finite and inside
+# [low, high]. They are generous physical limits, not fitted ranges.
+#   high: no lumped wheelchair or body segment weighs more than 500 kg; 1e5 N*s/m and 1e8 N/m lie far above
+#         the largest values of Tables 1 and 2 (c5 2,475 N*s/m; k75 192,000 N/m).
+#   low:  two orders of magnitude below the smallest value of Tables 1 and 2 (m1 1.00 kg -> 0.01 kg,
+#         c7 200 N*s/m -> 2 N*s/m, k2 6,000 N/m -> 60 N/m). Below them a "spring" or "damper" no longer
+#         couples the segments it joins, and values such as 1e-300 make the impedance matrix singular.
 bounds:
-  mass_kg: 500.0
-  damping_ns_per_m: 100000.0
-  stiffness_n_per_m: 100000000.0
+  mass_kg: [0.01, 500.0]
+  damping_ns_per_m: [2.0, 100000.0]
+  stiffness_n_per_m: [60.0, 100000000.0]

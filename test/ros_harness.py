@@ -45,15 +45,31 @@ def claim_domain() -> int:
 @contextmanager
 def node_process(*ros_args: str, command: list[str] | None = None, cwd: Path | None = None,
                  env: dict[str, str] | None = None) -> Iterator[subprocess.Popen]:
-    """Start ``vibration_node`` (or ``command``) in its own process group; stop it by pid afterwards."""
+    """Start ``vibration_node`` (or ``command``) in its own process group; stop it by pid afterwards.
+
+    Its output goes to a temporary file, not a pipe: a node that logs a lot would otherwise block on a full
+    pipe that nobody reads. :func:`output` reads it.
+    """
     exe = str(VENV_BIN / "vibration_node")
     cmd = command or ([exe, "--ros-args", *ros_args] if ros_args else [exe])
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True, env=env, cwd=cwd)
-    try:
-        yield proc
-    finally:
-        stop(proc)
+    with tempfile.TemporaryFile(mode="w+") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True,
+                                start_new_session=True, env=env, cwd=cwd)
+        proc.log = log
+        try:
+            yield proc
+        finally:
+            stop(proc)
+
+
+def output(proc: subprocess.Popen) -> str:
+    """Everything a process started by :func:`node_process` printed so far."""
+    log = getattr(proc, "log", None)
+    if log is None:
+        return proc.stdout.read() if proc.stdout else ""
+    log.flush()
+    log.seek(0)
+    return log.read()
 
 
 def stop(proc: subprocess.Popen, timeout: float = 10.0) -> None:
@@ -76,8 +92,7 @@ def spin_until(node: Node, condition: Callable[[], bool], timeout: float, proc: 
         if condition():
             return True
         if proc is not None and proc.poll() is not None:
-            out = proc.stdout.read() if proc.stdout else ""
-            raise AssertionError(f"node exited with {proc.returncode}: {out}")
+            raise AssertionError(f"node exited with {proc.returncode}: {output(proc)}")
         rclpy.spin_once(node, timeout_sec=0.01)
     return condition()
 

@@ -107,7 +107,10 @@ def test_two_dof_closed_form():
 @pytest.mark.parametrize(
     "symbol, value, match",
     [
-        ("m5", -1.0, r"m5 = -1 kg must be > 0"),
+        ("m5", -1.0, r"m5 = -1 kg is below the lower bound 0.01 kg \(must be > 0\)"),
+        ("k4", 1e-300, r"k4 = 1e-300 N/m is below the lower bound 60 N/m"),
+        ("c75", 0.0, r"c75 = 0 N\*s/m is below the lower bound 2 N\*s/m \(must be > 0\)"),
+        ("m4", True, r"m4 = True is not a number"),
         ("k75", float("nan"), r"k75 = nan must be finite"),
         ("c4", 1e9, r"c4 = 1e\+09 N\*s/m exceeds the bound 100000 N\*s/m"),
         ("k4", "soft", r"k4 = 'soft' is not a number"),

@@ -232,7 +232,7 @@ def test_refused_values_leave_the_model_unchanged(rclpy_context):
                 ([Parameter("cushion.preset", value="gel")], "unknown cushion 'gel'; valid: jay_j2_deep_contour"),
                 ([Parameter("cushion.damping", value=-5.0)], "range"),
                 ([Parameter("cushion.stiffness", value=5e8)], "range"),
-                ([Parameter("model.k75", value=0.0)], "k75 = 0 N/m must be > 0"),
+                ([Parameter("model.k75", value=0.0)], "range"),
                 ([Parameter("cushion.preset", value="comfort_mate_foam"), Parameter("cushion.damping", value=100.0)],
                  "conflicts with cushion.damping"),
             ]

@@ -54,23 +54,32 @@ UNITS: dict[str, str] = {"m": "kg", "c": "N*s/m", "k": "N/m"}
 
 @dataclass(frozen=True)
 class Bounds:
-    """Upper sanity bounds of the parameters (from ``config/model.yaml``)."""
+    """Lower and upper bounds ``(low, high)`` of the parameters, per kind (from ``config/model.yaml``)."""
 
-    mass_kg: float
-    damping_ns_per_m: float
-    stiffness_n_per_m: float
+    mass_kg: tuple[float, float]
+    damping_ns_per_m: tuple[float, float]
+    stiffness_n_per_m: tuple[float, float]
 
-    def for_symbol(self, symbol: str) -> float:
-        """Upper bound of the parameter ``symbol`` (``m5``, ``c75``, ...) in its SI unit."""
+    def for_symbol(self, symbol: str) -> tuple[float, float]:
+        """``(low, high)`` of the parameter ``symbol`` (``m5``, ``c75``, ...) in its SI unit."""
         return {"m": self.mass_kg, "c": self.damping_ns_per_m, "k": self.stiffness_n_per_m}[symbol[0]]
 
 
-def _bounds_from_config() -> Bounds:
+def _pair(raw: Any) -> tuple[float, float]:
+    low, high = (float(v) for v in raw)
+    if not (math.isfinite(low) and math.isfinite(high) and 0.0 < low < high):
+        raise ValueError(f"[{low}, {high}] is not 0 < low < high")
+    return low, high
+
+
+def bounds_from_config() -> Bounds:
+    """The bounds of ``config/model.yaml``; ModelError if they are missing or not ``[low, high]`` pairs."""
     raw = load_yaml("model.yaml").get("bounds", {})
     try:
-        return Bounds(**{f.name: float(raw[f.name]) for f in dataclasses.fields(Bounds)})
+        return Bounds(**{f.name: _pair(raw[f.name]) for f in dataclasses.fields(Bounds)})
     except (KeyError, TypeError, ValueError) as err:
-        raise ModelError(f"config/model.yaml: bounds must give {[f.name for f in dataclasses.fields(Bounds)]}") from err
+        raise ModelError(f"config/model.yaml: bounds must give [low, high] for "
+                         f"{[f.name for f in dataclasses.fields(Bounds)]} ({err})") from err
 
 
 def check_value(symbol: str, value: Any, bounds: Bounds) -> float:
@@ -79,20 +88,23 @@ def check_value(symbol: str, value: Any, bounds: Bounds) -> float:
     Raises
     ------
     ModelError
-        If the value is not a finite number in (0, bound]; the message names symbol, value and bound.
+        If the value is not a finite number in [low, high]; the message names symbol, value and bound.
     """
     unit = UNITS[symbol[0]]
+    if isinstance(value, bool):
+        raise ModelError(f"{symbol} = {value!r} is not a number (expected {unit})")
     try:
         number = float(value)
     except (TypeError, ValueError) as err:
         raise ModelError(f"{symbol} = {value!r} is not a number (expected {unit})") from err
-    bound = bounds.for_symbol(symbol)
+    low, high = bounds.for_symbol(symbol)
     if not math.isfinite(number):
         raise ModelError(f"{symbol} = {number} must be finite ({unit})")
-    if number <= 0.0:
-        raise ModelError(f"{symbol} = {number:g} {unit} must be > 0")
-    if number > bound:
-        raise ModelError(f"{symbol} = {number:g} {unit} exceeds the bound {bound:g} {unit}")
+    if number < low:
+        raise ModelError(f"{symbol} = {number:g} {unit} is below the lower bound {low:g} {unit}"
+                         + (" (must be > 0)" if number <= 0 else ""))
+    if number > high:
+        raise ModelError(f"{symbol} = {number:g} {unit} exceeds the bound {high:g} {unit}")
     return number
 
 
@@ -142,7 +154,7 @@ class ModelParameters:
         except KeyError as err:
             raise ModelError(f"cushion needs damping, stiffness and mass; missing {err}") from err
         values.update(overrides or {})
-        return cls(values=values, bounds=_bounds_from_config())
+        return cls(values=values, bounds=bounds_from_config())
 
     def replace(self, **changes: float) -> ModelParameters:
         """Return a validated copy with some symbols changed (``params.replace(c4=600.0)``)."""

@@ -163,3 +163,39 @@ def model_statespace(params: ModelParameters, point: str = "ground", input_kind:
     free = slice(first, None)
     a, b, c, d, ddot = base_excited(mass[free, free], damping[free, free], stiffness[free, free], input_kind)
     return StateSpace(a, b, c, d, ddot, SEGMENTS[first:], point, input_kind)
+
+
+#: Largest condition number of the static stiffness matrix accepted by :func:`checked_statespace`.
+MAX_STIFFNESS_CONDITION = 1e12
+
+
+def checked_statespace(params: ModelParameters, point: str = "ground",
+                       input_kind: str = "acceleration") -> StateSpace:
+    """:func:`model_statespace`, refused unless the model is one a live integrator can run.
+
+    Checks that M, C, K and the state-space matrices are finite, that the static stiffness of the free
+    masses is non-singular (condition number below :data:`MAX_STIFFNESS_CONDITION`) and that every pole
+    has a negative real part. Values inside the bounds of ``config/model.yaml`` pass; the check is the
+    last line of defence for whatever a caller assembles.
+
+    Raises
+    ------
+    ModelError
+        Naming the check that failed and the offending figure.
+    """
+    mass, damping, stiffness = assemble(params)
+    if not all(np.all(np.isfinite(m)) for m in (mass, damping, stiffness)):
+        raise ModelError("the assembled M, C, K are not finite")
+    first = _FIRST_FREE.get(point, 0)
+    cond = float(np.linalg.cond(stiffness[first:, first:]))
+    if not np.isfinite(cond) or cond > MAX_STIFFNESS_CONDITION:
+        raise ModelError(f"the static stiffness matrix is singular (condition number {cond:.3g} > "
+                         f"{MAX_STIFFNESS_CONDITION:.0e})")
+    ss = model_statespace(params, point, input_kind)
+    if not all(np.all(np.isfinite(m)) for m in (ss.A, ss.B, ss.C, ss.D, ss.Ddot)):
+        raise ModelError("the state-space matrices are not finite")
+    worst = float(np.max(np.linalg.eigvals(ss.A).real))
+    if not worst < 0.0:
+        raise ModelError(f"the model is not stable: a pole has real part {worst:.3g} 1/s (must be < 0)")
+    return ss
+

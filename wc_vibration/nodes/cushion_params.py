@@ -7,11 +7,16 @@ Parameter names: ``cushion.preset`` (a preset name or ``custom``), ``cushion.dam
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from ..core import cushions
 from ..core.errors import ConfigError, ModelError
+from ..core.frequency import Peak, find_peak, seat_transmissibility
 from ..core.model import CUSHION_SYMBOLS, DAMPING_SYMBOLS, MASS_SYMBOLS, STIFFNESS_SYMBOLS, ModelParameters
+from ..core.statespace import StateSpace, checked_statespace
 
 CUSTOM = "custom"
 PRESET = "cushion.preset"
@@ -66,3 +71,40 @@ def validate(current: Mapping[str, Any], changes: Mapping[str, Any]) -> ModelPar
     cushion_values = {_FIELD_KEYS[name]: merged[name] for name in CUSHION_FIELDS}
     overrides = {symbol: merged[name] for name, symbol in MODEL_PARAMS.items()}
     return ModelParameters.from_config(cushion_values, overrides)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A model ready to be switched to: everything the switch needs, computed and checked beforehand.
+
+    ``curve`` is T_seat (-) on ``curve_hz`` (Hz), both shape (nf,).
+    """
+
+    params: ModelParameters
+    ss: StateSpace
+    peak: Peak
+    curve_hz: np.ndarray
+    curve: np.ndarray
+
+
+def build_candidate(current: Mapping[str, Any], changes: Mapping[str, Any], point: str, kind: str,
+                    curve_hz: np.ndarray) -> Candidate:
+    """:func:`validate` the request, then build and check the model it asks for.
+
+    Raises
+    ------
+    ModelError, ConfigError
+        For a refused value (see :func:`validate`), a model that fails
+        :func:`~wc_vibration.core.statespace.checked_statespace`, or a T_seat curve that is not finite.
+    """
+    params = validate(current, changes)
+    ss = checked_statespace(params, point, kind)
+    curve = seat_transmissibility(params, curve_hz)
+    if not np.all(np.isfinite(curve)):
+        bad = float(curve_hz[np.flatnonzero(~np.isfinite(curve))[0]])
+        raise ModelError(f"the model's T_seat is not finite at {bad:g} Hz")
+    peak = find_peak(params)
+    if not (np.isfinite(peak.f_res_hz) and np.isfinite(peak.t_peak)):
+        raise ModelError("the model's T_seat peak is not finite")
+    return Candidate(params, ss, peak, curve_hz, curve)
+

@@ -9,8 +9,10 @@ parameters change at run time; see the README for every topic and parameter.
 from __future__ import annotations
 
 import gc
+import sys
 import time
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -19,7 +21,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
@@ -33,10 +36,8 @@ from ..core.config import load_yaml
 from ..core.errors import InputError, WcVibrationError
 from ..core.exposure import ExposureTracker
 from ..core import weighting as wt
-from ..core.frequency import find_peak, seat_transmissibility
-from ..core.model import ModelParameters, UNITS
+from ..core.model import UNITS, bounds_from_config
 from ..core.spectral import StreamingH1
-from ..core.statespace import model_statespace
 from ..core.stepper import NS_PER_S, StreamingIntegrator
 from .. import cdr
 from ..cdr import AccelStampedEncoder
@@ -50,6 +51,10 @@ G_STANDARD = 9.80665
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
 #: accel_array input faster than real time: weight the exposure every this many samples, not only at 1 Hz.
 EXPOSURE_FLUSH_SAMPLES = 20_000
+#: ``input.stamp_source`` values: the message's header stamp, or the node's clock when the sample arrives.
+STAMP_SOURCES = ("header", "receipt")
+STAMP_ZERO_HINT = ("header.stamp is 0: publish stamped messages, e.g. `header: auto`, or set "
+                   "`input.stamp_source: receipt`")
 _ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
                "above caution zone": DiagnosticStatus.WARN}
 
@@ -60,8 +65,17 @@ def _descriptor(description: str, *, low: float | None = None, high: float | Non
     if isinstance(low, int) and isinstance(high, int):
         descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
     elif low is not None and high is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
     return descriptor
+
+
+def as_declared_types(parameters: list[Parameter], doubles: set[str]) -> list[Parameter]:
+    """Integers given for floating-point parameters, as doubles (``ros2 param set ... 50000`` sends an INTEGER).
+
+    Every other parameter is returned unchanged, so the descriptors still refuse a wrong type.
+    """
+    return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            if p.type_ == Parameter.Type.INTEGER and p.name in doubles else p for p in parameters]
 
 
 def _array_message(rows: dict[str, np.ndarray], column_label: str) -> Float64MultiArray:
@@ -81,23 +95,23 @@ class VibrationNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("wc_vibration", **kwargs)
         self._ready = False
-        self._pending: tuple[ModelParameters, Any, Any] | None = None  # params, state space, peak
+        self._pending: cp.Candidate | None = None  # the checked model of the request being set
+        self._doubles: set[str] = set()
+        self.rejected: Counter[str] = Counter()
+        self.callback_errors: Counter[str] = Counter()
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
         self._declare_parameters()
 
-        self.rejected: Counter[str] = Counter()
         self.processed = 0
         self._busy_ns = 0
         self._window_counts = (0, 0)  # processed, busy_ns at the last diagnostics tick
         self._last_diag = time.monotonic()
         self._estimate_peak: tuple[float, float] | None = None
 
-        params = self._build_model()
-        self.params = params
-        self._model_peak = find_peak(params)
-        self.ss = model_statespace(params, self.point, self.kind)
+        model = self._build_model()
+        self.params, self.ss, self._model_peak = model.params, model.ss, model.peak
         self.integrator = StreamingIntegrator(self.ss, max_gap_s=self._p("input.max_gap_s"))
         self._rows = {s: self.ss.output_index("acceleration", s) for s in self.ss.segments}
         self._choose_estimate_channels()
@@ -109,9 +123,9 @@ class VibrationNode(Node):
         self._setup_publishers()
         self._setup_subscription()
         self.create_service(Trigger, "~/reset_exposure", self._reset_exposure)
-        self._publish_model_transmissibility()
-        self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(self._p("transmissibility.period_s"), self._publish_estimate)
+        self._publish_model_transmissibility(model)
+        self.create_timer(1.0, self._guarded("diagnostics", self._publish_diagnostics))
+        self.create_timer(self._p("transmissibility.period_s"), self._guarded("estimate", self._publish_estimate))
         self._ready = True
         peak = self._model_peak
         self.get_logger().info(
@@ -122,23 +136,32 @@ class VibrationNode(Node):
     def _p(self, name: str) -> Any:
         return self.get_parameter(name).value
 
+    def _declare_double(self, name: str, default: float, descriptor: ParameterDescriptor) -> None:
+        """Declare a floating-point parameter whose start-up override may be written as an integer."""
+        self._doubles.add(name)
+        overrides = getattr(self, "_parameter_overrides", None)  # rclpy keeps -p / params-file values here
+        if isinstance(overrides, dict) and name in overrides:
+            overrides[name] = as_declared_types([overrides[name]], {name})[0]
+        self.declare_parameter(name, float(default), descriptor)
+
     def _declare_parameters(self) -> None:
         model = load_yaml("model.yaml")
-        bounds = model["bounds"]
-        limit = {"m": bounds["mass_kg"], "c": bounds["damping_ns_per_m"], "k": bounds["stiffness_n_per_m"]}
+        bounds = bounds_from_config()
         default = cushions.get(cushions.default_preset())
         self.declare_parameter(cp.PRESET, default.name, _descriptor(
             f"cushion preset ({', '.join(cushions.preset_names())}) or 'custom'; a preset sets the three "
             "cushion values"))
-        for name, key, unit_key in (("cushion.damping", "damping", "c"), ("cushion.stiffness", "stiffness", "k"),
-                                    ("cushion.mass", "mass", "m")):
-            self.declare_parameter(name, float(getattr(default, key)), _descriptor(
-                f"cushion {key} [{UNITS[unit_key]}] (c4/k4/m4); setting it makes the preset 'custom'",
-                low=0.0, high=float(limit[unit_key])))
+        for name, key, symbol in (("cushion.damping", "damping", "c4"), ("cushion.stiffness", "stiffness", "k4"),
+                                  ("cushion.mass", "mass", "m4")):
+            low, high = bounds.for_symbol(symbol)
+            self._declare_double(name, getattr(default, key), _descriptor(
+                f"cushion {key} [{UNITS[symbol[0]]}] ({symbol}); setting it makes the preset 'custom'; "
+                f"bounds from config/model.yaml", low=low, high=high))
         table1 = {**model["masses"], **model["damping"], **model["stiffness"]}
         for name, symbol in cp.MODEL_PARAMS.items():
-            self.declare_parameter(name, float(table1[symbol]), _descriptor(
-                f"Table 1 value {symbol} [{UNITS[symbol[0]]}]", low=0.0, high=float(limit[symbol[0]])))
+            low, high = bounds.for_symbol(symbol)
+            self._declare_double(name, table1[symbol], _descriptor(
+                f"Table 1 value {symbol} [{UNITS[symbol[0]]}]; bounds from config/model.yaml", low=low, high=high))
         ro = {"read_only": True}
         self.declare_parameter("input.type", "imu", _descriptor(
             f"excitation message type: {', '.join(INPUT_TYPES)}", **ro))
@@ -146,10 +169,13 @@ class VibrationNode(Node):
         self.declare_parameter("input.axis", "z", _descriptor("imu: vertical axis of the IMU (x, y, z)", **ro))
         self.declare_parameter("input.remove_gravity", True, _descriptor(
             "imu: subtract input.gravity from the vertical reading (an IMU at rest reads +g)", **ro))
-        self.declare_parameter("input.gravity", G_STANDARD, _descriptor("gravity [m/s^2]", low=0.0, high=20.0, **ro))
-        self.declare_parameter("input.sample_rate_hz", 1000.0, _descriptor(
+        self._declare_double("input.gravity", G_STANDARD, _descriptor("gravity [m/s^2]", low=0.0, high=20.0, **ro))
+        self._declare_double("input.sample_rate_hz", 1000.0, _descriptor(
             "accel_array: sample rate of the blocks [Hz]", low=1.0, high=1e6, **ro))
-        self.declare_parameter("input.max_gap_s", 0.1, _descriptor(
+        self.declare_parameter("input.stamp_source", "header", _descriptor(
+            "sample time: header (the message's header.stamp) | receipt (the node's clock on arrival, for "
+            "sources that do not stamp)", **ro))
+        self._declare_double("input.max_gap_s", 0.1, _descriptor(
             "an interval between samples longer than this [s] restarts the model from rest", low=1e-6, high=3600.0))
         self.declare_parameter("input.qos_reliability", "best_effort", _descriptor(
             "excitation QoS reliability: best_effort (sensor data) | reliable", **ro))
@@ -159,19 +185,19 @@ class VibrationNode(Node):
             "history depth of the reliable ~/accel/* and ~/accel_array publishers: how many samples a"
             " subscriber may fall behind (or a lost packet wait for repair) before it misses one; deeper"
             " histories cost latency (1000 gave ~10 ms stalls every ~0.7 s at 1 kHz)", low=1, high=100000, **ro))
-        self.declare_parameter("transmissibility.window_s", 30.0, _descriptor(
+        self._declare_double("transmissibility.window_s", 30.0, _descriptor(
             "sliding window of the estimate [s]", low=1.0, high=600.0, **ro))
-        self.declare_parameter("transmissibility.segment_s", 4.0, _descriptor(
+        self._declare_double("transmissibility.segment_s", 4.0, _descriptor(
             "Welch segment of the estimate [s] (resolution 1/segment_s Hz)", low=0.25, high=60.0, **ro))
-        self.declare_parameter("transmissibility.overlap", 0.5, _descriptor(
+        self._declare_double("transmissibility.overlap", 0.5, _descriptor(
             "Welch segment overlap [-]", low=0.0, high=0.95, **ro))
-        self.declare_parameter("transmissibility.period_s", 1.0, _descriptor(
+        self._declare_double("transmissibility.period_s", 1.0, _descriptor(
             "estimate publication period [s]", low=0.05, high=60.0, **ro))
-        self.declare_parameter("transmissibility.fmax_hz", 20.0, _descriptor(
+        self._declare_double("transmissibility.fmax_hz", 20.0, _descriptor(
             "highest frequency of both transmissibility topics [Hz]", low=1.0, high=500.0, **ro))
         self.declare_parameter("exposure.weighting", "wk", _descriptor(
             f"ISO 2631-1 frequency weighting of the exposure figures: {', '.join(wt.WEIGHTINGS)}", **ro))
-        self.declare_parameter("exposure.daily_hours", 8.0, _descriptor(
+        self._declare_double("exposure.daily_hours", 8.0, _descriptor(
             "daily exposure duration [h] for the ISO 2631-1 Annex B health guidance zone", low=0.01, high=24.0))
         self.declare_parameter("exposure.reset_on_switch", False, _descriptor(
             "restart the cumulative exposure on a cushion switch (default: keep it; figures are also kept per "
@@ -185,6 +211,9 @@ class VibrationNode(Node):
         if self._p("input.axis") not in ("x", "y", "z"):
             raise WcVibrationError(f"input.axis {self._p('input.axis')!r} unknown; valid: x, y, z")
         wt.get(self._p("exposure.weighting"))
+        if self._p("input.stamp_source") not in STAMP_SOURCES:
+            raise WcVibrationError(f"input.stamp_source {self._p('input.stamp_source')!r} unknown; "
+                                   f"valid: {', '.join(STAMP_SOURCES)}")
         if self._p("input.qos_reliability") not in ("best_effort", "reliable"):
             raise WcVibrationError(f"input.qos_reliability {self._p('input.qos_reliability')!r} unknown; "
                                    "valid: best_effort, reliable")
@@ -193,7 +222,7 @@ class VibrationNode(Node):
     def _owned_values(self) -> dict[str, Any]:
         return {name: self._p(name) for name in cp.OWNED}
 
-    def _build_model(self) -> ModelParameters:
+    def _build_model(self) -> cp.Candidate:
         values = self._owned_values()
         if values[cp.PRESET] != cp.CUSTOM:
             preset = cushions.get(values[cp.PRESET])
@@ -202,42 +231,73 @@ class VibrationNode(Node):
                 if values[name] != getattr(preset, key):
                     self.set_parameters([Parameter(name, value=float(getattr(preset, key)))])
             values = self._owned_values()
-        return cp.validate(values, {})
+        return cp.build_candidate(values, {}, self.point, self.kind, self._model_grid())
+
+    # Every parameter callback refuses or logs instead of raising: rclpy does not catch what a post-set
+    # callback raises, and whatever escapes a callback would end the executor and the node with it.
+    def callback_failed(self, where: str, err: BaseException) -> None:
+        self.callback_errors[where] += 1
+        self.get_logger().error(f"{where} callback failed ({type(err).__name__}: {err}); "
+                                f"{sum(self.callback_errors.values())} so far", throttle_duration_sec=5.0)
+
+    def _guarded(self, where: str, callback: Callable[..., Any]) -> Callable[..., None]:
+        def run(*args: Any) -> None:
+            try:
+                callback(*args)
+            except Exception as err:  # noqa: BLE001 - counted and logged; the node goes on
+                self.callback_failed(where, err)
+        return run
 
     def _pre_set(self, parameters: list[Parameter]) -> list[Parameter]:
-        if not self._ready:
+        try:
+            parameters = as_declared_types(parameters, self._doubles)
+            if not self._ready:
+                return parameters
+            changes = {p.name: p.value for p in parameters}
+            expanded = cp.expand_changes(changes)
+            extra = [Parameter(name, value=value) for name, value in expanded.items() if name not in changes]
+            return parameters + extra
+        except Exception as err:  # noqa: BLE001 - the request goes on unexpanded and is judged by _on_set
+            self.callback_failed("pre_set", err)
             return parameters
-        changes = {p.name: p.value for p in parameters}
-        expanded = cp.expand_changes(changes)
-        extra = [Parameter(name, value=value) for name, value in expanded.items() if name not in changes]
-        return parameters + extra
 
     def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
         if not self._ready:  # declaration: ranges are checked by the descriptors, the model by _build_model
             return SetParametersResult(successful=True)
-        changes = {p.name: p.value for p in parameters if p.name in cp.OWNED}
-        if not changes:
-            return SetParametersResult(successful=True)
+        self._pending = None
         try:
-            params = cp.validate(self._owned_values(), changes)
-            ss = model_statespace(params, self.point, self.kind)
-        except (WcVibrationError, TypeError, ValueError) as err:
+            changes = {p.name: p.value for p in parameters if p.name in cp.OWNED}
+            if not changes:
+                return SetParametersResult(successful=True)
+            # Everything the switch needs (state space, poles, peak, curve) is built and checked here, so
+            # that the post-set callback only assigns.
+            self._pending = cp.build_candidate(self._owned_values(), changes, self.point, self.kind,
+                                               self._model_grid())
+        except WcVibrationError as err:
             return SetParametersResult(successful=False, reason=str(err))
-        self._pending = (params, ss, find_peak(params))  # the slow part, done before the switch is applied
+        except Exception as err:  # noqa: BLE001 - an unexpected failure refuses the request
+            self.callback_failed("on_set", err)
+            return SetParametersResult(successful=False, reason=f"refused: {type(err).__name__}: {err}")
         return SetParametersResult(successful=True)
 
     def _post_set(self, parameters: list[Parameter]) -> None:
         if not self._ready:
             return
+        try:
+            self._apply(parameters)
+        except Exception as err:  # noqa: BLE001 - rclpy would let this end the process
+            self.callback_failed("post_set", err)
+
+    def _apply(self, parameters: list[Parameter]) -> None:
         if self._pending is not None:
-            params, ss, self._model_peak = self._pending
-            self._pending = None
-            self.params, self.ss = params, ss
-            self.integrator.set_model(ss)
+            model, self._pending = self._pending, None
+            self.params, self.ss, self._model_peak = model.params, model.ss, model.peak
+            self.integrator.set_model(model.ss)
             self.window.reset()
             self._estimate_peak = None
             self.exposure.set_cushion(self._cushion_label(), reset=self._p("exposure.reset_on_switch"))
-            self._publish_model_transmissibility()
+            self._publish_model_transmissibility(model)
+            params = model.params
             self.get_logger().info(f"model switched: cushion {self._p(cp.PRESET)} "
                                    f"(c4 {params['c4']:g} N*s/m, k4 {params['k4']:g} N/m, m4 {params['m4']:g} kg)")
         for p in parameters:
@@ -271,8 +331,13 @@ class VibrationNode(Node):
         self.exposure.flush(gap=gap)
 
     def _reset_exposure(self, _request, response):
-        self.exposure.flush()
-        self.exposure.reset()
+        try:
+            self.exposure.flush()
+            self.exposure.reset()
+        except Exception as err:  # noqa: BLE001 - answered, counted; the node goes on
+            self.callback_failed("reset_exposure", err)
+            response.success, response.message = False, f"reset failed: {err}"
+            return response
         response.success, response.message = True, "exposure figures reset"
         self.get_logger().info("exposure figures reset")
         return response
@@ -316,7 +381,8 @@ class VibrationNode(Node):
             qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=qos_profile_sensor_data.reliability,
                              durability=qos_profile_sensor_data.durability)
         if self.input_type == "accel_array":
-            self.subscription = self.create_subscription(Float64MultiArray, "excitation", self._on_array, qos)
+            self.subscription = self.create_subscription(Float64MultiArray, "excitation",
+                                                         self._guarded("excitation", self._on_array), qos)
             return
         # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.cdr): a typed
         # take of an Imu costs tens of microseconds, the read ~1 us.
@@ -324,6 +390,7 @@ class VibrationNode(Node):
         self._field = {"imu": f"linear_acceleration.{self._p('input.axis')}", "accel": "accel.linear.z",
                        "displacement": "point.z"}[self.input_type]
         self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
+        self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
         self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", self._on_raw, qos,
                                                      raw=True)
 
@@ -344,6 +411,12 @@ class VibrationNode(Node):
                                   throttle_duration_sec=5.0)
 
     def _on_raw(self, data: bytes) -> None:
+        try:
+            self._take_sample(data)
+        except Exception as err:  # noqa: BLE001 - counted as rejected; the node goes on
+            self._reject("internal_error", f"{type(err).__name__}: {err}")
+
+    def _take_sample(self, data: bytes) -> None:
         start = time.perf_counter_ns()
         try:
             t_ns, u = cdr.read_float(data, self._msgtype, self._field)
@@ -354,6 +427,11 @@ class VibrationNode(Node):
                 u -= self._gravity
         except cdr.CdrError as err:
             self._reject("bad_message", str(err))
+            return
+        if self._stamp_on_receipt:
+            t_ns = self.get_clock().now().nanoseconds
+        elif t_ns == 0:
+            self._reject("stamp_zero", STAMP_ZERO_HINT)
             return
         try:
             out = self.integrator.step(t_ns, u)
@@ -415,9 +493,8 @@ class VibrationNode(Node):
     def _model_grid(self) -> np.ndarray:
         return np.linspace(0.0, self._p("transmissibility.fmax_hz"), int(self._p("transmissibility.fmax_hz") / 0.05) + 1)
 
-    def _publish_model_transmissibility(self) -> None:
-        f = self._model_grid()
-        self.model_pub.publish(_array_message({"frequency_hz": f, "magnitude": seat_transmissibility(self.params, f)},
+    def _publish_model_transmissibility(self, model: cp.Candidate) -> None:
+        self.model_pub.publish(_array_message({"frequency_hz": model.curve_hz, "magnitude": model.curve},
                                               "frequency"))
 
     def _publish_estimate(self) -> None:
@@ -454,6 +531,9 @@ class VibrationNode(Node):
             "processing_time_us_per_sample": f"{busy / max(processed, 1) / 1000:.2f}",
         }
         values.update({f"rejected_{reason}": str(n) for reason, n in sorted(self.rejected.items())})
+        values.update({f"callback_errors_{where}": str(n) for where, n in sorted(self.callback_errors.items())})
+        if self.rejected.get("stamp_zero"):
+            values["hint"] = STAMP_ZERO_HINT
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         array = DiagnosticArray(status=[status] + self._exposure_statuses())
         array.header.stamp = self.get_clock().now().to_msg()
@@ -499,6 +579,24 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
     return status
 
 
+def spin_resilient(node: Node, on_error: Callable[[str, BaseException], None]) -> None:
+    """Spin ``node`` until shutdown; an exception escaping any callback (the node's own are guarded, but
+    rclpy's parameter services raise on a malformed request, e.g. an unknown parameter type) is reported
+    to ``on_error`` and spinning goes on."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            try:
+                executor.spin()
+            except (KeyboardInterrupt, ExternalShutdownException):
+                raise
+            except Exception as err:  # noqa: BLE001 - see the docstring
+                on_error("executor", err)
+    finally:
+        executor.shutdown()
+
+
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run wc_vibration vibration_node``."""
     rclpy.init(args=args)
@@ -510,12 +608,10 @@ def main(args: list[str] | None = None) -> None:
         # ~10 ms every ~0.7 s at 1 kHz, down to the few objects the hot path makes.
         gc.collect()
         gc.freeze()
-        rclpy.spin(node)
+        spin_resilient(node, node.callback_failed)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except WcVibrationError as err:
-        import sys
-
+    except (WcVibrationError, ParameterException) as err:
         print(f"vibration_node: error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     finally:
