@@ -32,6 +32,7 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
+from bench_node import print_table  # noqa: E402
 from ros_harness import VENV_BIN, claim_domain, stop  # noqa: E402
 
 
@@ -164,10 +165,7 @@ def main() -> int:
                          f"{run['received']} / {expected}", "0 lost"))
             rows.append((f"  arrival vs bag schedule p50 / p99 / max",
                          f"{run['p50_ms']:.3f} / {run['p99_ms']:.3f} / {run['max_ms']:.2f} ms", "p99 <= 2 ms"))
-    width = max(len(r[0]) for r in rows)
-    print(f"\n{'measure'.ljust(width)}  {'value':>30}  target")
-    for name, value, target in rows:
-        print(f"{name.ljust(width)}  {value:>30}  {target}")
+    print_table(rows)
     return 0
 
 

@@ -156,24 +156,34 @@ def wait_matched(node, publisher, subscriptions: int, timeout: float = 20.0) -> 
     time.sleep(1.0)  # let the outputs' discovery settle too
 
 
-def publish_paced(publisher, make, rate_hz: float, seconds: float) -> int:
-    """Publish ``make(k, t_ns)`` at ``rate_hz`` for ``seconds``, stamped with the wall clock.
+def wait_until(due_ns: int) -> None:
+    """Sleep until 100 us before ``due_ns`` (monotonic) and spin the rest, so a driver takes a fraction of a
+    core (as a sensor driver would) instead of starving the node on a 2-core machine."""
+    ahead = due_ns - time.monotonic_ns()
+    if ahead > 150_000:
+        time.sleep((ahead - 100_000) / 1e9)
+    while time.monotonic_ns() < due_ns:
+        pass
 
-    Sleeps until 100 us before each sample is due and spins the rest, so the driver takes a fraction of a
-    core (as a sensor driver would) instead of starving the node on a 2-core machine.
-    """
+
+def publish_paced(publisher, make, rate_hz: float, seconds: float) -> int:
+    """Publish ``make(k, t_ns)`` at ``rate_hz`` for ``seconds``, stamped with the wall clock."""
     n = int(rate_hz * seconds)
     period = 1e9 / rate_hz
     t0 = time.monotonic_ns()
     for k in range(n):
-        due = t0 + int(k * period)
-        ahead = due - time.monotonic_ns()
-        if ahead > 150_000:
-            time.sleep((ahead - 100_000) / 1e9)
-        while time.monotonic_ns() < due:
-            pass
+        wait_until(t0 + int(k * period))
         publisher.publish(make(k, time.time_ns()))
     return n
+
+
+def print_table(rows: list[tuple[str, str, str]]) -> None:
+    """Rows of (measure, value, target) as an aligned table."""
+    width = max(len(r[0]) for r in rows)
+    value_width = max(len(r[1]) for r in rows)
+    print(f"\n{'measure'.ljust(width)}  {'value':>{value_width}}  target")
+    for name, value, target in rows:
+        print(f"{name.ljust(width)}  {value:>{value_width}}  {target}")
 
 
 def accel_msg(kind: str):
@@ -402,10 +412,7 @@ def main() -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    width = max(len(r[0]) for r in rows)
-    print(f"\n{'measure'.ljust(width)}  {'value':>28}  target")
-    for name, value, target in rows:
-        print(f"{name.ljust(width)}  {value:>28}  {target}")
+    print_table(rows)
     print("\nthroughput trials (rate, sent, received on every topic; a rate holds if one of two tries loses nothing):")
     print("  relay:", relay_trials)
     print("  node: ", node_trials)

@@ -155,3 +155,31 @@ def test_tracker_weights_low_rates_exactly():
     assert got["vdv"] == pytest.approx((np.sum(offline ** 4) / fs) ** 0.25, rel=1e-3)
     # the sections would have been about 7 % low at 18 Hz
     assert abs(wt.digital_response("wk", fs, np.array([18.0]))[0]) < 0.95 * wt.factor("wk", 18.0)
+
+
+def test_tracker_counts_every_sample_when_the_record_ends_or_has_a_gap():
+    """The exact weighting holds the last 2 s back; an ended record (end=True) and a gap weigh them too,
+    as apply_exact does offline with a record that ends there (zeros after it)."""
+    fs = 100.0
+    x = sine(0.4, 5.0, 30.0, fs) + np.random.default_rng(2).standard_normal(3000) * 0.2
+    y = sine(0.7, 9.0, 30.0, fs)
+    stamps = np.arange(x.size, dtype=np.int64) * 10_000_000
+    tracker = ex.ExposureTracker(("seat",))
+    for lo in range(0, x.size, 250):
+        tracker.push_block(stamps[lo:lo + 250], x[lo:lo + 250, None])
+        tracker.flush()
+    assert tracker.figures("seat")["samples"] == x.size - 200 and tracker.held == 200
+    tracker.flush(end=True)
+    assert tracker.figures("seat")["samples"] == x.size and tracker.held == 0
+    offline = wt.apply_exact("wk", x, fs)
+    # within the FIR's truncation (< 1e-4 of the response's energy); leaving the 2 s out would be ~3 % off
+    assert tracker.figures("seat")["a_w"] == pytest.approx(np.sqrt(np.mean(offline ** 2)), rel=1e-3)
+    # a second record after a 5 s gap: the first is ended at the gap, the second by end=True
+    later = stamps[-1] + 5_000_000_000 + np.arange(y.size, dtype=np.int64) * 10_000_000
+    tracker.push_block(later, y[:, None])
+    tracker.flush(end=True)
+    both = np.concatenate([offline, wt.apply_exact("wk", y, fs)])
+    got = tracker.figures("seat")
+    assert got["samples"] == x.size + y.size
+    assert got["a_w"] == pytest.approx(np.sqrt(np.mean(both ** 2)), rel=1e-3)
+    assert got["vdv"] == pytest.approx((np.sum(both ** 4) / fs) ** 0.25, rel=1e-3)

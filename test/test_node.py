@@ -419,5 +419,6 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
         finally:
             probe.destroy()
     assert [k for k in v if k.startswith("a_w [m/s^2] ")] == [f"a_w [m/s^2] {new}"]
-    # only what came after the switch (~3 s), less the 2 s the exact weighting still held: ~1 s, not 4 s
-    assert 0 < int(v["samples"]) < int(2 * FS)
+    # only what came after the switch (~3 s of the 6 s): the input then stopped for longer than the exact
+    # weighting lags (2 s), so the record was ended and its last 2 s counted too
+    assert int(2 * FS) < int(v["samples"]) <= int(3.5 * FS)

@@ -109,7 +109,7 @@ def test_play_clock_rate_changes_and_pauses_never_jump():
 
 
 def test_selection_offsets_and_latched_messages(bag, course):
-    opts = replay.Options(bag=str(bag), start_offset=4.0, duration=1.0, exclude_topics=["/wrc/frame_imu"],
+    opts = replay.Options(bag=str(bag), start_offset=4.0, duration=1.0, exclude_topics=["/wrc/frame_imu", "/wrc/seat_imu"],
                           remap={"/wrc/ground_accel": "/x"})
     source = replay.BagSource(opts)
     try:

@@ -47,13 +47,30 @@ class Excitation:
 def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravity: bool = True,
                     gravity: float = G) -> Excitation:
     """Decode ``topic`` of the bag into clean samples; BagError / WcVibrationError on bad input."""
+    return load_excitations(path, [topic], input_type, remove_gravity, gravity)[topic]
+
+
+def load_excitations(path: str | Path, topics: list[str], input_type: str, remove_gravity: bool = True,
+                     gravity: float = G) -> dict[str, Excitation]:
+    """:func:`load_excitation` for several topics of one bag, read in one pass."""
     if input_type not in INPUTS:
         raise WcVibrationError(f"input type {input_type!r} unknown; valid: {', '.join(INPUTS)}")
     msgtypes, fld, _ = INPUTS[input_type]
     available = bags.topics(path)
-    wanted = [topic] + ([SEGMENT_TOPIC] if SEGMENT_TOPIC in available and topic != SEGMENT_TOPIC else [])
-    data = bags.read_topics(path, wanted, supported={topic: msgtypes})
-    raw = data[topic]
+    wanted = list(dict.fromkeys(topics)) + ([SEGMENT_TOPIC] if SEGMENT_TOPIC in available
+                                            and SEGMENT_TOPIC not in topics else [])
+    data = bags.read_topics(path, wanted, supported={topic: msgtypes for topic in topics})
+    markers = []
+    if SEGMENT_TOPIC in data:
+        store = bags.typestore()
+        for t, m in zip(data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw):
+            markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
+    return {topic: _clean(path, topic, data[topic], input_type, fld, remove_gravity, gravity, markers)
+            for topic in topics}
+
+
+def _clean(path: str | Path, topic: str, raw: bags.TopicData, input_type: str, fld: str, remove_gravity: bool,
+           gravity: float, markers: list[tuple[int, str]]) -> Excitation:
     fields = [fld] + (["linear_acceleration_covariance[0]"] if input_type == "imu" else [])
     try:
         stamps, values = cdr.field_column(raw.raw, raw.msgtype, fields)
@@ -80,23 +97,18 @@ def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravit
                 last = t
     rejected["stamp_not_increasing"] = int(np.count_nonzero(keep & ~order_ok))
     keep &= order_ok
-    markers = []
-    if SEGMENT_TOPIC in data:
-        store = bags.typestore()
-        for t, m in zip(data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw):
-            markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
     if not np.any(keep):
         raise WcVibrationError(f"{path}: topic {topic!r} has no usable samples ({dict(rejected)})")
     return Excitation(stamps[keep], u[keep], +rejected, markers)
 
 
-def integrate(exc: Excitation, cushion: str, point: str, input_type: str, max_gap_s: float = 0.1,
+def integrate(exc: Excitation, cushion: str | cushions.Cushion, point: str, input_type: str, max_gap_s: float = 0.1,
               chunk: int = 200_000) -> tuple[tuple[str, ...], np.ndarray, int]:
     """Absolute accelerations (N, segments) for ``cushion``; runs of equal spacing are vectorised.
 
     Returns the segment names, the accelerations and the number of gap restarts.
     """
-    params = cushions.get(cushion).parameters()
+    params = cushions.resolve(cushion).parameters()
     kind = INPUTS[input_type][2]
     ss = model_statespace(params, point, kind)
     integrator = StreamingIntegrator(ss, max_gap_s=max_gap_s)
@@ -122,13 +134,14 @@ def integrate(exc: Excitation, cushion: str, point: str, input_type: str, max_ga
     return ss.segments, out, integrator.restarts
 
 
-def summarize(cushion: str, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray) -> dict:
+def summarize(cushion: str | cushions.Cushion, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray) -> dict:
     """r.m.s. and peak of seat and head acceleration, estimated and model f_res / T_peak."""
     seat, head = accel[:, segments.index("seat")], accel[:, segments.index("head_neck")]
-    summary = {"cushion": cushion, "samples": int(stamps.size),
+    cushion = cushions.resolve(cushion)
+    summary = {"cushion": cushion.name, "samples": int(stamps.size),
                "seat_rms": float(np.sqrt(np.mean(seat ** 2))), "seat_peak": float(np.max(np.abs(seat))),
                "head_rms": float(np.sqrt(np.mean(head ** 2))), "head_peak": float(np.max(np.abs(head)))}
-    peak = find_peak(cushions.get(cushion).parameters())
+    peak = find_peak(cushion.parameters())
     summary.update(model_f_res_hz=peak.f_res_hz, model_t_peak=peak.t_peak, est_f_res_hz=None, est_t_peak=None)
     if "frame" in segments and stamps.size > 16:
         fs = 1e9 / float(np.median(np.diff(stamps)))

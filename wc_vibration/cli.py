@@ -64,19 +64,39 @@ def check_band(fmin: float, fmax: float, df: float) -> None:
         raise CliError(f"--df {df:g} is wider than the band {fmin:g}-{fmax:g} Hz")
 
 
+def catalog(args: argparse.Namespace) -> dict[str, cushions.Cushion]:
+    """The presets and the cushions of every ``--cushion-library`` file (the one ``calibrate --save`` is to
+    create may not exist yet)."""
+    from pathlib import Path
+
+    libraries = list(getattr(args, "cushion_library", None) or [])
+    if getattr(args, "save", None) and libraries and not Path(libraries[-1]).exists():
+        libraries.pop()
+    return cushions.catalog(libraries)
+
+
+def chosen(args: argparse.Namespace, names: Sequence[str]) -> list[cushions.Cushion]:
+    """The cushions named (``all``: every preset and library cushion), looked up in :func:`catalog`."""
+    table = catalog(args)
+    if list(names) == ["all"]:
+        return list(table.values())
+    return [cushions.get(n, table) for n in names]
+
+
 def selected_models(args: argparse.Namespace) -> list[tuple[str, str, ModelParameters]]:
     """(name, label, parameters) for ``--cushion`` with any ``--damping/--stiffness/--mass`` override."""
     overrides = {k: v for k, v in (("c4", args.damping), ("k4", args.stiffness), ("m4", args.mass)) if v is not None}
+    table = catalog(args)
     if args.cushion == "all":
         if overrides:
             raise CliError("--damping/--stiffness/--mass apply to one cushion, not to --cushion all")
-        return [(c.name, c.label, c.parameters()) for c in cushions.presets().values()]
+        return [(c.name, c.label, c.parameters()) for c in table.values()]
     if args.cushion is None and overrides:
         if not {"c4", "k4"} <= set(overrides):
             raise CliError("a custom cushion needs both --damping and --stiffness (and optionally --mass)")
         base = cushions.get(cushions.default_preset())
         return [("custom", "custom", base.parameters(overrides))]
-    preset = cushions.get(args.cushion or cushions.default_preset())
+    preset = cushions.get(args.cushion or cushions.default_preset(), table)
     if overrides:
         return [("custom", f"custom ({preset.label} base)", preset.parameters(overrides))]
     return [(preset.name, preset.label, preset.parameters())]
@@ -156,7 +176,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 def cmd_cushions(args: argparse.Namespace) -> int:
     rows = [{"cushion": c.name, "label": c.label, "damping": c.damping, "stiffness": c.stiffness, "mass": c.mass,
-             "group": cushions.group(c.damping, c.stiffness)} for c in cushions.presets().values()]
+             "group": cushions.group(c.damping, c.stiffness), "source": c.source} for c in catalog(args).values()]
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
@@ -173,9 +193,17 @@ def cmd_profile(args: argparse.Namespace) -> int:
     path = Path(args.course) if args.course else profiles.default_course_path()
     course = profiles.load_course(path).with_options(args.speed, args.rate, args.seed)
     profile = profiles.generate(course)
-    counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"))
+    table = catalog(args)
+    cushion = cushions.get(args.cushion or cushions.default_preset(), table)
+    if args.damping is not None or args.stiffness is not None:
+        cushion = cushions.Cushion(name="custom", label=f"custom ({cushion.label} base)",
+                                   damping=args.damping or cushion.damping, stiffness=args.stiffness or cushion.stiffness,
+                                   mass=cushion.mass)
+        cushion.parameters()  # the bounds, before anything is written
+    counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"), cushion)
     print(f"wrote {args.out} ({args.storage}): course {course.name}, {course.length_m:g} m at "
-          f"{course.speed_m_s:g} m/s = {course.duration_s:.1f} s, {course.rate_hz:g} Hz, seed {course.seed}")
+          f"{course.speed_m_s:g} m/s = {course.duration_s:.1f} s, {course.rate_hz:g} Hz, seed {course.seed}; "
+          f"IMUs on cushion {cushion.name} (c4 {cushion.damping:g} N*s/m, k4 {cushion.stiffness:g} N/m)")
     for topic, n in counts.items():
         print(f"  {topic}: {n} messages")
     return 0
@@ -186,15 +214,16 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
     from . import analysis
 
-    names = list(cushions.presets()) if args.cushion == "all" else [cushions.get(args.cushion).name]
+    names = chosen(args, [args.cushion])
     exc = analysis.load_excitation(args.bag, args.topic, args.input_type)
     out = Path(args.out) if args.out else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     rows = []
-    for name in names:
-        segments, accel, restarts = analysis.integrate(exc, name, args.point, args.input_type)
-        summary = analysis.summarize(name, segments, exc.stamps_ns, accel)
+    for cushion in names:
+        name = cushion.name
+        segments, accel, restarts = analysis.integrate(exc, cushion, args.point, args.input_type)
+        summary = analysis.summarize(cushion, segments, exc.stamps_ns, accel)
         summary.update(analysis.exposure_summary(segments, exc.stamps_ns, accel, args.hours))
         summary["gap_restarts"] = restarts
         summary["rejected"] = dict(exc.rejected)
@@ -344,7 +373,7 @@ def _comparison_excitation(args: argparse.Namespace):
 def cmd_compare(args: argparse.Namespace) -> int:
     from . import comparison
 
-    names = list(cushions.presets()) if args.cushions == ["all"] else [cushions.get(n).name for n in args.cushions]
+    names = chosen(args, args.cushions)
     exc, source = _comparison_excitation(args)
     rows = comparison.compare(exc, names, args.point, args.input_type, args.hours)
     if args.plot:
@@ -368,11 +397,184 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fit_names(text: str) -> list[str]:
+    from .core import calibration as cal
+
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    for name in names:
+        cal.symbol(name)  # CalibrationError lists the valid names
+    return names
+
+
+def _print_fit(result, start_label: str) -> None:
+    from .core import calibration as cal
+
+    print(f"start: {start_label}; band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, {result.bins} bins with "
+          f"coherence >= {result.min_coherence:g}")
+    print(f"  {'parameter':<10} {'start':>12} {'fitted':>12} {'95 % interval':>27}  identifiable")
+    for name, value in result.fitted.items():
+        low, high = result.ci95[name]
+        sym = cal.symbol(name)
+        note = "yes" if result.identifiable[name] else f"no: {result.notes[name]}"
+        print(f"  {name:<10} {result.start_params[sym]:12.5g} {value:12.5g} {low:12.5g} - {high:<12.5g}  "
+              f"{note}   [{cal.unit(name)}]")
+    names = list(result.fitted)
+    if len(names) > 1:
+        pairs = [f"{names[i]}/{names[j]} {result.correlation[i][j]:+.3f}"
+                 for i in range(len(names)) for j in range(i + 1, len(names))]
+        print("  correlation: " + ", ".join(pairs))
+    print(f"Deviation: {result.deviation_percent_before:.2f} % (start) -> {result.deviation_percent_after:.2f} % "
+          "(fitted); 100 sqrt(sum w (T_model - T_meas)^2 / sum w T_meas^2), w = coherence")
+    measured = ("n/a" if result.measured_peak is None else
+                f"f_res {result.measured_peak[0]:.2f} Hz, T_peak {result.measured_peak[1]:.3f}")
+    print(f"peak: measured {measured}; fitted model f_res {result.f_res_hz:.2f} Hz, T_peak {result.t_peak:.3f}")
+
+
+def _save_cushion(args: argparse.Namespace, damping: float, stiffness: float, mass: float,
+                  provenance: dict) -> None:
+    from .offline import calibration as offline
+
+    library = args.cushion_library[-1]
+    cushion = cushions.Cushion(name=args.save, label=args.save, damping=damping, stiffness=stiffness, mass=mass,
+                               source=str(library), provenance=offline.provenance(**provenance))
+    replaced = cushions.save_to_library(library, cushion, force=args.force)
+    print(f"{'replaced' if replaced else 'saved'} cushion {args.save!r} in {library}")
+
+
+def _calibrate_paper(args: argparse.Namespace) -> int:
+    from .offline import calibration as offline
+
+    rows = offline.paper(args.fmax)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print("Table 4 measured peaks against the model: Table 2's c4/k4, and the c4/k4 that reproduce each measured "
+          "pair (m4 and Table 1 unchanged)")
+    print(f"{'cushion':<36} {'Table 2 c4':>10} {'k4':>8} {'f_res':>6} {'T_peak':>6} | {'measured':>8} {'T_peak':>6} "
+          f"| {'fitted c4':>10} {'k4':>9} {'f_res':>6} {'T_peak':>6}")
+    for r in rows:
+        t2, m = r["table2"], r["measured"]
+        head = (f"{r['label']:<36} {t2['damping']:10.0f} {t2['stiffness']:8.0f} {t2['f_res_hz']:6.2f} "
+                f"{t2['t_peak']:6.3f} | {m['f_res_hz']:8.2f} {m['t_peak']:6.2f} | ")
+        if r["fitted"] is None:
+            print(head + f"none: {r['reason']}")
+            continue
+        f = r["fitted"]
+        print(head + f"{f['damping']:10.0f} {f['stiffness']:9.0f} {r['f_res_hz']:6.2f} {r['t_peak']:6.3f}"
+              + (f"  ({r['reason']})" if r["reason"] else ""))
+    print("c4 in N*s/m, k4 in N/m, f_res in Hz; f_res/T_peak of the model's T_seat over 0.1-20 Hz")
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .core import calibration as cal
+    from .offline import calibration as offline
+
+    modes = [m for m, given in (("BAG", args.bag), ("--curve", args.curve), ("--f-res/--t-peak",
+             args.f_res is not None or args.t_peak is not None), ("--paper", args.paper)) if given]
+    if len(modes) != 1:
+        raise CliError("give one of BAG, --curve, --f-res with --t-peak, or --paper"
+                       + (f" (got {', '.join(modes)})" if modes else ""))
+    if args.fmin >= args.fmax:
+        raise CliError(f"--fmin {args.fmin:g} must be below --fmax {args.fmax:g}")
+    if args.save and not args.cushion_library:
+        raise CliError("--save NAME needs --cushion-library FILE.yaml (the library to write)")
+    if args.save and args.paper:
+        raise CliError("--save takes one fitted cushion; --paper fits seven")
+    if args.paper:
+        return _calibrate_paper(args)
+    table = catalog(args)
+    start = cushions.get(args.start or cushions.default_preset(), table)
+    fit = _fit_names(args.fit)
+    cushion_only = set(fit) <= set(cal.CUSHION_NAMES)
+    if args.save and not cushion_only:
+        raise CliError(f"--save writes a cushion (damping, stiffness, mass); --fit also names "
+                       f"{', '.join(n for n in fit if n not in cal.CUSHION_NAMES)}")
+    if args.f_res is not None or args.t_peak is not None:
+        if args.f_res is None or args.t_peak is None:
+            raise CliError("a peak target needs both --f-res and --t-peak")
+        if set(fit) != {"damping", "stiffness"}:
+            raise CliError("a peak pair determines two values: --fit damping,stiffness")
+        result = cal.fit_peak(args.f_res, args.t_peak, start.parameters(),
+                              {c.name: c.parameters() for c in table.values()}, args.fmax)
+        if args.json:
+            print(json.dumps({"start": start.name, **result.to_dict()}, indent=2))
+        elif result.reached:
+            print(f"c4 {result.damping:.6g} N*s/m, k4 {result.stiffness:.6g} N/m (m4 {start.mass:g} kg, start "
+                  f"{start.name}): f_res {result.f_res_hz:.3f} Hz, T_peak {result.t_peak:.4f}"
+                  + (f"; {result.reason}" if result.reason else ""))
+        if not result.reached:
+            raise cal.CalibrationError(f"target f_res {args.f_res:g} Hz, T_peak {args.t_peak:g}: {result.reason}")
+        if args.save:
+            _save_cushion(args, result.damping, result.stiffness, start.mass,
+                          {"target": {"f_res_hz": args.f_res, "t_peak": args.t_peak}, "start": start.name,
+                           "plausible": result.plausible})
+        return 0
+    if args.bag:
+        if not (args.frame_topic and args.seat_topic):
+            raise CliError("a BAG needs --frame-topic and --seat-topic")
+        measured = offline.measured_from_bag(args.bag, args.frame_topic, args.seat_topic, args.input_type,
+                                             segment_s=args.segment, overlap=args.overlap,
+                                             band_hz=(args.fmin, args.fmax))
+    else:
+        measured = offline.read_curve_csv(args.curve)
+    others = [c.parameters() for c in table.values() if c.name != start.name]
+    result = cal.fit_curve(measured, start.parameters(), start_name=start.name, fit=fit, fmin=args.fmin,
+                           fmax=args.fmax, min_coherence=args.min_coherence, other_starts=others)
+    if args.plot:
+        from .core.frequency import seat_transmissibility
+        from .plots import plot_calibration
+
+        model_f = np.linspace(0.0, args.fmax, int(args.fmax / 0.05) + 1)
+        plot_calibration(args.plot, measured.frequency_hz, measured.magnitude, measured.coherence, model_f,
+                         (start.label, seat_transmissibility(start.parameters(), model_f)),
+                         ("fitted: " + ", ".join(f"{k} {v:.4g}" for k, v in result.fitted.items()),
+                          seat_transmissibility(result.params, model_f)),
+                         f"{measured.source}: Deviation {result.deviation_percent_before:.1f} % -> "
+                         f"{result.deviation_percent_after:.1f} %", args.min_coherence
+                         if measured.coherence is not None else None)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(f"{measured.source}: {measured.frequency_hz.size} bins"
+              + (f", {measured.segments} Welch segments of {args.segment:g} s" if measured.segments else ""))
+        _print_fit(result, start.label)
+        if args.plot:
+            print(f"wrote plot: {args.plot}")
+    if args.save:
+        values = {**start.as_mapping(), **result.fitted}
+        _save_cushion(args, values["damping"], values["stiffness"], values["mass"], {
+            "source": measured.source, "band_hz": list(result.band_hz), "min_coherence": result.min_coherence,
+            "fitted": result.fitted, "ci95": {k: list(v) for k, v in result.ci95.items()},
+            "deviation_percent": result.deviation_percent_after, "start": start.name})
+    return 0
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     from .nodes.bag_replay import run
     from .replay import options_from
 
     return run(options_from(args))
+
+
+def _library_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cushion-library", action="append", metavar="FILE.yaml",
+                        help="a user cushion library (the form of config/cushions.yaml; repeatable): its cushions "
+                        "are used by name beside the presets")
+
+
+def _unit_interval(text: str) -> float:
+    value = nonnegative_float(text)
+    if value > 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in [0, 1]")
+    return value
+
+
+def _fraction(text: str) -> float:
+    value = nonnegative_float(text)
+    if value >= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in [0, 1)")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -391,6 +593,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--json", action="store_true", help="print JSON")
     tr.add_argument("--csv", metavar="FILE", help="write T_seat curves (frequency_hz, one column per cushion)")
     tr.add_argument("--plot", metavar="FILE.png", help="write a Figure-2-style plot")
+    _library_option(tr)
     tr.set_defaults(func=cmd_transmissibility)
 
     mo = sub.add_parser("modes", help="undamped natural modes and damped poles")
@@ -400,6 +603,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     cu = sub.add_parser("cushions", help="list the cushion presets")
     cu.add_argument("--json", action="store_true", help="print JSON")
+    _library_option(cu)
     cu.set_defaults(func=cmd_cushions)
 
     pr = sub.add_parser("profile", help="generate a WRC-like course and write it as a rosbag2 bag")
@@ -409,6 +613,10 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--rate", type=positive_float, help="sampling rate [Hz] (default: the course's, 1000)")
     pr.add_argument("--seed", type=int, help="random seed (default: the course's)")
     pr.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage (default mcap)")
+    pr.add_argument("--cushion", help="cushion the frame and seat IMUs ride on (default: the config default)")
+    pr.add_argument("--damping", type=positive_float, help="a custom cushion's c4 [N*s/m] (on --cushion's base)")
+    pr.add_argument("--stiffness", type=positive_float, help="a custom cushion's k4 [N/m] (on --cushion's base)")
+    _library_option(pr)
     pr.set_defaults(func=cmd_profile)
 
     an = sub.add_parser("analyze", help="run the model over a bag topic offline, per cushion")
@@ -424,6 +632,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "health guidance zone (default 8)")
     an.add_argument("--json", action="store_true", help="print JSON")
     an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
+    _library_option(an)
     an.set_defaults(func=cmd_analyze)
 
     we = sub.add_parser("weighting", help="ISO 2631-1 weighting factors, analog and digital at a rate")
@@ -452,7 +661,35 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
     co.add_argument("--json", action="store_true", help="print JSON")
     co.add_argument("--plot", metavar="FILE.png", help="write the ranking and T_seat curves")
+    _library_option(co)
     co.set_defaults(func=cmd_compare)
+
+    ca = sub.add_parser("calibrate", help="fit the cushion (or any model value) to a measured transmissibility")
+    ca.add_argument("bag", nargs="?", metavar="BAG", help="bag with a frame (seat-base) and a seat-pad topic")
+    ca.add_argument("--frame-topic", help="frame / seat-base acceleration topic of BAG")
+    ca.add_argument("--seat-topic", help="seat-pad acceleration topic of BAG")
+    ca.add_argument("--input-type", choices=["imu", "accel"], default="imu",
+                    help="how to read both topics (imu: linear_acceleration.z less g; default imu)")
+    ca.add_argument("--curve", metavar="FILE.csv", help="a measured curve: frequency_hz,magnitude[,coherence]")
+    ca.add_argument("--f-res", type=positive_float, metavar="HZ", help="a measured resonance frequency [Hz]")
+    ca.add_argument("--t-peak", type=positive_float, metavar="T", help="a measured peak transmissibility [-]")
+    ca.add_argument("--paper", action="store_true", help="fit every cushion to the paper's measured Table 4 pair")
+    ca.add_argument("--start", metavar="CUSHION", help="cushion to start from (default: the config default); "
+                    "every other preset is tried as a start too")
+    ca.add_argument("--fit", default="damping,stiffness",
+                    help="comma-separated values to fit: damping, stiffness, mass, or Table 1 symbols (c5, k5, ...)")
+    ca.add_argument("--fmin", type=nonnegative_float, default=0.5, help="band start [Hz] (default 0.5)")
+    ca.add_argument("--fmax", type=positive_float, default=20.0, help="band end [Hz] (default 20)")
+    ca.add_argument("--min-coherence", type=_unit_interval, default=0.8,
+                    help="bins below this coherence get no weight (default 0.8)")
+    ca.add_argument("--segment", type=positive_float, default=4.0, help="Welch segment [s] (default 4)")
+    ca.add_argument("--overlap", type=_fraction, default=0.5, help="Welch overlap (default 0.5)")
+    ca.add_argument("--json", action="store_true", help="print JSON")
+    ca.add_argument("--plot", metavar="FILE.png", help="measured vs start and fitted model, coherence below")
+    ca.add_argument("--save", metavar="NAME", help="save the fitted cushion as NAME in the --cushion-library file")
+    ca.add_argument("--force", action="store_true", help="with --save: replace an existing entry")
+    _library_option(ca)
+    ca.set_defaults(func=cmd_calibrate)
 
     from .replay import add_arguments
 

@@ -51,7 +51,7 @@ def course_excitation(course: profiles.Course) -> Excitation:
     return Excitation(stamps, profile.a, Counter(), markers)
 
 
-def figures(exc: Excitation, cushion: str, point: str = "ground", input_type: str = "accel",
+def figures(exc: Excitation, cushion: str | cushions.Cushion, point: str = "ground", input_type: str = "accel",
             daily_hours: float = DEFAULT_DAILY_HOURS, weighting: str = "wk") -> dict:
     """ISO 2631-1 figures of one cushion on ``exc``: seat, head and seat-base exposure, SEAT %, model peak."""
     fs = sample_rate(exc.stamps_ns, "excitation")
@@ -60,10 +60,10 @@ def figures(exc: Excitation, cushion: str, point: str = "ground", input_type: st
     seat = ex.exposure(col["seat"], fs, weighting, daily_hours)
     head = ex.exposure(col["head_neck"], fs, weighting, daily_hours)
     base = ex.exposure(col["frame"], fs, weighting, daily_hours)
-    preset = cushions.get(cushion)
+    preset = cushions.resolve(cushion)
     peak = find_peak(preset.parameters())
     return {
-        "cushion": cushion, "label": preset.label, "seat_a_w": seat.a_w, "seat_vdv": seat.vdv,
+        "cushion": preset.name, "label": preset.label, "seat_a_w": seat.a_w, "seat_vdv": seat.vdv,
         "seat_mtvv": seat.mtvv, "seat_crest_factor": seat.crest_factor, "head_a_w": head.a_w,
         "head_vdv": head.vdv, "base_a_w": base.a_w, "seat_percent": ex.seat_percent(seat.a_w, base.a_w),
         "t_peak": peak.t_peak, "f_res_hz": peak.f_res_hz, "group": cushions.group(preset.damping, preset.stiffness),
@@ -73,7 +73,7 @@ def figures(exc: Excitation, cushion: str, point: str = "ground", input_type: st
     }
 
 
-def compare(exc: Excitation, names: list[str], point: str = "ground", input_type: str = "accel",
+def compare(exc: Excitation, names: list[str | cushions.Cushion], point: str = "ground", input_type: str = "accel",
             daily_hours: float = DEFAULT_DAILY_HOURS) -> list[dict]:
     """:func:`figures` for each cushion, ranked (1 = lowest seat VDV, ties by seat a_w)."""
     rows = [figures(exc, name, point, input_type, daily_hours) for name in names]

@@ -9,6 +9,9 @@ Topics (header stamps equal bag times):
   constant bias of ``IMU_BIAS`` (a MEMS accelerometer of ~120 ug/sqrt(Hz) over a 500 Hz band gives
   ~0.026 m/s^2 r.m.s.; a 5 mg zero-g offset is typical). Orientation and angular velocity are marked
   absent (covariance[0] = -1); the linear-acceleration covariance diagonal is the noise variance.
+- ``/wrc/seat_imu`` sensor_msgs/Imu: a seat-pad accelerometer between cushion and occupant (ISO 10326-1):
+  the model's seat acceleration plus +g, its own white noise of ``IMU_NOISE_STD`` and a bias of
+  ``SEAT_IMU_BIAS``. With ``/wrc/frame_imu`` it is the pair ``wc-vibration calibrate`` measures T_seat from.
 - ``/wrc/segment`` std_msgs/String at the start of each course segment (its name); recorded as reliable
   transient-local, so a replayer delivers the current segment to late subscribers.
 
@@ -33,24 +36,34 @@ from .core.stepper import StreamingIntegrator
 G = 9.80665
 IMU_NOISE_STD = 0.026  # m/s^2
 IMU_BIAS = 0.049  # m/s^2 (5 mg)
+SEAT_IMU_BIAS = -0.029  # m/s^2 (-3 mg): another sensor, another offset
 START_NS = 1_700_000_000 * 1_000_000_000  # bag start: a fixed instant, so a seed gives the same bag
 TOPICS = {
     "/wrc/ground_accel": "geometry_msgs/msg/AccelStamped",
     "/wrc/ground_displacement": "geometry_msgs/msg/PointStamped",
     "/wrc/frame_imu": "sensor_msgs/msg/Imu",
+    "/wrc/seat_imu": "sensor_msgs/msg/Imu",
     "/wrc/segment": "std_msgs/msg/String",
 }
 
 
-def frame_imu(profile: Profile, cushion: str | None = None) -> np.ndarray:
-    """What a frame IMU reads along z [m/s^2], shape (N,): model frame acceleration + g + noise + bias."""
-    params = cushions.get(cushion or cushions.default_preset()).parameters()
+def imu_readings(profile: Profile, cushion: str | cushions.Cushion | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """What a frame IMU and a seat-pad IMU read along z [m/s^2], each shape (N,): the model's frame and seat
+    accelerations (``cushion``, default the config default; ground input) + g + each sensor's noise and bias."""
+    params = cushions.resolve(cushion or cushions.default_preset()).parameters()
     ss = model_statespace(params, "ground", "acceleration")
     dt_ns = int(round(1e9 / profile.course.rate_hz))
-    out = StreamingIntegrator(ss, max_gap_s=1.0).step_block(START_NS, dt_ns, profile.a)
-    frame = out[:, ss.output_index("acceleration", "frame")]
-    noise = np.random.default_rng(profile.course.seed + 1).normal(0.0, IMU_NOISE_STD, frame.size)
-    return frame + G + IMU_BIAS + noise
+    rows = [ss.output_index("acceleration", "frame"), ss.output_index("acceleration", "seat")]
+    out = StreamingIntegrator(ss, max_gap_s=1.0).step_block(START_NS, dt_ns, profile.a, np.array(rows))
+    rng = np.random.default_rng(profile.course.seed + 1)
+    frame = out[:, 0] + G + IMU_BIAS + rng.normal(0.0, IMU_NOISE_STD, out.shape[0])
+    seat = out[:, 1] + G + SEAT_IMU_BIAS + rng.normal(0.0, IMU_NOISE_STD, out.shape[0])
+    return frame, seat
+
+
+def frame_imu(profile: Profile, cushion: str | cushions.Cushion | None = None) -> np.ndarray:
+    """What a frame IMU reads along z [m/s^2], shape (N,) (see :func:`imu_readings`)."""
+    return imu_readings(profile, cushion)[0]
 
 
 def stamps_ns(profile: Profile) -> np.ndarray:
@@ -60,12 +73,13 @@ def stamps_ns(profile: Profile) -> np.ndarray:
 
 
 def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", course_text: str = "",
-                      cushion: str | None = None) -> dict[str, int]:
+                      cushion: str | cushions.Cushion | None = None) -> dict[str, int]:
     """Write ``profile`` as a bag at ``out`` (must not exist); returns message counts per topic."""
     from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
 
     stamps = stamps_ns(profile)
-    imu = frame_imu(profile, cushion)
+    cushion = cushions.resolve(cushion or cushions.default_preset())
+    imu, seat_imu = imu_readings(profile, cushion)
     writer = BagWriter(out, storage)
     try:
         sensor = qos_profile(reliable=False, depth=100)
@@ -76,17 +90,21 @@ def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", 
         writer.set_custom_data("wc_vibration.seed", str(profile.course.seed))
         writer.set_custom_data("wc_vibration.imu", json.dumps({"noise_std_m_s2": IMU_NOISE_STD,
                                                                "bias_m_s2": IMU_BIAS, "gravity_m_s2": G,
-                                                               "cushion": cushion or cushions.default_preset()}))
+                                                               "seat_bias_m_s2": SEAT_IMU_BIAS,
+                                                               "cushion": cushion.name, "damping": cushion.damping,
+                                                               "stiffness": cushion.stiffness, "mass": cushion.mass}))
         accel = StampedEncoder(TOPICS["/wrc/ground_accel"], "ground")
         disp = StampedEncoder(TOPICS["/wrc/ground_displacement"], "ground")
-        imu_enc = StampedEncoder(TOPICS["/wrc/frame_imu"], "frame_imu", {
-            "orientation_covariance[0]": -1.0, "angular_velocity_covariance[0]": -1.0,
-            "linear_acceleration_covariance[0]": IMU_NOISE_STD ** 2,
-            "linear_acceleration_covariance[4]": IMU_NOISE_STD ** 2,
-            "linear_acceleration_covariance[8]": IMU_NOISE_STD ** 2})
+        covariances = {"orientation_covariance[0]": -1.0, "angular_velocity_covariance[0]": -1.0,
+                       "linear_acceleration_covariance[0]": IMU_NOISE_STD ** 2,
+                       "linear_acceleration_covariance[4]": IMU_NOISE_STD ** 2,
+                       "linear_acceleration_covariance[8]": IMU_NOISE_STD ** 2}
+        imu_enc = StampedEncoder(TOPICS["/wrc/frame_imu"], "frame_imu", covariances)
+        seat_enc = StampedEncoder(TOPICS["/wrc/seat_imu"], "seat_imu", covariances)
         segments = [(name, int(START_NS + round(t0 * 1e9))) for name, t0 in profile.segment_starts]
         marks = [(t, writer.serialize(String(data=name), TOPICS["/wrc/segment"])) for name, t in segments]
-        conns = [writer.connections[t] for t in ("/wrc/ground_accel", "/wrc/ground_displacement", "/wrc/frame_imu")]
+        conns = [writer.connections[t] for t in ("/wrc/ground_accel", "/wrc/ground_displacement", "/wrc/frame_imu",
+                                                 "/wrc/seat_imu")]
         write = writer.writer.write
         m = 0
         chunk = 20000
@@ -95,7 +113,8 @@ def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", 
             s = stamps[lo:hi]
             columns = (accel.encode_many(s, {"accel.linear.z": profile.a[lo:hi]}),
                        disp.encode_many(s, {"point.z": profile.z[lo:hi]}),
-                       imu_enc.encode_many(s, {"linear_acceleration.z": imu[lo:hi]}))
+                       imu_enc.encode_many(s, {"linear_acceleration.z": imu[lo:hi]}),
+                       seat_enc.encode_many(s, {"linear_acceleration.z": seat_imu[lo:hi]}))
             for k, t in enumerate(s.tolist()):
                 while m < len(marks) and marks[m][0] <= t:
                     writer.write("/wrc/segment", [marks[m][0]], [marks[m][1]])
@@ -107,4 +126,4 @@ def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", 
         writer.abort()
         raise
     return {"/wrc/ground_accel": int(stamps.size), "/wrc/ground_displacement": int(stamps.size),
-            "/wrc/frame_imu": int(stamps.size), "/wrc/segment": len(segments)}
+            "/wrc/frame_imu": int(stamps.size), "/wrc/seat_imu": int(stamps.size), "/wrc/segment": len(segments)}

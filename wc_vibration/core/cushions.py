@@ -1,13 +1,26 @@
-"""The seven commercial cushion presets of Table 2 and the stiffness-damping groups of Table 3."""
+"""The seven commercial cushion presets of Table 2, user cushion libraries, and the groups of Table 3.
+
+A cushion library is a YAML file of the same form as ``config/cushions.yaml`` (a ``presets`` mapping of
+name -> label, damping [N*s/m], stiffness [N/m], mass [kg]), each entry optionally with a ``provenance``
+mapping (``wc-vibration calibrate --save`` writes one). :func:`catalog` puts the presets and any libraries
+side by side; a library may not reuse a preset's name.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+import math
+import os
+import tempfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
-from .config import load_yaml
+import yaml
+
+from .config import load_yaml, read_mapping
 from .errors import ConfigError, UnknownCushionError
-from .model import ModelParameters
+from .model import ModelParameters, bounds_from_config, check_value
 
 
 @dataclass(frozen=True)
@@ -19,6 +32,8 @@ class Cushion:
     damping: float
     stiffness: float
     mass: float
+    source: str = "config/cushions.yaml"
+    provenance: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     def as_mapping(self) -> dict[str, float]:
         """``{"damping", "stiffness", "mass"}`` as taken by :meth:`ModelParameters.from_config`."""
@@ -36,21 +51,112 @@ def _raw() -> dict:
     return data
 
 
+def _entries(raw: Mapping, source: str) -> dict[str, Cushion]:
+    out: dict[str, Cushion] = {}
+    bounds = bounds_from_config()
+    for name, entry in raw.items():
+        try:
+            values = {k: check_value(s, entry[k], bounds) for k, s in
+                      (("damping", "c4"), ("stiffness", "k4"), ("mass", "m4"))}
+            out[str(name)] = Cushion(name=str(name), label=str(entry.get("label", name)), source=source,
+                                     provenance=dict(entry.get("provenance") or {}), **values)
+        except (KeyError, TypeError, ValueError, AttributeError) as err:
+            raise ConfigError(f"{source}: cushion {name!r} needs damping, stiffness and mass within the model's "
+                              f"bounds ({err})") from None
+    return out
+
+
 def presets() -> dict[str, Cushion]:
     """All presets of ``config/cushions.yaml``, in file order (Table 2)."""
-    out: dict[str, Cushion] = {}
-    for name, entry in _raw()["presets"].items():
-        try:
-            out[name] = Cushion(
-                name=name,
-                label=str(entry.get("label", name)),
-                damping=float(entry["damping"]),
-                stiffness=float(entry["stiffness"]),
-                mass=float(entry["mass"]),
-            )
-        except (KeyError, TypeError, ValueError, AttributeError) as err:
-            raise ConfigError(f"cushion preset {name!r} needs numeric damping, stiffness and mass") from err
+    return _entries(_raw()["presets"], "config/cushions.yaml")
+
+
+def load_library(path: str | os.PathLike[str]) -> dict[str, Cushion]:
+    """The cushions of a user library file, in file order.
+
+    Raises
+    ------
+    ConfigError
+        For a missing or unreadable file, a file without a ``presets`` mapping, a bad entry, or a name that
+        is a built-in preset.
+    """
+    label = f"cushion library {path}"
+    data = read_mapping(path, ConfigError, label)
+    entries = data.get("presets")
+    if entries is None:
+        entries = {}
+    if not isinstance(entries, dict):
+        raise ConfigError(f"{label}: 'presets' must be a mapping of cushion names")
+    unknown = sorted(set(data) - {"presets"})
+    if unknown:
+        raise ConfigError(f"{label}: unknown key {unknown[0]!r} (a library holds 'presets')")
+    out = _entries(entries, str(path))
+    clash = sorted(set(out) & set(presets()))
+    if clash:
+        raise ConfigError(f"{label}: {clash[0]!r} is a built-in preset; give the cushion another name")
     return out
+
+
+def catalog(libraries: Sequence[str | os.PathLike[str]] = ()) -> dict[str, Cushion]:
+    """The presets followed by the cushions of each library file; a name defined twice is refused."""
+    out = presets()
+    for path in libraries:
+        for name, cushion in load_library(path).items():
+            if name in out:
+                raise ConfigError(f"cushion {name!r} of {path} is also defined in {out[name].source}")
+            out[name] = cushion
+    return out
+
+
+def save_to_library(path: str | os.PathLike[str], cushion: Cushion, force: bool = False) -> bool:
+    """Add ``cushion`` (with its provenance) to a library file, creating it; atomic. Returns True if it
+    replaced an entry.
+
+    Raises
+    ------
+    ConfigError
+        If the name is a built-in preset, or the library already holds it and ``force`` is false.
+    """
+    path = Path(path)
+    if cushion.name in presets():
+        raise ConfigError(f"{cushion.name!r} is a built-in preset; save the cushion under another name")
+    data = read_mapping(path, ConfigError, f"cushion library {path}") if path.exists() else {}
+    entries = dict(data.get("presets") or {})
+    if path.exists():
+        load_library(path)  # refuse to extend a file that is not a valid library
+    replaced = cushion.name in entries
+    if replaced and not force:
+        raise ConfigError(f"cushion library {path} already holds {cushion.name!r}; --force replaces it")
+    entry: dict[str, Any] = {"label": cushion.label, "damping": float(cushion.damping),
+                             "stiffness": float(cushion.stiffness), "mass": float(cushion.mass)}
+    if cushion.provenance:
+        entry["provenance"] = {k: _plain(v) for k, v in cushion.provenance.items()}
+    entries[cushion.name] = entry
+    text = ("# wc_vibration cushion library (the form of config/cushions.yaml); written by wc-vibration calibrate\n"
+            + yaml.safe_dump({"presets": entries}, sort_keys=False))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return replaced
+
+
+def _plain(value: Any) -> Any:
+    """YAML-safe form of provenance values (numpy numbers, tuples)."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return value
 
 
 def preset_names() -> list[str]:
@@ -63,21 +169,26 @@ def default_preset() -> str:
     return str(_raw().get("default", preset_names()[0]))
 
 
-def get(name: str) -> Cushion:
-    """Look up a preset by name.
+def get(name: str, table: Mapping[str, Cushion] | None = None) -> Cushion:
+    """Look up a cushion by name among the presets (or in ``table``, e.g. a :func:`catalog`).
 
     Raises
     ------
     UnknownCushionError
-        If ``name`` is not a preset; the message lists the valid names.
+        If ``name`` is not there; the message lists the valid names.
     """
-    table = presets()
+    table = presets() if table is None else table
     try:
         return table[name]
     except KeyError:
         raise UnknownCushionError(
             f"unknown cushion {name!r}; valid: {', '.join(table)}"
         ) from None
+
+
+def resolve(cushion: str | Cushion) -> Cushion:
+    """A :class:`Cushion` as given, or the preset of that name."""
+    return cushion if isinstance(cushion, Cushion) else get(cushion)
 
 
 def group(damping: float, stiffness: float) -> str:

@@ -261,7 +261,9 @@ class ExposureTracker:
     Samples are buffered by :meth:`push` (cheap, per sample) and weighted in blocks by :meth:`flush`. The
     sampling rate is taken from the stamps; a rate change of more than 1 % restarts the figures (they are
     only defined for one rate) and is counted in ``rate_changes``. A gap (``gap=True`` at the next flush)
-    restarts the weighting filters, not the sums (with the exact FIR the last 2 s before the gap are lost).
+    ends a record: the samples the weighting still holds are weighted (as if zeros followed, as offline) and
+    counted, then the filters restart; the sums go on. :meth:`flush` with ``end=True`` does the same when the
+    input has stopped, so the last samples of a record are not left waiting for inputs that do not come.
     Below :data:`EXACT_BELOW_HZ` the weighting is exact; ``method`` and ``weighting_error`` say which and how
     far the sections are from the analog weighting.
 
@@ -271,8 +273,9 @@ class ExposureTracker:
     weighting : str
     """
 
-    def __init__(self, segments, weighting: str = "wk") -> None:
+    def __init__(self, segments, weighting: str = "wk", max_gap_s: float = 0.1) -> None:
         self.segments = tuple(segments)
+        self.max_gap_ns = int(max_gap_s * 1e9)
         self.weighting = wt.get(weighting).name
         self.fs_hz: float | None = None
         self.rate_changes = 0
@@ -338,34 +341,66 @@ class ExposureTracker:
         self.weighting_error = 0.0 if exact else wt.digital_error(self.weighting, fs)
         self.reset()
 
-    def flush(self, gap: bool = False) -> None:
-        """Weight and accumulate the buffered samples, each for the cushion in use at its stamp."""
+    @property
+    def held(self) -> int:
+        """Samples pushed into the weighting whose weighted values have not come out yet."""
+        return int(self._unweighted.size)
+
+    def flush(self, end: bool = False) -> None:
+        """Weight and accumulate the buffered samples, each for the cushion in use at its stamp.
+
+        A stamp interval longer than ``max_gap_s`` ends a record there (see the class docstring); ``end``
+        ends the record after the last buffered sample (the input stopped).
+        """
         self._pending_block()
-        if not self._blocks:
+        if self._blocks:
+            stamps = np.concatenate([b[0] for b in self._blocks])
+            values = np.concatenate([b[1] for b in self._blocks]).reshape(stamps.size, len(self.segments))
+            self._blocks = []
+            self.buffered = 0
+            previous = self._last_stamp
+            d = np.diff(stamps if previous is None else np.concatenate([[previous], stamps]))
+            self._last_stamp = int(stamps[-1])
+            offset = 0 if previous is None else 1  # d[i] ends at stamps[i + 1 - offset]
+            cuts = [int(i) + 1 - offset for i in np.flatnonzero(d > self.max_gap_ns)]
+            if d.size:
+                steady = d[d <= self.max_gap_ns]
+                fs = 1e9 / float(np.median(steady if steady.size else d))
+                if self.fs_hz is None or abs(fs / self.fs_hz - 1) > 0.01:
+                    if self.fs_hz is not None:
+                        self.rate_changes += 1
+                    switches = self._switches
+                    self._restart(fs)
+                    self._switches = switches
+            if self.fs_hz is None:
+                return  # one sample so far: the rate is not known yet (it is dropped)
+            lo = 0
+            for cut in cuts + [stamps.size]:
+                if cut > lo:
+                    self._weigh(stamps[lo:cut], values[lo:cut])
+                if cut < stamps.size:
+                    self._end_record()  # a gap before stamps[cut]
+                lo = cut
+        if end and self.fs_hz is not None:
+            self._end_record()
+
+    def _end_record(self) -> None:
+        """Weigh what the filters still hold, then restart them (the next sample starts a new record)."""
+        if not self.filters:
             return
-        stamps = np.concatenate([b[0] for b in self._blocks])
-        values = np.concatenate([b[1] for b in self._blocks]).reshape(stamps.size, len(self.segments))
-        self._blocks = []
-        self.buffered = 0
-        d = np.diff(stamps if self._last_stamp is None else np.concatenate([[self._last_stamp], stamps]))
-        self._last_stamp = int(stamps[-1])
-        if d.size:
-            fs = 1e9 / float(np.median(d))
-            if self.fs_hz is None or abs(fs / self.fs_hz - 1) > 0.01:
-                if self.fs_hz is not None:
-                    self.rate_changes += 1
-                switches = self._switches
-                self._restart(fs)
-                self._switches = switches
-        if self.fs_hz is None:
-            return  # one sample so far: the rate is not known yet (it is dropped)
-        if gap:
-            for f in self.filters.values():
-                f.reset()
-            self._unweighted = self._unweighted[:0]
+        tails = [self.filters[s].drain() for s in self.segments]
+        if tails[0].size:
+            self._accumulate(self._unweighted[:tails[0].size], tails)
+        self._unweighted = self._unweighted[:0]
+
+    def _weigh(self, stamps: np.ndarray, values: np.ndarray) -> None:
         weighted = [self.filters[s].block(values[:, j]) for j, s in enumerate(self.segments)]
         queue = np.concatenate([self._unweighted, stamps])
         done, self._unweighted = queue[:weighted[0].size], queue[weighted[0].size:]
+        self._accumulate(done, weighted)
+
+    def _accumulate(self, done: np.ndarray, weighted: list[np.ndarray]) -> None:
+        """Add weighted samples (stamps ``done``) to the totals and to the cushion in use at each stamp."""
         for j, s in enumerate(self.segments):
             self.total[s].add(weighted[j])
         # split what came out by the cushion in use at each sample's stamp

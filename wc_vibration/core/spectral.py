@@ -21,7 +21,7 @@ class Estimate:
 
 def h1_transmissibility(
     reference: np.ndarray, response: np.ndarray, fs_hz: float, segment_s: float = 4.0,
-    overlap: float = 0.5, fmax_hz: float | None = None,
+    overlap: float = 0.5, fmax_hz: float | None = None, window: str = "hann",
 ) -> Estimate:
     """``H1 = G_xy / G_xx`` and coherence between ``reference`` x and ``response`` y (Welch, Hann).
 
@@ -37,6 +37,8 @@ def h1_transmissibility(
         Segment overlap fraction in [0, 1).
     fmax_hz : float, optional
         Keep bins up to this frequency.
+    window : str
+        Window name for ``scipy.signal.get_window`` (default Hann).
     """
     x = np.asarray(reference, dtype=float)
     y = np.asarray(response, dtype=float)
@@ -47,15 +49,29 @@ def h1_transmissibility(
     nperseg = int(round(segment_s * fs_hz))
     if nperseg < 8 or nperseg > x.size:
         raise InputError(f"segment of {segment_s:g} s at {fs_hz:g} Hz needs {nperseg} samples; have {x.size}")
-    noverlap = int(overlap * nperseg)
-    f, gxx = scipy.signal.welch(x, fs_hz, window="hann", nperseg=nperseg, noverlap=noverlap)
-    _, gyy = scipy.signal.welch(y, fs_hz, window="hann", nperseg=nperseg, noverlap=noverlap)
-    _, gxy = scipy.signal.csd(x, y, fs_hz, window="hann", nperseg=nperseg, noverlap=noverlap)
+    f, gxx, gyy, gxy, _ = welch_spectra(x, y, fs_hz, segment_s, overlap, window)
     with np.errstate(divide="ignore", invalid="ignore"):
         h1 = np.where(gxx > 0, np.abs(gxy) / gxx, 0.0)
         coherence = np.where(gxx * gyy > 0, np.abs(gxy) ** 2 / (gxx * gyy), 0.0)
     keep = f <= fmax_hz if fmax_hz is not None else slice(None)
     return Estimate(f[keep], h1[keep], coherence[keep])
+
+
+def welch_spectra(x: np.ndarray, y: np.ndarray, fs_hz: float, segment_s: float, overlap: float,
+                  window: str = "hann") -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """Welch auto- and cross-spectra of equally sampled x and y, and the number of segments averaged.
+
+    Returns
+    -------
+    f (nf,), G_xx (nf,), G_yy (nf,), G_xy (nf,, complex), n_segments
+        One-sided densities as ``scipy.signal.welch`` / ``csd`` give them (constant detrend per segment).
+    """
+    nperseg = int(round(segment_s * fs_hz))
+    noverlap = int(overlap * nperseg)
+    f, gxx = scipy.signal.welch(x, fs_hz, window=window, nperseg=nperseg, noverlap=noverlap)
+    _, gyy = scipy.signal.welch(y, fs_hz, window=window, nperseg=nperseg, noverlap=noverlap)
+    _, gxy = scipy.signal.csd(x, y, fs_hz, window=window, nperseg=nperseg, noverlap=noverlap)
+    return f, gxx, gyy, gxy, 1 + (x.size - nperseg) // (nperseg - noverlap)
 
 
 class StreamingH1:

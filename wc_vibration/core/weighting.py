@@ -168,6 +168,11 @@ class StreamingWeighting:
     def reset(self) -> None:
         self.zi[:] = 0.0
 
+    def drain(self) -> np.ndarray:
+        """End of a record: nothing is held back (the sections have no lag); restarts the filter."""
+        self.reset()
+        return np.empty(0)
+
 
 class ExactStreamingWeighting:
     """The analog weighting applied to a stream as exactly as :func:`apply_exact` applies it offline.
@@ -206,6 +211,14 @@ class ExactStreamingWeighting:
     def reset(self) -> None:
         self._carry = np.zeros(self.taps.size - 1)
         self._skip = self.delay  # the first outputs belong to times before the stream began
+
+    def drain(self) -> np.ndarray:
+        """End of a record: the weighted samples still held back (the last ``delay`` inputs, or all of them
+        if fewer came), as if the record were followed by zeros, as :func:`apply_exact` treats its ends.
+        Restarts the filter."""
+        out = self._carry[self._skip:self.delay].copy()
+        self.reset()
+        return out
 
     def block(self, x: np.ndarray) -> np.ndarray:
         """Weighted samples that became final with ``x`` (N,): those of inputs up to ``delay`` samples before

@@ -27,20 +27,22 @@ MODEL_PARAMS = {f"model.{s}": s for s in MODEL_SYMBOLS}
 OWNED = {PRESET, *CUSHION_FIELDS, *MODEL_PARAMS}
 
 
-def expand_changes(changes: Mapping[str, Any]) -> dict[str, Any]:
+def expand_changes(changes: Mapping[str, Any], table: Mapping[str, cushions.Cushion] | None = None) -> dict[str, Any]:
     """What a request really sets: a named preset brings its three values; a value makes it ``custom``.
 
     Parameters
     ----------
     changes
         ``{parameter name: new value}`` of one request (names the node does not own pass through).
+    table
+        The cushions by name (:func:`~wc_vibration.core.cushions.catalog`; default the presets).
     """
     out = dict(changes)
     preset = changes.get(PRESET)
     given = [name for name in CUSHION_FIELDS if name in changes]
     if preset is not None and preset != CUSTOM and not given:
         try:
-            cushion = cushions.get(str(preset))
+            cushion = cushions.get(str(preset), table)
         except ConfigError:
             return out  # refused with the list of names by validate()
         out.update({name: getattr(cushion, key) for name, key in _FIELD_KEYS.items()})
@@ -49,7 +51,8 @@ def expand_changes(changes: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def validate(current: Mapping[str, Any], changes: Mapping[str, Any]) -> ModelParameters:
+def validate(current: Mapping[str, Any], changes: Mapping[str, Any],
+             table: Mapping[str, cushions.Cushion] | None = None) -> ModelParameters:
     """The model the node would run after ``changes`` (already expanded) on top of ``current``.
 
     Raises
@@ -61,7 +64,7 @@ def validate(current: Mapping[str, Any], changes: Mapping[str, Any]) -> ModelPar
     merged = {**current, **changes}
     preset = str(merged[PRESET])
     if preset != CUSTOM:
-        cushion = cushions.get(preset)  # UnknownCushionError lists the valid names
+        cushion = cushions.get(preset, table)  # UnknownCushionError lists the valid names
         for name, key in _FIELD_KEYS.items():
             if name in changes and float(changes[name]) != getattr(cushion, key):
                 raise ModelError(
@@ -88,7 +91,7 @@ class Candidate:
 
 
 def build_candidate(current: Mapping[str, Any], changes: Mapping[str, Any], point: str, kind: str,
-                    curve_hz: np.ndarray) -> Candidate:
+                    curve_hz: np.ndarray, table: Mapping[str, cushions.Cushion] | None = None) -> Candidate:
     """:func:`validate` the request, then build and check the model it asks for.
 
     Raises
@@ -97,7 +100,7 @@ def build_candidate(current: Mapping[str, Any], changes: Mapping[str, Any], poin
         For a refused value (see :func:`validate`), a model that fails
         :func:`~wc_vibration.core.statespace.checked_statespace`, or a T_seat curve that is not finite.
     """
-    params = validate(current, changes)
+    params = validate(current, changes, table)
     ss = checked_statespace(params, point, kind)
     curve = seat_transmissibility(params, curve_hz)
     if not np.all(np.isfinite(curve)):

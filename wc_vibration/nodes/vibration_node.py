@@ -13,6 +13,8 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -20,17 +22,20 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PointStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
+from ..core import calibration as cal
 from ..core import cushions
 from ..core.config import load_yaml
 from ..core.errors import InputError, WcVibrationError
@@ -42,6 +47,7 @@ from ..core.stepper import NS_PER_S, StreamingIntegrator
 from .. import cdr
 from ..cdr import AccelStampedEncoder
 from . import cushion_params as cp
+from . import live_calibration as lc
 
 INPUT_TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
 MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamped",
@@ -51,6 +57,8 @@ G_STANDARD = 9.80665
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
 #: accel_array input faster than real time: weight the exposure every this many samples, not only at 1 Hz.
 EXPOSURE_FLUSH_SAMPLES = 20_000
+#: ``measurement.type`` values: no measured seat input, or its message type.
+MEASUREMENT_TYPES = ("none", "imu", "accel")
 #: ``input.stamp_source`` values: the message's header stamp, or the node's clock when the sample arrives.
 STAMP_SOURCES = ("header", "receipt")
 STAMP_ZERO_HINT = ("header.stamp is 0: publish stamped messages, e.g. `header: auto`, or set "
@@ -116,12 +124,14 @@ class VibrationNode(Node):
         self._rows = {s: self.ss.output_index("acceleration", s) for s in self.ss.segments}
         self._choose_estimate_channels()
 
-        self.exposure = ExposureTracker(EXPOSURE_SEGMENTS, self._p("exposure.weighting"))
+        self.exposure = ExposureTracker(EXPOSURE_SEGMENTS, self._p("exposure.weighting"), self._p("input.max_gap_s"))
+        self._last_sample_ns = time.perf_counter_ns()
         self.exposure.set_cushion(self._cushion_label())
         self._exposure_rows = tuple(self._rows[s] for s in EXPOSURE_SEGMENTS)
-        self._exposure_restarts = 0
+        self.frame_window = self.seat_window = None
         self._setup_publishers()
         self._setup_subscription()
+        self._setup_calibration()
         self.create_service(Trigger, "~/reset_exposure", self._reset_exposure)
         self._publish_model_transmissibility(model)
         self.create_timer(1.0, self._guarded("diagnostics", self._publish_diagnostics))
@@ -147,9 +157,14 @@ class VibrationNode(Node):
     def _declare_parameters(self) -> None:
         model = load_yaml("model.yaml")
         bounds = bounds_from_config()
+        library = ParameterDescriptor(description="user cushion library file(s) (the form of config/cushions.yaml; "
+                                      "a path or a list of paths): their cushions are cushion.preset names too",
+                                      read_only=True, dynamic_typing=True)
+        self.declare_parameter("cushion.library", "", library)
+        self.catalog = cushions.catalog(self._library_paths())
         default = cushions.get(cushions.default_preset())
         self.declare_parameter(cp.PRESET, default.name, _descriptor(
-            f"cushion preset ({', '.join(cushions.preset_names())}) or 'custom'; a preset sets the three "
+            f"cushion preset ({', '.join(self.catalog)}) or 'custom'; a preset sets the three "
             "cushion values"))
         for name, key, symbol in (("cushion.damping", "damping", "c4"), ("cushion.stiffness", "stiffness", "k4"),
                                   ("cushion.mass", "mass", "m4")):
@@ -202,6 +217,25 @@ class VibrationNode(Node):
         self.declare_parameter("exposure.reset_on_switch", False, _descriptor(
             "restart the cumulative exposure on a cushion switch (default: keep it; figures are also kept per "
             "cushion)"))
+        self.declare_parameter("measurement.type", "none", _descriptor(
+            "measured seat-pad input on 'measured_seat': none | imu | accel (needs input.point frame; the "
+            "excitation is then the measured frame, as in ISO 10326-1)", **ro))
+        self._declare_double("calibration.window_s", 60.0, _descriptor(
+            "measured transmissibility and fits use the last this many seconds of both inputs [s]",
+            low=1.0, high=3600.0, **ro))
+        self.declare_parameter("calibration.fit", "damping,stiffness", _descriptor(
+            "what ~/calibrate fits: comma-separated damping, stiffness, mass or Table 1 symbols (c5, k5, ...)"))
+        self._declare_double("calibration.fmin_hz", cal.DEFAULT_BAND_HZ[0], _descriptor(
+            "lower end of the calibration band [Hz] (the upper is transmissibility.fmax_hz)", low=0.0, high=100.0))
+        self._declare_double("calibration.min_coherence", cal.DEFAULT_MIN_COHERENCE, _descriptor(
+            "bins below this coherence get no weight in Deviation and fits [-]", low=0.0, high=1.0))
+        self._declare_double("calibration.max_deviation_percent", 10.0, _descriptor(
+            "~/calibration is WARN when the fitted Deviation exceeds this [%]", low=0.0, high=1000.0))
+        self.declare_parameter("calibration.apply", False, _descriptor(
+            "apply a successful fit as a custom cushion (through the same checks as ros2 param set)"))
+        self._declare_double("calibration.auto_period_s", 0.0, _descriptor(
+            "refit every this many seconds and report the drift against the first fit [s]; 0 = off",
+            low=0.0, high=86400.0, **ro))
         self.input_type = self._p("input.type")
         self.point = self._p("input.point")
         if self.input_type not in INPUT_TYPES:
@@ -218,6 +252,22 @@ class VibrationNode(Node):
             raise WcVibrationError(f"input.qos_reliability {self._p('input.qos_reliability')!r} unknown; "
                                    "valid: best_effort, reliable")
         self.kind = "displacement" if self.input_type == "displacement" else "acceleration"
+        self.measurement = self._p("measurement.type")
+        if self.measurement not in MEASUREMENT_TYPES:
+            raise WcVibrationError(f"measurement.type {self.measurement!r} unknown; valid: {', '.join(MEASUREMENT_TYPES)}")
+        if self.measurement != "none" and (self.point != "frame" or self.input_type not in ("imu", "accel")):
+            raise WcVibrationError(
+                f"measurement.type {self.measurement} needs input.point frame and input.type imu or accel (got "
+                f"{self.point}, {self.input_type}): the measured transmissibility is seat over frame, so the "
+                "excitation must be the measured frame acceleration")
+        lc.fit_names(self._p("calibration.fit"))
+
+    def _library_paths(self) -> list[str]:
+        value = self._p("cushion.library")
+        paths = [value] if isinstance(value, str) else list(value or [])
+        if not all(isinstance(p, str) for p in paths):
+            raise WcVibrationError(f"cushion.library {value!r} must be a path or a list of paths")
+        return [p for p in paths if p]
 
     def _owned_values(self) -> dict[str, Any]:
         return {name: self._p(name) for name in cp.OWNED}
@@ -225,13 +275,13 @@ class VibrationNode(Node):
     def _build_model(self) -> cp.Candidate:
         values = self._owned_values()
         if values[cp.PRESET] != cp.CUSTOM:
-            preset = cushions.get(values[cp.PRESET])
+            preset = cushions.get(values[cp.PRESET], self.catalog)
             for name, key in (("cushion.damping", "damping"), ("cushion.stiffness", "stiffness"),
                               ("cushion.mass", "mass")):
                 if values[name] != getattr(preset, key):
                     self.set_parameters([Parameter(name, value=float(getattr(preset, key)))])
             values = self._owned_values()
-        return cp.build_candidate(values, {}, self.point, self.kind, self._model_grid())
+        return cp.build_candidate(values, {}, self.point, self.kind, self._model_grid(), self.catalog)
 
     # Every parameter callback refuses or logs instead of raising: rclpy does not catch what a post-set
     # callback raises, and whatever escapes a callback would end the executor and the node with it.
@@ -254,7 +304,7 @@ class VibrationNode(Node):
             if not self._ready:
                 return parameters
             changes = {p.name: p.value for p in parameters}
-            expanded = cp.expand_changes(changes)
+            expanded = cp.expand_changes(changes, self.catalog)
             extra = [Parameter(name, value=value) for name, value in expanded.items() if name not in changes]
             return parameters + extra
         except Exception as err:  # noqa: BLE001 - the request goes on unexpanded and is judged by _on_set
@@ -266,13 +316,16 @@ class VibrationNode(Node):
             return SetParametersResult(successful=True)
         self._pending = None
         try:
+            for p in parameters:
+                if p.name == "calibration.fit":
+                    lc.fit_names(p.value)  # CalibrationError lists the valid names
             changes = {p.name: p.value for p in parameters if p.name in cp.OWNED}
             if not changes:
                 return SetParametersResult(successful=True)
             # Everything the switch needs (state space, poles, peak, curve) is built and checked here, so
             # that the post-set callback only assigns.
             self._pending = cp.build_candidate(self._owned_values(), changes, self.point, self.kind,
-                                               self._model_grid())
+                                               self._model_grid(), self.catalog)
         except WcVibrationError as err:
             return SetParametersResult(successful=False, reason=str(err))
         except Exception as err:  # noqa: BLE001 - an unexpected failure refuses the request
@@ -302,7 +355,7 @@ class VibrationNode(Node):
                                    f"(c4 {params['c4']:g} N*s/m, k4 {params['k4']:g} N/m, m4 {params['m4']:g} kg)")
         for p in parameters:
             if p.name == "input.max_gap_s":
-                self.integrator.max_gap_ns = int(round(p.value * NS_PER_S))
+                self.integrator.max_gap_ns = self.exposure.max_gap_ns = int(round(p.value * NS_PER_S))
 
     def _cushion_label(self) -> str:
         preset = self._p(cp.PRESET)
@@ -326,9 +379,11 @@ class VibrationNode(Node):
         return statuses
 
     def _flush_exposure(self) -> None:
-        gap = self.integrator.restarts != self._exposure_restarts
-        self._exposure_restarts = self.integrator.restarts
-        self.exposure.flush(gap=gap)
+        """Weigh the buffered samples; when the input has been idle for as long as the weighting lags (2 s
+        for the exact FIR), the record has ended and its last samples are weighted too."""
+        lag_s = self.exposure.held / self.exposure.fs_hz if self.exposure.fs_hz else 0.0
+        idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
+        self.exposure.flush(end=self.exposure.held > 0 and idle_s >= lag_s)
 
     def _reset_exposure(self, _request, response):
         try:
@@ -393,6 +448,172 @@ class VibrationNode(Node):
         self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
         self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", self._on_raw, qos,
                                                      raw=True)
+        self.frame_window = self.seat_window = None
+        if self.measurement != "none":
+            window = self._p("calibration.window_s")
+            self.frame_window, self.seat_window = cal.SampleWindow(window), cal.SampleWindow(window)
+            self._seat_type = MSGTYPES[self.measurement]
+            self._seat_field = "accel.linear.z" if self.measurement == "accel" else self._field
+            self.create_subscription(INPUT_TYPES[self.measurement], "measured_seat",
+                                     self._guarded("measured_seat", self._on_measured_seat), qos, raw=True)
+
+    # -- measured transmissibility and calibration -----------------------------------------
+    def _setup_calibration(self) -> None:
+        """Measured T_seat every transmissibility.period_s and ~/calibrate, when there is a measured seat."""
+        self.measured: dict | None = None  # latest measured curve's summary (peak, deviation), from the worker
+        self.last_fit: cal.FitResult | None = None
+        self._first_fit: dict[str, float] | None = None
+        self._measuring = None
+        if self.measurement == "none":
+            return
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL, history=HistoryPolicy.KEEP_LAST)
+        self.measured_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/measured", 10,
+                                                  event_callbacks=quiet)
+        self.calibration_pub = self.create_publisher(DiagnosticStatus, "~/calibration", latched, event_callbacks=quiet)
+        # One worker process: Welch spectra and fits run neither on the executor thread nor under its GIL (a
+        # fit in a thread of this process held the GIL long enough to drop samples at 1 kHz, measured), so
+        # samples keep flowing. Spawned, not forked: this process runs DDS threads.
+        self._worker = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                           initializer=lc.worker_init)
+        self._worker.submit(lc.warm_up)
+        self.create_timer(self._p("transmissibility.period_s"), self._guarded("measured", self._start_measurement))
+        # A group of its own: while the service's coroutine awaits the fit it holds its callback group, and in
+        # the node's default (mutually exclusive) group that would stop every sample callback meanwhile.
+        self.create_service(Trigger, "~/calibrate", self._calibrate_service,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        period = self._p("calibration.auto_period_s")
+        if period > 0:
+            self.create_timer(period, self._auto_calibrate)
+
+    def _calibration_settings(self) -> lc.Settings:
+        return lc.Settings(self._p("transmissibility.segment_s"), self._p("transmissibility.overlap"),
+                           self._p("calibration.fmin_hz"), self._p("transmissibility.fmax_hz"),
+                           self._p("calibration.min_coherence"), self._p("input.max_gap_s"))
+
+    def _snapshot(self) -> lc.Snapshot:
+        return lc.Snapshot(*self.frame_window.snapshot(), *self.seat_window.snapshot())
+
+    def _start_measurement(self) -> None:
+        if self._measuring is not None and not self._measuring.done():
+            return  # the previous one is still running: skip a period rather than queue up
+        self._measuring = self._worker.submit(lc.measure, self._snapshot(), self._calibration_settings(),
+                                              self.params)
+        self._measuring.add_done_callback(self._measured)
+
+    def _measured(self, job) -> None:
+        """(A thread of the worker pool) publish the measured curve; keep its summary for /diagnostics."""
+        try:
+            measured, summary = job.result()
+        except cal.CalibrationError as err:
+            self.measured = {"note": str(err)}
+            return
+        except Exception as err:  # noqa: BLE001 - counted; the worker goes on
+            self.callback_failed("measured", err)
+            return
+        self.measured_pub.publish(_array_message({"frequency_hz": measured.frequency_hz,
+                                                  "magnitude": measured.magnitude,
+                                                  "coherence": measured.coherence}, "frequency"))
+        self.measured = summary
+
+    def _submit_fit(self):
+        names = lc.fit_names(self._p("calibration.fit"))
+        return names, self._worker.submit(lc.fit, self._snapshot(), self._calibration_settings(), self.params,
+                                          names, self.catalog)
+
+    async def _calibrate_service(self, _request, response):
+        """~/calibrate: fit on the worker thread while the executor goes on taking samples."""
+        try:
+            names, job = self._submit_fit()
+            done = Future(executor=self.executor)
+            done.add_done_callback(lambda _f: None)  # a done callback wakes the executor to resume this task
+            job.add_done_callback(lambda j: done.set_result(j))
+            await done
+            result = job.result()
+            applied = self._finish_fit(result)
+        except cal.CalibrationError as err:
+            response.success, response.message = False, f"not calibrated: {err}"
+            return response
+        except Exception as err:  # noqa: BLE001 - answered and counted; the node goes on
+            self.callback_failed("calibrate", err)
+            response.success, response.message = False, f"not calibrated: {type(err).__name__}: {err}"
+            return response
+        fitted = ", ".join(f"{k} {v:.6g} {cal.unit(k)}" for k, v in result.fitted.items())
+        response.success = True
+        response.message = (f"fitted {fitted}; Deviation {result.deviation_percent_before:.2f} % -> "
+                            f"{result.deviation_percent_after:.2f} %; {applied}")
+        return response
+
+    def _auto_calibrate(self) -> None:
+        try:
+            _, job = self._submit_fit()
+        except cal.CalibrationError as err:
+            self.get_logger().warning(f"automatic calibration skipped: {err}", throttle_duration_sec=60.0)
+            return
+        job.add_done_callback(lambda j: self.executor.create_task(self._auto_done, j))
+
+    def _auto_done(self, job) -> None:
+        try:
+            self._finish_fit(job.result())
+        except cal.CalibrationError as err:
+            self.get_logger().warning(f"automatic calibration failed: {err}", throttle_duration_sec=60.0)
+        except Exception as err:  # noqa: BLE001
+            self.callback_failed("auto_calibrate", err)
+
+    def _finish_fit(self, result: cal.FitResult) -> str:
+        """On the executor thread: apply (if asked), publish ~/calibration; returns what was applied."""
+        self.last_fit = result
+        if self._first_fit is None:
+            self._first_fit = dict(result.fitted)
+        applied = "not applied (calibration.apply is false)"
+        if self._p("calibration.apply"):
+            request = [Parameter(lc.parameter_name(k), value=float(v)) for k, v in result.fitted.items()]
+            outcome = self.set_parameters_atomically(request)
+            applied = ("applied as cushion.preset custom" if outcome.successful
+                       else f"not applied: {outcome.reason}")
+        self.calibration_pub.publish(self._calibration_status(result, applied))
+        self.get_logger().info(f"calibration: {', '.join(f'{k} {v:.6g}' for k, v in result.fitted.items())}; "
+                               f"Deviation {result.deviation_percent_after:.2f} %; {applied}")
+        return applied
+
+    def _calibration_status(self, result: cal.FitResult, applied: str) -> DiagnosticStatus:
+        status = DiagnosticStatus(name=f"{self.get_name()}: calibration", hardware_id=self.get_fully_qualified_name())
+        limit = self._p("calibration.max_deviation_percent")
+        problems = [f"{k} not identifiable ({result.notes[k]})" for k, ok in result.identifiable.items() if not ok]
+        if result.deviation_percent_after > limit:
+            problems.append(f"Deviation {result.deviation_percent_after:.2f} % above {limit:g} %")
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = "; ".join(problems) if problems else f"fitted; {applied}"
+        values = {"applied": applied, "bins": str(result.bins),
+                  "band_hz": f"{result.band_hz[0]:g}-{result.band_hz[1]:g}",
+                  "deviation_percent_before": f"{result.deviation_percent_before:.4f}",
+                  "deviation_percent_after": f"{result.deviation_percent_after:.4f}",
+                  "model_f_res_hz": f"{result.f_res_hz:.4f}", "model_t_peak": f"{result.t_peak:.4f}"}
+        if result.measured_peak is not None:
+            values.update(measured_f_res_hz=f"{result.measured_peak[0]:.4f}",
+                          measured_t_peak=f"{result.measured_peak[1]:.4f}")
+        for name, value in result.fitted.items():
+            unit = cal.unit(name)
+            low, high = result.ci95[name]
+            values[f"{name} [{unit}]"] = repr(float(value))  # exactly the value applied
+            values[f"{name}_ci95_low [{unit}]"] = f"{low:.6g}"
+            values[f"{name}_ci95_high [{unit}]"] = f"{high:.6g}"
+            values[f"{name}_identifiable"] = str(result.identifiable[name]).lower()
+        for name, drift in lc.drift_percent(self._first_fit or {}, result.fitted).items():
+            values[f"{name}_drift_percent"] = f"{drift:+.3f}"
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return status
+
+    def _on_measured_seat(self, data: bytes) -> None:
+        sample = self._read_sample(data, self._seat_type, self._seat_field, "measured_seat_")
+        if sample is None:
+            return
+        t_ns, value = sample
+        if not np.isfinite(value):
+            self._reject("measured_seat_non_finite", f"seat sample at {t_ns} ns is {value}")
+            return
+        self.seat_window.push(t_ns, value)
 
     def _choose_estimate_channels(self) -> None:
         """Frame/seat acceleration when both exist, else displacement (frame-displacement input)."""
@@ -416,28 +637,39 @@ class VibrationNode(Node):
         except Exception as err:  # noqa: BLE001 - counted as rejected; the node goes on
             self._reject("internal_error", f"{type(err).__name__}: {err}")
 
-    def _take_sample(self, data: bytes) -> None:
-        start = time.perf_counter_ns()
+    def _read_sample(self, data: bytes, msgtype: str, field: str, prefix: str = "") -> tuple[int, float] | None:
+        """(stamp [ns], value) of one raw single-sample message, or None after counting why it was rejected."""
         try:
-            t_ns, u = cdr.read_float(data, self._msgtype, self._field)
-            if self.input_type == "imu":
-                if cdr.read_float(data, self._msgtype, "linear_acceleration_covariance[0]")[1] == -1.0:
-                    self._reject("no_linear_acceleration", "Imu.linear_acceleration_covariance[0] is -1 (no data)")
-                    return
+            t_ns, u = cdr.read_float(data, msgtype, field)
+            if msgtype == MSGTYPES["imu"]:
+                if cdr.read_float(data, msgtype, "linear_acceleration_covariance[0]")[1] == -1.0:
+                    self._reject(prefix + "no_linear_acceleration",
+                                 "Imu.linear_acceleration_covariance[0] is -1 (no data)")
+                    return None
                 u -= self._gravity
         except cdr.CdrError as err:
-            self._reject("bad_message", str(err))
-            return
+            self._reject(prefix + "bad_message", str(err))
+            return None
         if self._stamp_on_receipt:
             t_ns = self.get_clock().now().nanoseconds
         elif t_ns == 0:
-            self._reject("stamp_zero", STAMP_ZERO_HINT)
+            self._reject(prefix + "stamp_zero", STAMP_ZERO_HINT)
+            return None
+        return t_ns, u
+
+    def _take_sample(self, data: bytes) -> None:
+        start = self._last_sample_ns = time.perf_counter_ns()
+        sample = self._read_sample(data, self._msgtype, self._field)
+        if sample is None:
             return
+        t_ns, u = sample
         try:
             out = self.integrator.step(t_ns, u)
         except InputError as err:
             self._reject("non_finite" if "finite" in str(err) else "stamp_not_increasing", str(err))
             return
+        if self.frame_window is not None:
+            self.frame_window.push(t_ns, u)
         sec, nanosec = divmod(t_ns, NS_PER_S)
         for segment, encoder in self.accel_encoders.items():
             row = self._rows.get(segment)
@@ -453,7 +685,7 @@ class VibrationNode(Node):
         self._busy_ns += time.perf_counter_ns() - start
 
     def _on_array(self, msg: Float64MultiArray) -> None:
-        start = time.perf_counter_ns()
+        start = self._last_sample_ns = time.perf_counter_ns()
         data = np.asarray(msg.data, dtype=float)
         if data.size == 0:
             self._reject("bad_shape", "empty Float64MultiArray")
@@ -534,6 +766,15 @@ class VibrationNode(Node):
         values.update({f"callback_errors_{where}": str(n) for where, n in sorted(self.callback_errors.items())})
         if self.rejected.get("stamp_zero"):
             values["hint"] = STAMP_ZERO_HINT
+        measured = getattr(self, "measured", None)
+        if self.measurement != "none":
+            peak = (measured or {}).get("peak")
+            deviation = (measured or {}).get("deviation_percent")
+            values.update(measured_f_res_hz=f"{peak[0]:.3f}" if peak else "n/a",
+                          measured_t_peak=f"{peak[1]:.4f}" if peak else "n/a",
+                          measured_deviation_percent=f"{deviation:.3f}" if deviation is not None else "n/a")
+            if measured and measured.get("note"):
+                values["measured_note"] = measured["note"]
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         array = DiagnosticArray(status=[status] + self._exposure_statuses())
         array.header.stamp = self.get_clock().now().to_msg()
@@ -616,6 +857,9 @@ def main(args: list[str] | None = None) -> None:
         raise SystemExit(2) from None
     finally:
         if node is not None:
+            worker = getattr(node, "_worker", None)
+            if worker is not None:
+                worker.shutdown(wait=True, cancel_futures=True)
             node.destroy_node()
         rclpy.try_shutdown()
 

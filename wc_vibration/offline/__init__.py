@@ -1,0 +1,1 @@
+"""Whole-record workflows over the core and the bag tools (no rclpy)."""
