@@ -9,7 +9,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: run test bench venv clean
+.PHONY: run test bench soak venv clean
 
 venv: $(STAMP)
 
@@ -27,10 +27,16 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q test
 
-# Benchmarks print tables of ratios and figures measured side by side in one run (about 5 minutes).
+# Benchmarks print tables of ratios and figures measured side by side in one run (about 7 minutes).
 bench: $(STAMP)
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_bags.py
+	$(PY) bench/bench_calibration.py
+	$(PY) bench/soak.py --minutes 2 --switch-every-s 30 --bad-every-s 45
+
+# The node for an hour at 1 kHz: memory, drops, latency per minute (docs/benchmarks.md has the figures).
+soak: $(STAMP)
+	$(PY) bench/soak.py --minutes 60
 
 clean:
 	rm -rf $(VENV) $(OUT) build install log .pytest_cache

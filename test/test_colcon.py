@@ -114,3 +114,23 @@ def test_installed_node_runs_with_the_shipped_params_file(workspace, rclpy_conte
             assert spin_until(node, lambda: bool(models), 10, proc)
         finally:
             node.destroy_node()
+
+
+def test_launch_file_is_installed_and_names_installed_things(workspace):
+    """ros2 launch is not installable here: check what the launch file relies on instead. It is installed
+    where `ros2 launch wc_vibration wc_vibration.launch.py` looks, it is valid Python that defines
+    generate_launch_description, and the package, executable and params file it names are installed."""
+    import ast
+
+    share = workspace / "install" / "wc_vibration" / "share" / "wc_vibration"
+    installed = share / "launch" / "wc_vibration.launch.py"
+    assert installed.read_text() == (REPO / "launch" / "wc_vibration.launch.py").read_text()
+    tree = ast.parse(installed.read_text())
+    assert "generate_launch_description" in {f.name for f in tree.body if isinstance(f, ast.FunctionDef)}
+    strings = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)}
+    assert {"wc_vibration", "vibration_node", "vibration_node.yaml", "config"} <= strings
+    assert (share / "config" / "vibration_node.yaml").is_file()
+    assert (workspace / "install" / "wc_vibration" / "lib" / "wc_vibration" / "vibration_node").is_file()
+    arguments = {n.args[0].value for n in ast.walk(tree) if isinstance(n, ast.Call)
+                 and getattr(n.func, "id", "") == "DeclareLaunchArgument"}
+    assert arguments == {"excitation", "input_type", "input_point", "cushion", "params_file"}
