@@ -78,6 +78,37 @@ def test_exposure_of_a_logger_csv(tmp_path):
     assert "no such file" in error(["exposure", tmp_path / "missing.csv"])
 
 
+@pytest.mark.parametrize("content, message", [
+    ("t,a\n0,1\n0.01,2,3\n0.02,1\n", "line 3 has 3 fields, the header 2"),
+    ("0,1\n0.01,2\n0.02,3\n", "line 1 holds numbers, not a header"),
+    ("hello world\nthis is text\n", "line 1: expected a header row"),
+    ("t,a\n0,1\n0.01,x\n0.02,1\n", "line 3: 'x' is not a number"),
+    ("t,a\n0,1\n0.01,inf\n0.02,1\n", "line 3: a value is not finite"),
+    ("t,a\n0,1\n0.001,2\n", "a record of 0.002 s (2 samples at 1000 Hz) is shorter than the 1 s"),
+])
+def test_exposure_csv_errors_name_the_line(tmp_path, content, message):
+    path = tmp_path / "x.csv"
+    path.write_text(content)
+    text = error(["exposure", path])
+    assert message in text and "Warning" not in text
+
+
+def test_a_record_too_short_for_an_assessment_gets_figures_but_no_band(tmp_path):
+    path = tmp_path / "ten_seconds.csv"
+    t = np.arange(2000) / 200.0
+    path.write_text("t,a\n" + "".join(f"{ti},{np.sin(2 * np.pi * 4 * ti)}\n" for ti in t))
+    out = json.loads(run(["exposure", path, "--json"]).stdout)
+    assert out["a_w"] > 0 and out["comfort"] is None and out["health_zone"] is None
+    assert "shorter than the 60 s" in out["notes"]["comfort"]
+    assert "n/a: a record of 10.0 s" in run(["exposure", path]).stdout
+
+
+def test_output_into_a_closed_pipe_exits_quietly():
+    exe = [sys.executable, "-m", "wc_vibration.cli", "transmissibility", "--df", "0.0005", "--csv", "/dev/stdout"]
+    done = subprocess.run(" ".join(exe) + " | head -1", shell=True, capture_output=True, text=True, timeout=120)
+    assert done.stdout.startswith("frequency_hz,") and done.stderr == ""
+
+
 @pytest.fixture(scope="module")
 def small_course(tmp_path_factory):
     path = tmp_path_factory.mktemp("course") / "course.yaml"

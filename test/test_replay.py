@@ -348,3 +348,44 @@ def _course_file(tmp_path: Path) -> Path:
         {"name": "curb", "obstacle": "curb_drop", "height_m": 0.05, "length_m": 2},
         {"name": "asphalt", "surface": "C", "length_m": 2}]}))
     return path
+
+
+def test_a_split_bag_whose_metadata_covers_only_its_last_file_replays_every_stored_message(bag, tmp_path):
+    """As rosbag2 has been seen to write it: starting_time and duration of the last file, message_count of
+    all. The storage files are the truth; the disagreement is said."""
+    stamps, values = _accel(bag)
+    data = bags.read_topics(bag, ["/wrc/ground_accel"])["/wrc/ground_accel"]
+    half = len(data.raw) // 2
+    split = tmp_path / "split"
+    split.mkdir()
+    metas = []
+    for k, (lo, hi) in enumerate(((0, half), (half, len(data.raw)))):
+        part = tmp_path / f"part{k}"
+        writer = bags.BagWriter(part, "mcap")
+        writer.add("/wrc/ground_accel", "geometry_msgs/msg/AccelStamped")
+        writer.write("/wrc/ground_accel", data.times_ns[lo:hi], data.raw[lo:hi])
+        writer.close()
+        (file,) = part.glob("*.mcap")
+        file.rename(split / f"split_{k}.mcap")
+        metas.append(yaml.safe_load((part / "metadata.yaml").read_text())["rosbag2_bagfile_information"])
+    info = metas[1]  # the last file's span ...
+    info["relative_file_paths"] = ["split_0.mcap", "split_1.mcap"]
+    info["files"] = [{**m["files"][0], "path": f"split_{k}.mcap"} for k, m in enumerate(metas)]
+    info["message_count"] = len(data.raw)  # ... with every file's count
+    info["topics_with_message_count"][0]["message_count"] = len(data.raw)
+    (split / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}))
+    source = replay.BagSource(replay.Options(bag=str(split)))
+    try:
+        assert source.start_ns == data.times_ns[0]
+        assert source.notes and "replaying every stored message" in source.notes[0]
+        got = [t for _, t, _ in source.messages(source.begin_ns, source.stop_ns)]
+    finally:
+        source.close()
+    assert got == stamps.tolist()
+    proc = _run([split, "--rate", "20"])
+    try:
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        stop(proc)
+    assert proc.returncode == 0, out
+    assert "storage files hold" in out and "fewer messages" not in out

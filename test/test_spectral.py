@@ -79,3 +79,35 @@ def test_bad_settings_are_refused():
         StreamingH1(4.0, 1.0, 30.0)
     with pytest.raises(ValueError, match="window_s"):
         StreamingH1(4.0, 0.5, 2.0)
+
+
+def test_estimated_peak_is_reported_only_for_sustained_broadband_excitation():
+    """A constant input (a step, then nothing) and a sine give coherence ~1 but no transmissibility peak."""
+    from wc_vibration.core import cushions
+    from wc_vibration.core.frequency import find_peak
+    from wc_vibration.core.spectral import estimated_peak
+    from wc_vibration.core.statespace import model_statespace
+    from wc_vibration.core.stepper import StreamingIntegrator
+
+    params = cushions.get("roho_high_profile").parameters()
+    ss = model_statespace(params, "ground", "acceleration")
+    frame, seat = ss.output_index("acceleration", "frame"), ss.output_index("acceleration", "seat")
+    t = np.arange(30000)
+    inputs = {"constant": np.ones(t.size), "sine": np.sin(2 * np.pi * 3.0 * t / 1000.0),
+              "noise": np.random.default_rng(1).standard_normal(t.size)}
+    peaks = {}
+    for name, u in inputs.items():
+        out = StreamingIntegrator(ss).step_block(0, 1_000_000, u)
+        window = StreamingH1(4.0, 0.5, 30.0, 20.0)
+        window.push_block(t * 1_000_000, out[:, frame], out[:, seat])
+        peaks[name] = estimated_peak(window.estimate())
+    assert not peaks["constant"].valid and "not sustained" in peaks["constant"].reason
+    assert not peaks["sine"].valid and "not broadband" in peaks["sine"].reason
+    assert peaks["constant"].coherence > 0.99 and peaks["constant"].f_res_hz is None
+    model = find_peak(params)
+    assert peaks["noise"].valid
+    assert abs(peaks["noise"].f_res_hz - model.f_res_hz) <= 0.25 and peaks["noise"].t_peak == pytest.approx(
+        model.t_peak, rel=0.05)
+    silent = StreamingH1(4.0, 0.5, 30.0, 20.0)
+    silent.push_block(t * 1_000_000, np.zeros(t.size), np.zeros(t.size))
+    assert "no excitation" in estimated_peak(silent.estimate()).reason

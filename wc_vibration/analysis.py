@@ -21,7 +21,7 @@ from . import bags, cdr
 from .core import cushions
 from .core.errors import WcVibrationError
 from .core.frequency import find_peak
-from .core.spectral import h1_transmissibility
+from .core.spectral import estimated_peak, h1_transmissibility
 from .core.statespace import model_statespace
 from .core.stepper import StreamingIntegrator
 
@@ -147,10 +147,9 @@ def summarize(cushion: str | cushions.Cushion, segments: tuple[str, ...], stamps
         fs = 1e9 / float(np.median(np.diff(stamps)))
         try:
             est = h1_transmissibility(accel[:, segments.index("frame")], seat, fs, 4.0, 0.5, 20.0)
-            good = (est.coherence > 0.9) & (est.frequency_hz >= 0.5)
-            if np.any(good):
-                i = int(np.argmax(np.where(good, est.magnitude, -np.inf)))
-                summary.update(est_f_res_hz=float(est.frequency_hz[i]), est_t_peak=float(est.magnitude[i]))
+            peak = estimated_peak(est)
+            summary.update(est_f_res_hz=peak.f_res_hz, est_t_peak=peak.t_peak, est_valid=peak.valid,
+                           est_coherence=peak.coherence)
             summary["estimate"] = est
         except WcVibrationError:
             pass

@@ -69,6 +69,22 @@ def _open(path: Path):
     return reader
 
 
+def storage_span(path: str | Path) -> tuple[int, int] | None:
+    """(first message time, end time) [ns] over the storage files of a bag directory, each read through its
+    own summary or table (not metadata.yaml); None for a bare file or a bag whose files hold no message."""
+    path = Path(path)
+    if not path.is_dir():
+        return None
+    spans = []
+    for file in _storage_files(path):
+        with opened(file) as reader:
+            if reader.message_count:
+                spans.append((int(reader.start_time), int(reader.end_time)))
+    if not spans:
+        return None
+    return min(s for s, _ in spans), max(e for _, e in spans)
+
+
 def _reason(err: Exception) -> str:
     text = str(err).strip().splitlines()[0] if str(err).strip() else ""
     return f"{type(err).__name__}: {text}" if text else type(err).__name__

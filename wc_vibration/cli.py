@@ -103,14 +103,17 @@ def selected_models(args: argparse.Namespace) -> list[tuple[str, str, ModelParam
 
 
 def _print_table(rows: list[dict[str, Any]], columns: Sequence[tuple[str, str, str]]) -> None:
-    header = "  ".join(f"{title:>{len(title) if i else 36}}" if i else f"{title:<36}" for i, (title, _, _) in enumerate(columns))
-    print(header)
-    for row in rows:
-        cells = []
-        for i, (title, key, fmt) in enumerate(columns):
-            text = format(row[key], fmt)
-            cells.append(f"{text:<36}" if i == 0 else f"{text:>{len(title)}}")
-        print("  ".join(cells))
+    """Rows as a table: text columns (format ``s``) left-aligned, numbers right-aligned, each as wide as needed."""
+    cells = [[format(row[key], fmt) for _, key, fmt in columns] for row in rows]
+    widths = [max([len(title)] + [len(r[i]) for r in cells]) for i, (title, _, _) in enumerate(columns)]
+    left = [fmt == "s" for _, _, fmt in columns]
+
+    def line(values: Sequence[str]) -> str:
+        return "  ".join(v.ljust(w) if l else v.rjust(w) for v, w, l in zip(values, widths, left)).rstrip()
+
+    print(line([title for title, _, _ in columns]))
+    for r in cells:
+        print(line(r))
 
 
 def cmd_transmissibility(args: argparse.Namespace) -> int:
@@ -140,7 +143,7 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
-        _print_table(rows, [("cushion", "label", "s"), ("c4 [N*s/m]", "damping", ".0f"),
+        _print_table(rows, [("cushion", "cushion", "s"), ("label", "label", "s"), ("c4 [N*s/m]", "damping", ".0f"),
                             ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"),
                             ("f_res [Hz]", "f_res_hz", ".2f"), ("T_peak", "t_peak", ".3f"), ("group", "group", "s")])
         for path, what in ((args.csv, "curves"), (args.plot, "plot")):
@@ -180,8 +183,9 @@ def cmd_cushions(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
-        _print_table(rows, [("cushion", "cushion", "s"), ("c4 [N*s/m]", "damping", ".0f"),
-                            ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"), ("group", "group", "s")])
+        _print_table(rows, [("cushion", "cushion", "s"), ("label", "label", "s"), ("c4 [N*s/m]", "damping", ".0f"),
+                            ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"), ("group", "group", "s"),
+                            ("source", "source", "s")])
     return 0
 
 def cmd_profile(args: argparse.Namespace) -> int:
@@ -232,7 +236,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             analysis.write_outputs_bag(out / f"{name}_outputs", segments, exc.stamps_ns, accel, args.storage, bar)
             from .plots import plot_analysis
 
-            plot_analysis(out / f"{name}.png", name, segments, exc, accel, summary)
+            plot_analysis(out / f"{name}.png", cushion, segments, exc, accel, summary)
         rows.append(summary)
     if out is not None:
         analysis.write_csv(out / "summary.csv", rows)
@@ -329,9 +333,18 @@ def cmd_exposure(args: argparse.Namespace) -> int:
     from .core import exposure as ex
 
     values, fs, name = _exposure_record(args)
+    duration = values.size / fs
+    if duration < ex.MIN_RECORD_S:
+        raise CliError(f"{args.file}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
+                       f"the {ex.MIN_RECORD_S:g} s running r.m.s. window every ISO 2631-1 figure here needs")
     e = ex.exposure(values, fs, args.weighting, args.hours)
+    short = duration < ex.MIN_ASSESSMENT_S
+    note = (f"n/a: a record of {duration:.1f} s is shorter than the {ex.MIN_ASSESSMENT_S:g} s asked for an "
+            "assessment (docs/exposure.md)")
     if args.json:
         out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict()}
+        if short:
+            out.update(comfort=None, health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note})
         print(json.dumps(out, indent=2))
         return 0
     zone = e.health_zone
@@ -342,8 +355,8 @@ def cmd_exposure(args: argparse.Namespace) -> int:
              ("eVDV (1.4 a_w T^1/4)", f"{e.evdv:.3f} m/s^1.75"),
              ("MTVV / a_w, VDV / (a_w T^1/4)", f"{e.mtvv_ratio:.2f} (limit 1.5), {e.vdv_ratio:.2f} (limit 1.75)"),
              ("r.m.s. method sufficient", "yes" if e.rms_sufficient else "no: use VDV / MTVV (ISO 2631-1 6.3.3)"),
-             ("comfort (Annex C)", e.comfort),
-             (f"health guidance zone, {args.hours:g} h/day (Annex B)",
+             ("comfort (Annex C)", note if short else e.comfort),
+             (f"health guidance zone, {args.hours:g} h/day (Annex B)", note if short else
               f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
               f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})")]
     width = max(len(k) for k, _ in lines)
@@ -379,7 +392,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.plot:
         from .plots import plot_comparison
 
-        plot_comparison(rows, args.plot, f"{source}: ISO 2631-1 Wk, {args.hours:g} h/day")
+        by_name = {c.name: c for c in names}
+        plot_comparison([{**r, "cushion_object": by_name[r["cushion"]]} for r in rows], args.plot,
+                        f"{source}, input {args.input_type} at {args.point}; ISO 2631-1 Wk weighting (exact); "
+                        f"health guidance for {args.hours:g} h/day")
     if args.json:
         print(json.dumps([{k: v for k, v in r.items() if k not in ("seat", "head")} for r in rows], indent=2))
         return 0
@@ -711,14 +727,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     except WcVibrationError as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        raise  # console_main exits quietly
     except OSError as err:
         print(f"{PROG}: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
 
 
 def console_main() -> NoReturn:
-    """Entry point of the ``wc-vibration`` console script."""
-    sys.exit(main())
+    """Entry point of the ``wc-vibration`` console script.
+
+    A reader that stops early (``wc-vibration ... | head``) closes the pipe: exit quietly, as Unix tools do
+    (status 141 = 128 + SIGPIPE), instead of printing "Broken pipe".
+    """
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        sys.exit(141)
+    sys.exit(code)
 
 
 if __name__ == "__main__":

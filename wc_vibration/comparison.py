@@ -86,29 +86,71 @@ def compare(exc: Excitation, names: list[str | cushions.Cushion], point: str = "
 def read_csv(path: str | Path, column: str | None = None) -> tuple[np.ndarray, np.ndarray, str]:
     """Time [s] (first column) and one acceleration column [m/s²] of a CSV with a header row.
 
-    Returns (time, values, column name). InputError for a missing file, column or non-numeric cell.
+    Returns (time, values, column name). InputError naming the file and its line number (1 = the header)
+    for a missing file, a text that is no CSV of numbers, a missing header, a ragged row, a missing column,
+    a cell that is not a number or is not finite.
     """
+    import csv
+    import warnings
+
     path = Path(path)
     try:
-        with open(path, encoding="utf-8-sig") as stream:
-            header = [h.strip() for h in stream.readline().strip().split(",")]
-            body = stream.read()
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"{path}: cannot be read as text ({err})") from None
+    lines = text.splitlines()
+    rows = list(csv.reader(lines[:1]))
+    header = [h.strip() for h in rows[0]] if rows else []
     if len(header) < 2:
-        raise InputError(f"{path}: expected a header row 'time, <acceleration columns...>', got {header!r}")
+        raise InputError(f"{path}: line 1: expected a header row 'time, <acceleration columns...>', got "
+                         f"{lines[0][:60]!r}" if lines else f"{path}: empty file")
+    if all(_is_number(h) for h in header):
+        raise InputError(f"{path}: line 1 holds numbers, not a header: name the columns, e.g. "
+                         f"'time_s,{','.join(f'accel_{i}' for i in range(1, len(header)))}'")
     name = column or header[1]
     if name not in header[1:]:
         raise InputError(f"{path}: no column {name!r}; columns: {', '.join(header[1:])}")
-    try:
-        data = np.loadtxt(body.splitlines(), delimiter=",", ndmin=2, usecols=(0, header.index(name)))
-    except ValueError as err:
-        raise InputError(f"{path}: {str(err).splitlines()[0]}") from None
+    columns = (0, header.index(name))
+    try:  # the fast path; a file it refuses is read again line by line to say where and why
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            data = np.loadtxt(lines[1:], delimiter=",", ndmin=2, usecols=columns)
+        commas = len(header) - 1
+        if any(line.count(",") != commas for line in lines[1:] if line.strip()):
+            raise ValueError("ragged")  # loadtxt takes rows with extra fields; the slow path names the line
+    except (ValueError, UserWarning):
+        data = _read_rows(path, lines, header, columns)
     if data.shape[0] < 2:
         raise InputError(f"{path}: needs at least 2 rows of data, got {data.shape[0]}")
     if not np.all(np.isfinite(data)):
         row = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
-        raise InputError(f"{path}: non-finite value in data row {row + 1}")
+        raise InputError(f"{path}: line {row + 2}: a value is not finite")
     return data[:, 0], data[:, 1], name
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_rows(path: Path, lines: list[str], header: list[str], columns: tuple[int, int]) -> np.ndarray:
+    """The slow path of :func:`read_csv`: every row checked, the first bad one named by its line."""
+    import csv
+
+    values = []
+    for number, row in enumerate(csv.reader(lines[1:]), start=2):
+        if not row or not any(cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise InputError(f"{path}: line {number} has {len(row)} fields, the header {len(header)}")
+        try:
+            values.append([float(row[c]) for c in columns])
+        except ValueError:
+            bad = next(row[c] for c in columns if not _is_number(row[c]))
+            raise InputError(f"{path}: line {number}: {bad.strip()!r} is not a number") from None
+    return np.asarray(values, dtype=float).reshape(-1, 2)

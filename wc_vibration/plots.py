@@ -50,11 +50,13 @@ def plot_transmissibility(
     plt.close(fig)
 
 
-def plot_analysis(path, cushion: str, segments: Sequence[str], exc, accel: np.ndarray, summary: dict) -> None:
+def plot_analysis(path, cushion, segments: Sequence[str], exc, accel: np.ndarray, summary: dict) -> None:
     """Seat and head acceleration over time with the course segments marked, and model vs estimated
-    T_seat (when the frame acceleration is known) for one cushion of ``wc-vibration analyze``."""
-    from .core.cushions import get
+    T_seat (when the frame acceleration is known) for one cushion (a name or Cushion) of ``analyze``."""
+    from .core.cushions import resolve
     from .core.frequency import seat_transmissibility
+
+    cushion = resolve(cushion)
 
     t = (exc.stamps_ns - exc.stamps_ns[0]) / 1e9
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(10, 7), gridspec_kw={"height_ratios": [3, 2]})
@@ -67,10 +69,13 @@ def plot_analysis(path, cushion: str, segments: Sequence[str], exc, accel: np.nd
         ax.text(x, 1.0, f" {label}", rotation=90, va="top", ha="left", fontsize=7, transform=ax.get_xaxis_transform())
     ax.set_xlabel("time [s]")
     ax.set_ylabel("vertical acceleration [m/s²]")
-    ax.set_title(f"{cushion}: seat r.m.s. {summary['seat_rms']:.3f}, head r.m.s. {summary['head_rms']:.3f} m/s²")
+    weighted = (f"; ISO 2631-1 Wk a_w: seat {summary['seat_a_w']:.3f}, head {summary['head_a_w']:.3f} m/s²"
+                if summary.get("seat_a_w") is not None else "")
+    ax.set_title(f"{cushion.label}: unweighted r.m.s. seat {summary['seat_rms']:.3f}, head {summary['head_rms']:.3f} "
+                 f"m/s²{weighted}", fontsize=9)
     ax.legend(loc="lower right")
     f = np.linspace(0.1, 20.0, 400)
-    bx.plot(f, seat_transmissibility(get(cushion).parameters(), f), "k", label="model T_seat")
+    bx.plot(f, seat_transmissibility(cushion.parameters(), f), "k", label="model T_seat")
     est = summary.get("estimate")
     if est is not None:
         good = est.coherence > 0.9
@@ -84,42 +89,70 @@ def plot_analysis(path, cushion: str, segments: Sequence[str], exc, accel: np.nd
     plt.close(fig)
 
 
-def plot_comparison(rows: Sequence[dict], path, title: str) -> None:
-    """Cushions ranked by seat VDV (bars: seat VDV and seat / head a_w) beside their T_seat curves.
+def comparison_figure(rows: Sequence[dict], caption: str):
+    """The figure of :func:`plot_comparison` (returned, not saved), one quantity per axis.
+
+    Small multiples share the cushion order (ranked by seat VDV, 1 = lowest) and one colour per cushion:
+    seat VDV of the record; seat a_w over the Annex C comfort bands; the daily seat VDV for the assumed
+    hours over the Annex B caution zone (8.5-17 m/s^1.75); head a_w; and the cushions' model T_seat.
+    """
+    from .core import cushions as cu
+    from .core import exposure as ex
+    from .core.frequency import seat_transmissibility
+
+    labels = [f"{r['rank']}. {r['label']}" for r in rows]
+    colours = [f"C{i % 10}" for i in range(len(rows))]
+    y = np.arange(len(rows))[::-1]
+    fig = plt.figure(figsize=(13.5, 7.5))
+    grid = fig.add_gridspec(2, 4, height_ratios=[1.0, 1.1], hspace=0.4, wspace=0.12, left=0.17, right=0.98,
+                            top=0.96, bottom=0.1)
+    panels = [("seat_vdv", "seat VDV [m/s^1.75]"), ("seat_a_w", "seat a_w [m/s²]"),
+              ("daily_vdv", f"daily seat VDV, {rows[0]['daily_hours']:g} h [m/s^1.75]"), ("head_a_w", "head a_w [m/s²]")]
+    axes = []
+    for i, (key, xlabel) in enumerate(panels):
+        ax = fig.add_subplot(grid[0, i], sharey=axes[0] if axes else None)
+        values = [r[key] for r in rows]
+        top = 1.15 * max(values)
+        if key == "seat_a_w":  # Annex C bands behind the bars (they overlap: shades add up)
+            for k, (name, lo, hi) in enumerate(ex.COMFORT_BANDS):
+                if lo < top:
+                    ax.axvspan(lo, min(hi, top), color="0.5", alpha=0.07 * (1 + k % 2), lw=0)
+            for r, yi in zip(rows, y):
+                ax.text(r["seat_a_w"], yi, f" {r['comfort']}", va="center", fontsize=6.5)
+            top = 2.6 * max(values)
+        if key == "daily_vdv":
+            top = max(top, 1.1 * ex.CAUTION_VDV[1])
+            ax.axvspan(*ex.CAUTION_VDV, color="C3", alpha=0.12, lw=0, label="Annex B caution zone")
+            ax.legend(fontsize=6.5, loc="lower right")
+        ax.barh(y, values, 0.7, color=colours)
+        ax.set_xlim(0, top)
+        ax.set_xlabel(xlabel, fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(axis="x", alpha=0.3)
+        if axes:
+            ax.tick_params(labelleft=False)
+        axes.append(ax)
+    axes[0].set_yticks(y, labels, fontsize=7.5)
+    bx = fig.add_subplot(grid[1, 0:3])
+    f = np.linspace(0.1, 20.0, 400)
+    bx.axvspan(*RESONANCE_BAND_HZ, color="0.92")
+    for r, colour, label in zip(rows, colours, labels):
+        cushion = r.get("cushion_object") or cu.get(r["cushion"])
+        bx.plot(f, seat_transmissibility(cushion.parameters(), f), color=colour, lw=1.3, label=label)
+    bx.set_xlabel("frequency [Hz]", fontsize=8)
+    bx.set_ylabel("model T_seat = |Z4/Z3| [-]", fontsize=8)
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=6.5, loc="upper right")
+    fig.text(0.5, 0.015, caption, ha="center", fontsize=8.5)
+    return fig
+
+
+def plot_comparison(rows: Sequence[dict], path, caption: str) -> None:
+    """Cushions on one excitation, ranked by seat VDV: :func:`comparison_figure` written to ``path``.
 
     ``rows`` are the ranked dicts of :func:`wc_vibration.comparison.compare`.
     """
-    from .core.cushions import get
-    from .core.frequency import seat_transmissibility
-
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.5), gridspec_kw={"width_ratios": [3, 2]})
-    names = [f"{r['rank']}. {r['cushion']}" for r in rows]
-    y = np.arange(len(rows))[::-1]
-    ax.barh(y + 0.2, [r["seat_vdv"] for r in rows], 0.4, color="C0", label="seat VDV [m/s^1.75]")
-    ax2 = ax.twiny()
-    ax2.barh(y - 0.2, [r["seat_a_w"] for r in rows], 0.2, color="C1", label="seat a_w [m/s²]")
-    ax2.barh(y - 0.4, [r["head_a_w"] for r in rows], 0.2, color="C3", label="head a_w [m/s²]")
-    ax.set_yticks(y, names, fontsize=8)
-    ax.set_xlabel("seat VDV [m/s^1.75] (Wk)")
-    ax2.set_xlabel("a_w [m/s²] (Wk)")
-    for yi, r in zip(y, rows):
-        ax.text(r["seat_vdv"], yi + 0.2, f" {r['comfort']}", va="center", fontsize=7)
-    handles = ax.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
-    ax.legend(handles, [h.get_label() for h in handles], loc="upper center", bbox_to_anchor=(0.5, -0.12),
-              ncol=3, fontsize=7)
-    ax.set_xlim(0, 1.6 * max(r["seat_vdv"] for r in rows))  # room for the comfort labels
-    ax2.set_xlim(0, 1.6 * max(max(r["seat_a_w"], r["head_a_w"]) for r in rows))
-    ax.set_title("ranked by seat VDV (1 = lowest)", fontsize=9)
-    f = np.linspace(0.1, 20.0, 400)
-    for r in rows:
-        bx.plot(f, seat_transmissibility(get(r["cushion"]).parameters(), f), lw=1.2, label=f"{r['rank']}. {r['cushion']}")
-    bx.axvspan(*RESONANCE_BAND_HZ, color="0.9")
-    bx.set_xlabel("frequency [Hz]")
-    bx.set_ylabel("T_seat = |Z4/Z3|")
-    bx.grid(alpha=0.3)
-    bx.legend(fontsize=7)
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig = comparison_figure(rows, caption)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

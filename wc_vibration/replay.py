@@ -18,7 +18,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bags import BagError, _open, _reason
+from .bags import BagError, _open, _reason, storage_span
 from .core.config import read_mapping
 
 #: QoS keys accepted in a ``--qos-overrides`` file (the format of ``ros2 bag play --qos-profile-overrides-path``).
@@ -247,6 +247,15 @@ class BagSource:
         self._reader = reader
         try:
             self.start_ns, self.end_ns = int(reader.start_time), int(reader.end_time)
+            self.notes: list[str] = []
+            stored = storage_span(self.path)
+            if stored is not None and stored != (self.start_ns, self.end_ns):
+                # e.g. a split bag whose metadata covers only its last file: the storage is the truth
+                self.notes.append(
+                    f"metadata.yaml says the bag spans {self.start_ns} - {self.end_ns} ns, its storage files hold "
+                    f"{stored[0]} - {stored[1]} ns: replaying every stored message (ros2 bag play would start at "
+                    "the metadata's starting_time and skip the messages before it)")
+                self.start_ns, self.end_ns = stored
             storages = getattr(reader.storage, "storages", None) or [reader.storage]
             self._compressed = getattr(getattr(reader.storage, "metadata", None), "compression_mode", None) == "message"
             self._storages = storages

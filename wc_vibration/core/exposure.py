@@ -22,6 +22,13 @@ import numpy as np
 from . import weighting as wt
 from .errors import InputError
 
+#: Shortest record for any figure [s]: one complete 1 s running r.m.s. window (MTVV). Our choice, like the
+#: next: ISO 2631-1 asks for records long enough to be typical of the exposure and names no single number.
+MIN_RECORD_S = 1.0
+#: Shortest record for the comfort band and the health guidance zone [s]: they characterise an exposure,
+#: not an event, so a record of a few seconds gets the figures but no assessment.
+MIN_ASSESSMENT_S = 60.0
+
 #: ISO 2631-1 Annex C: indicative comfort reactions (lower, upper bound of a_w in m/s²). The ranges overlap.
 COMFORT_BANDS: tuple[tuple[str, float, float], ...] = (
     ("not uncomfortable", 0.0, 0.315),

@@ -12,11 +12,68 @@ from .errors import InputError
 
 @dataclass(frozen=True)
 class Estimate:
-    """H1 transmissibility estimate: frequencies (Hz), |H1| and coherence, each shape (nf,)."""
+    """H1 transmissibility estimate: frequencies (Hz), |H1|, coherence and the reference's PSD G_xx
+    [(unit)^2/Hz], each shape (nf,)."""
 
     frequency_hz: np.ndarray
     magnitude: np.ndarray
     coherence: np.ndarray
+    reference_psd: np.ndarray | None = None
+    #: (sum of the segments' reference power)^2 / sum of its squares: how many segments really carry the
+    #: excitation (a single step or shock makes it ~1, and the coherence of one segment is always 1).
+    effective_segments: float | None = None
+
+
+#: Fewer effective segments than this and the coherence says nothing (see :attr:`Estimate.effective_segments`).
+MIN_EFFECTIVE_SEGMENTS = 4.0
+#: Below this r.m.s. [m/s^2] over the band the reference carries no excitation (numerical residue of a
+#: constant input): far below any accelerometer's noise (~0.03 m/s^2 for a MEMS IMU at 500 Hz).
+MIN_REFERENCE_RMS = 1e-4
+
+
+@dataclass(frozen=True)
+class EstimatedPeak:
+    """The peak of an :class:`Estimate`, and whether there is one to report.
+
+    ``valid`` needs a broadband, sustained reference: r.m.s. over the band at least
+    :data:`MIN_REFERENCE_RMS`; at least half the bins both excited (reference PSD within 60 dB of its
+    maximum: a sine excites a few bins only) and coherent (>= ``min_coherence``); and the excitation spread
+    over at least :data:`MIN_EFFECTIVE_SEGMENTS` Welch segments. The peak is taken over those bins.
+    ``coherence`` is the mean over the band; ``reason`` says why an estimate is not valid.
+    """
+
+    valid: bool
+    f_res_hz: float | None
+    t_peak: float | None
+    coherence: float
+    reason: str
+
+
+def estimated_peak(est: Estimate, fmin_hz: float = 0.5, min_coherence: float = 0.9) -> EstimatedPeak:
+    """f_res and T_peak of the coherent bins of ``est`` above ``fmin_hz``, if the estimate is valid."""
+    band = est.frequency_hz >= fmin_hz
+    if not np.any(band):
+        return EstimatedPeak(False, None, None, 0.0, f"no bin above {fmin_hz:g} Hz")
+    mean_coherence = float(np.mean(est.coherence[band]))
+    if est.reference_psd is not None:
+        df = float(est.frequency_hz[1] - est.frequency_hz[0]) if est.frequency_hz.size > 1 else 1.0
+        rms = float(np.sqrt(np.sum(est.reference_psd[band]) * df))
+        if rms < MIN_REFERENCE_RMS:
+            return EstimatedPeak(False, None, None, mean_coherence,
+                                 f"no excitation: reference r.m.s. {rms:.2g} m/s^2 over the band")
+    if est.effective_segments is not None and est.effective_segments < MIN_EFFECTIVE_SEGMENTS:
+        return EstimatedPeak(False, None, None, mean_coherence,
+                             f"not sustained: the excitation is in {est.effective_segments:.1f} effective Welch "
+                             f"segments (a transient), need {MIN_EFFECTIVE_SEGMENTS:g}")
+    good = band & (est.coherence >= min_coherence)
+    if est.reference_psd is not None:
+        good &= est.reference_psd >= 1e-6 * float(np.max(est.reference_psd[band]))
+    if np.count_nonzero(good) < 0.5 * np.count_nonzero(band):
+        return EstimatedPeak(False, None, None, mean_coherence,
+                             f"not broadband: {np.count_nonzero(good)} of {np.count_nonzero(band)} bins excited "
+                             f"and coherent (>= {min_coherence:g})")
+    i = int(np.argmax(np.where(good, est.magnitude, -np.inf)))
+    return EstimatedPeak(True, float(est.frequency_hz[i]), float(est.magnitude[i]), mean_coherence, "")
 
 
 def h1_transmissibility(
@@ -54,7 +111,7 @@ def h1_transmissibility(
         h1 = np.where(gxx > 0, np.abs(gxy) / gxx, 0.0)
         coherence = np.where(gxx * gyy > 0, np.abs(gxy) ** 2 / (gxx * gyy), 0.0)
     keep = f <= fmax_hz if fmax_hz is not None else slice(None)
-    return Estimate(f[keep], h1[keep], coherence[keep])
+    return Estimate(f[keep], h1[keep], coherence[keep], gxx[keep])
 
 
 def welch_spectra(x: np.ndarray, y: np.ndarray, fs_hz: float, segment_s: float, overlap: float,
@@ -186,4 +243,10 @@ class StreamingH1:
             h1 = np.where(gxx > 0, np.abs(gxy) / gxx, 0.0)
             coherence = np.where(gxx * gyy > 0, np.abs(gxy) ** 2 / (gxx * gyy), 0.0)
         keep = f <= self.fmax_hz if self.fmax_hz is not None else slice(None)
-        return Estimate(f[keep], h1[keep], coherence[keep])
+        # the same one-sided density scaling as scipy.signal.welch (Hann window power, fs)
+        n = self._nperseg()
+        window = scipy.signal.get_window("hann", n)
+        scale = 2.0 * (self._dt_ns / 1e9) / (np.sum(window ** 2) * len(self._segments))
+        power = np.array([float(np.sum(s[1])) for s in self._segments])
+        effective = float(power.sum() ** 2 / np.sum(power ** 2)) if np.any(power > 0) else 0.0
+        return Estimate(f[keep], h1[keep], coherence[keep], gxx[keep] * scale, effective)

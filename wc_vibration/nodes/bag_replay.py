@@ -92,6 +92,8 @@ class BagReplay(Node):
             if plan.warning:
                 self.get_logger().warning(f"{topic}: {plan.warning}")
             self.publishers_[topic] = self.create_publisher(cls, plan.out_topic, qos_profile(plan.qos))
+        for note in source.notes:
+            self.get_logger().warning(note)
         if skipped:
             self.get_logger().warning("not replayed, message type not available here: " + ", ".join(skipped))
         if not self.publishers_:

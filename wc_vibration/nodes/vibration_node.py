@@ -42,7 +42,7 @@ from ..core.errors import InputError, WcVibrationError
 from ..core.exposure import ExposureTracker
 from ..core import weighting as wt
 from ..core.model import UNITS, bounds_from_config
-from ..core.spectral import StreamingH1
+from ..core.spectral import EstimatedPeak, StreamingH1, estimated_peak
 from ..core.stepper import NS_PER_S, StreamingIntegrator
 from .. import cdr
 from ..cdr import AccelStampedEncoder
@@ -116,7 +116,7 @@ class VibrationNode(Node):
         self._busy_ns = 0
         self._window_counts = (0, 0)  # processed, busy_ns at the last diagnostics tick
         self._last_diag = time.monotonic()
-        self._estimate_peak: tuple[float, float] | None = None
+        self._estimate_peak: EstimatedPeak | None = None
 
         model = self._build_model()
         self.params, self.ss, self._model_peak = model.params, model.ss, model.peak
@@ -735,10 +735,21 @@ class VibrationNode(Node):
             return
         self.estimate_pub.publish(_array_message({"frequency_hz": est.frequency_hz, "magnitude": est.magnitude,
                                                   "coherence": est.coherence}, "frequency"))
-        good = (est.coherence > 0.9) & (est.frequency_hz >= 0.5)
-        if np.any(good):
-            i = int(np.argmax(np.where(good, est.magnitude, -np.inf)))
-            self._estimate_peak = (float(est.frequency_hz[i]), float(est.magnitude[i]))
+        self._estimate_peak = estimated_peak(est)
+
+    def _estimate_values(self) -> dict[str, str]:
+        """/diagnostics keys of the estimated peak: reported only when the estimate is valid."""
+        peak = self._estimate_peak
+        if peak is None:
+            return {"estimate_valid": "false", "estimate_f_res_hz": "n/a", "estimate_t_peak": "n/a",
+                    "estimate_coherence": "n/a", "estimate_note": "no complete Welch segment yet"}
+        out = {"estimate_valid": str(peak.valid).lower(),
+               "estimate_f_res_hz": f"{peak.f_res_hz:.3f}" if peak.valid else "n/a",
+               "estimate_t_peak": f"{peak.t_peak:.4f}" if peak.valid else "n/a",
+               "estimate_coherence": f"{peak.coherence:.3f}"}
+        if not peak.valid:
+            out["estimate_note"] = peak.reason
+        return out
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
@@ -754,8 +765,7 @@ class VibrationNode(Node):
         values = {
             "cushion": self._p(cp.PRESET),
             "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
-            "estimate_f_res_hz": f"{self._estimate_peak[0]:.3f}" if self._estimate_peak else "n/a",
-            "estimate_t_peak": f"{self._estimate_peak[1]:.4f}" if self._estimate_peak else "n/a",
+            **self._estimate_values(),
             "samples_processed": str(self.processed),
             "samples_rejected": str(sum(self.rejected.values())),
             "gap_restarts": str(self.integrator.restarts),
