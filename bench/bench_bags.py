@@ -68,7 +68,9 @@ def integrator_vs_lsim(n: int = 1_000_000) -> dict:
 def analyze_vs_rosbags(bag: Path, work: Path) -> dict:
     from rosbags.rosbag2 import Writer
 
-    from wc_vibration import analysis, bags, cdr
+    from wc_vibration import bags
+    from wc_vibration.bags import cdr
+    from wc_vibration.offline import analysis
 
     topic, cushion = "/wrc/ground_accel", "roho_high_profile"
     counter = iter(range(10**6))
@@ -132,7 +134,8 @@ def replay_run(bag: Path, qos_file: Path, rate: float, duration: float | None, t
 
 def main() -> int:
     os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
-    from wc_vibration import bags, recording
+    from wc_vibration import bags
+    from wc_vibration.bags import recording
     from wc_vibration.core import profiles
 
     parts = set(sys.argv[1:]) or {"offline", "replay"}

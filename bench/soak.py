@@ -15,7 +15,6 @@ the seat output as raw CDR (stamp and value at their fixed offsets) and writes t
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import signal
@@ -46,7 +45,7 @@ def run_sink(out: str) -> None:
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.signals import SignalHandlerOptions
 
-    from wc_vibration import cdr
+    from wc_vibration.bags import cdr
 
     rows: list[tuple[int, float, int]] = []
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)

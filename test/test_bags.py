@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 import yaml
 
-from wc_vibration import analysis, bags, cdr, recording
+from wc_vibration import bags
+from wc_vibration.bags import cdr, recording
+from wc_vibration.offline import analysis
 from wc_vibration.core import cushions, profiles
 from wc_vibration.core.statespace import model_statespace
 from wc_vibration.core.stepper import StreamingIntegrator

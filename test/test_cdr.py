@@ -8,7 +8,7 @@ from geometry_msgs.msg import AccelStamped, PointStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
 
-from wc_vibration import cdr
+from wc_vibration.bags import cdr
 
 FRAME_IDS = ["", "a", "seat", "imu_link", "wheelchair/frame/imu_0123"]
 

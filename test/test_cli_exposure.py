@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from wc_vibration import recording
+from wc_vibration.bags import recording
 from wc_vibration.core import cushions, profiles
 from wc_vibration.core import weighting as wt
 from wc_vibration.core.frequency import find_peak

@@ -6,7 +6,7 @@ import numpy as np
 import yaml
 from matplotlib.colors import to_rgba
 
-from wc_vibration import comparison
+from wc_vibration.offline import comparison
 from wc_vibration.core import profiles
 from wc_vibration.plots import comparison_figure
 

@@ -21,7 +21,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from ros_harness import VENV_BIN, node_process, spin_until, stop
-from wc_vibration import bags, cdr, recording, replay
+from wc_vibration import bags
+from wc_vibration.bags import cdr, recording, replay
 from wc_vibration.core import profiles
 
 RATE_HZ = 500.0

@@ -81,3 +81,29 @@ def test_exact_streaming_filter_follows_the_analog_response_up_to_its_band(fs):
         assert np.max(np.abs(np.abs(got) / weighting.factor(name, f) - 1)) < 2.5e-3, name  # 0.2 % at 0.4 fs
         # and the phase of the analog filter, not a linear-phase approximation
         assert np.max(np.abs(np.angle(got / weighting.analog_response(name, f)))) < 1e-2, name
+
+
+@pytest.mark.parametrize("n", [100_003, 120_001, 65_537])  # a prime, k * rate + 1, 2^16 + 1
+def test_apply_exact_on_awkward_lengths_equals_the_plain_twice_padded_transform(n):
+    """Padding on to a fast transform length changes the result only by what the two paddings wrap of the
+    band-limited response's slow (~1/t) tails: < 1e-8 of the peak (measured ~5e-9)."""
+    fs = 1000.0
+    x = np.random.default_rng(n).standard_normal(n)
+    m = 2 * n  # the plain reference: exactly twice the length, numpy's own FFT
+    reference = np.fft.irfft(np.fft.rfft(x, m) * weighting.analog_response("wk", np.fft.rfftfreq(m, 1 / fs)), m)[:n]
+    got = weighting.apply_exact("wk", x, fs)
+    assert np.max(np.abs(got - reference)) <= 1e-8 * np.max(np.abs(reference))
+
+
+def test_apply_exact_does_not_wrap_the_response_around():
+    """Against a 16x padded transform: what a 50x louder end leaks into the record's start stays below 1e-4 of
+    the start's level (measured 2.6e-5). It is not zero: the analog response sampled up to Nyquist has
+    ~1/t tails (|Wk(fs/2)| ~ 1e-3 at 1 kHz), and a twice-length padding wraps what is left of them."""
+    fs = 1000.0
+    x = np.random.default_rng(3).standard_normal(100_003)
+    x[-5000:] *= 50.0  # a loud end: wrapped around, it would show at the start
+    m = 16 * x.size
+    reference = np.fft.irfft(np.fft.rfft(x, m) * weighting.analog_response("wk", np.fft.rfftfreq(m, 1 / fs)),
+                             m)[:x.size]
+    got = weighting.apply_exact("wk", x, fs)
+    assert np.max(np.abs(got[:50_000] - reference[:50_000])) <= 1e-4 * np.max(np.abs(reference[:50_000]))

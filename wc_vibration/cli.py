@@ -192,7 +192,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from .core import profiles
-    from .recording import write_profile_bag
+    from .bags.recording import write_profile_bag
 
     path = Path(args.course) if args.course else profiles.default_course_path()
     course = profiles.load_course(path).with_options(args.speed, args.rate, args.seed)
@@ -216,7 +216,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
 def cmd_analyze(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from . import analysis
+    from .offline import analysis
 
     names = chosen(args, [args.cushion])
     exc = analysis.load_excitation(args.bag, args.topic, args.input_type)
@@ -310,10 +310,11 @@ def cmd_weighting(args: argparse.Namespace) -> int:
 def _exposure_record(args: argparse.Namespace) -> tuple[np.ndarray, float, str]:
     from pathlib import Path
 
-    from . import comparison
+    from .offline import comparison
 
     if args.topic:
-        from . import analysis, bags
+        from . import bags
+        from .offline import analysis
 
         available = bags.topics(args.file)
         kinds = {"sensor_msgs/msg/Imu": "imu", "geometry_msgs/msg/AccelStamped": "accel"}
@@ -368,7 +369,7 @@ def cmd_exposure(args: argparse.Namespace) -> int:
 def _comparison_excitation(args: argparse.Namespace):
     from pathlib import Path
 
-    from . import analysis, comparison
+    from .offline import analysis, comparison
     from .core import profiles
 
     if args.bag:
@@ -384,7 +385,7 @@ def _comparison_excitation(args: argparse.Namespace):
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from . import comparison
+    from .offline import comparison
 
     names = chosen(args, args.cushions)
     exc, source = _comparison_excitation(args)
@@ -568,7 +569,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from .nodes.bag_replay import run
-    from .replay import options_from
+    from .bags.replay import options_from
 
     return run(options_from(args))
 
@@ -707,7 +708,7 @@ def build_parser() -> argparse.ArgumentParser:
     _library_option(ca)
     ca.set_defaults(func=cmd_calibrate)
 
-    from .replay import add_arguments
+    from .bags.replay import add_arguments
 
     rp = sub.add_parser("replay", help="replay a bag onto live ROS 2 topics (as the bag_replay node)")
     add_arguments(rp)

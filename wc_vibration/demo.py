@@ -45,7 +45,7 @@ def ensure_bag(path: Path) -> None:
         print(f"using {path} (delete it to generate the course again)")
         return
     from .core import profiles
-    from .recording import write_profile_bag
+    from .bags.recording import write_profile_bag
 
     course_file = profiles.default_course_path()
     course = profiles.load_course(course_file)
@@ -63,7 +63,9 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
     from rclpy.parameter_client import AsyncParameterClient
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-    from . import analysis, bags, cdr, comparison
+    from . import bags
+    from .bags import cdr
+    from .offline import analysis, comparison
     from .core import cushions
     from .plots import plot_comparison, plot_replay
 

@@ -150,7 +150,7 @@ def comparison_figure(rows: Sequence[dict], caption: str):
 def plot_comparison(rows: Sequence[dict], path, caption: str) -> None:
     """Cushions on one excitation, ranked by seat VDV: :func:`comparison_figure` written to ``path``.
 
-    ``rows`` are the ranked dicts of :func:`wc_vibration.comparison.compare`.
+    ``rows`` are the ranked dicts of :func:`wc_vibration.offline.comparison.compare`.
     """
     fig = comparison_figure(rows, caption)
     fig.savefig(path, dpi=110)

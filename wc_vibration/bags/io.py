@@ -18,7 +18,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from .core.errors import WcVibrationError
+from ..core.errors import WcVibrationError
 
 JAZZY = "ROS2_JAZZY"
 
@@ -106,6 +106,19 @@ def topics(path: str | Path) -> dict[str, tuple[str, int]]:
         return {name: (info.msgtype, info.msgcount) for name, info in reader.topics.items()}
 
 
+def check_topics(path: str | Path, available: dict[str, tuple[str, int]], wanted: Sequence[str],
+                 supported: dict[str, Sequence[str]] | None = None) -> None:
+    """BagError unless every topic of ``wanted`` is in ``available`` ({topic: (msgtype, count)}, as
+    :func:`topics` gives) with a type ``supported`` allows; the message lists what the bag has."""
+    for topic in wanted:
+        if topic not in available:
+            have = ", ".join(f"{t} ({i[0]})" for t, i in sorted(available.items())) or "none"
+            raise BagError(f"{path}: no topic {topic!r}; the bag has: {have}")
+        allowed = (supported or {}).get(topic)
+        if allowed and available[topic][0] not in allowed:
+            raise BagError(f"{path}: topic {topic!r} is {available[topic][0]}; supported: {', '.join(allowed)}")
+
+
 def read_topics(path: str | Path, wanted: Sequence[str], *, supported: dict[str, Sequence[str]] | None = None,
                 ) -> dict[str, TopicData]:
     """Raw messages of the topics ``wanted``, in bag order.
@@ -124,14 +137,7 @@ def read_topics(path: str | Path, wanted: Sequence[str], *, supported: dict[str,
     path = Path(path)
     with opened(path) as reader:
         available = {name: info for name, info in reader.topics.items()}
-        for topic in wanted:
-            if topic not in available:
-                have = ", ".join(f"{t} ({i.msgtype})" for t, i in sorted(available.items())) or "none"
-                raise BagError(f"{path}: no topic {topic!r}; the bag has: {have}")
-            allowed = (supported or {}).get(topic)
-            if allowed and available[topic].msgtype not in allowed:
-                raise BagError(f"{path}: topic {topic!r} is {available[topic].msgtype}; supported: "
-                               f"{', '.join(allowed)}")
+        check_topics(path, {t: (i.msgtype, i.msgcount) for t, i in available.items()}, wanted, supported)
         out = _read(reader, path, wanted)
         expected = {t: available[t].msgcount for t in wanted}
     short = [t for t in wanted if len(out[t].raw) < expected[t]]

@@ -26,12 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .bags import BagWriter, qos_profile
+from .io import BagWriter, qos_profile
 from .cdr import StampedEncoder
-from .core import cushions
-from .core.profiles import Profile
-from .core.statespace import model_statespace
-from .core.stepper import StreamingIntegrator
+from ..core import cushions
+from ..core.profiles import Profile
+from ..core.statespace import model_statespace
+from ..core.stepper import StreamingIntegrator
 
 G = 9.80665
 IMU_NOISE_STD = 0.026  # m/s^2

@@ -18,8 +18,8 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .bags import BagError, _open, _reason, storage_span
-from .core.config import read_mapping
+from .io import BagError, _open, _reason, storage_span
+from ..core.config import read_mapping
 
 #: QoS keys accepted in a ``--qos-overrides`` file (the format of ``ros2 bag play --qos-profile-overrides-path``).
 QOS_KEYS = {"history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",

@@ -19,9 +19,11 @@ is left out; its effect below Nyquist is then the error :func:`digital_error` re
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.fft
 import scipy.signal
 
 from .errors import InputError
@@ -85,10 +87,10 @@ def analog_response(weighting: str | Weighting, f_hz: np.ndarray) -> np.ndarray:
     """Complex analog weighting at frequencies ``f_hz`` (Hz), shape as ``f_hz``."""
     w = get(weighting) if isinstance(weighting, str) else weighting
     s = 2j * np.pi * np.asarray(f_hz, dtype=float)
-    h = np.ones_like(s)
-    for _, num, den, _ in _stages(w):
-        h = h * np.polyval(num, s) / np.polyval(den, s)
-    return h
+    num_all, den_all = np.ones(1), np.ones(1)
+    for _, num, den, _ in _stages(w):  # one rational function: two polynomial evaluations, not one per stage
+        num_all, den_all = np.polymul(num_all, num), np.polymul(den_all, den)
+    return np.polyval(num_all, s) / np.polyval(den_all, s)
 
 
 def factor(weighting: str, f_hz: np.ndarray) -> np.ndarray:
@@ -142,15 +144,26 @@ def apply(weighting: str, signal: np.ndarray, fs_hz: float) -> np.ndarray:
 
 
 def apply_exact(weighting: str, signal: np.ndarray, fs_hz: float) -> np.ndarray:
-    """Weighted signal by the analog response applied in the frequency domain (offline; zero-padded to
-    twice the length so the filter's response does not wrap around)."""
+    """Weighted signal by the analog response applied in the frequency domain (offline).
+
+    The record is zero-padded to at least twice its length, so the filter's response does not wrap around,
+    and on to the next length ``scipy.fft`` transforms fast (``next_fast_len``): a record of N = k·rate + 1
+    samples (every course bag) or a prime N otherwise costs several times an N log N transform.
+    """
     x = np.asarray(signal, dtype=float)
     if x.ndim != 1 or x.size == 0:
         raise InputError(f"signal must be a non-empty 1-D array, got shape {x.shape}")
-    n = 2 * x.size
-    spectrum = np.fft.rfft(x, n)
-    f = np.fft.rfftfreq(n, 1 / fs_hz)
-    return np.fft.irfft(spectrum * analog_response(weighting, f), n)[: x.size]
+    n = scipy.fft.next_fast_len(2 * x.size, real=True)
+    return scipy.fft.irfft(scipy.fft.rfft(x, n) * _response_on_grid(get(weighting).name, n, float(fs_hz)), n)[: x.size]
+
+
+@functools.lru_cache(maxsize=4)
+def _response_on_grid(weighting: str, n: int, fs_hz: float) -> np.ndarray:
+    """The analog response on the rfft grid of an n-point transform (cached: comparing cushions weights
+    records of one length many times, and evaluating the response costs more than the transforms)."""
+    h = analog_response(weighting, scipy.fft.rfftfreq(n, 1 / fs_hz))
+    h.flags.writeable = False
+    return h
 
 
 class StreamingWeighting:

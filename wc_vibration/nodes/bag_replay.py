@@ -6,7 +6,7 @@ scaled by ``rate``; optionally ``/clock``. Services ``~/pause``, ``~/resume``, `
 
 Threads: the player loop runs in the main thread and sleeps until each message is due; an executor thread
 serves the services, the parameter, ``/clock`` and ``/diagnostics``. Both touch the player's state only
-under one lock. See :mod:`wc_vibration.replay` for the ROS-free parts.
+under one lock. See :mod:`wc_vibration.bags.replay` for the ROS-free parts.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ..core.errors import WcVibrationError
-from ..replay import (CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead, ReplayError, add_arguments,
+from ..bags.replay import (CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead, ReplayError, add_arguments,
                       options_from)
 
 NAME = "bag_replay"
@@ -48,7 +48,7 @@ _LIVE = {"automatic": LivelinessPolicy.AUTOMATIC, "manual_by_topic": LivelinessP
 
 
 def qos_profile(qos: Qos) -> QoSProfile:
-    """rclpy QoSProfile of a :class:`wc_vibration.replay.Qos`."""
+    """rclpy QoSProfile of a :class:`wc_vibration.bags.replay.Qos`."""
     profile = QoSProfile(history=_HIST[qos.history], depth=qos.depth, reliability=_REL[qos.reliability],
                          durability=_DUR[qos.durability], liveliness=_LIVE[qos.liveliness],
                          avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)

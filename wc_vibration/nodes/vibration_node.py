@@ -44,8 +44,8 @@ from ..core import weighting as wt
 from ..core.model import UNITS, bounds_from_config
 from ..core.spectral import EstimatedPeak, StreamingH1, estimated_peak
 from ..core.stepper import NS_PER_S, StreamingIntegrator
-from .. import cdr
-from ..cdr import AccelStampedEncoder
+from ..bags import cdr
+from ..bags.cdr import AccelStampedEncoder
 from . import cushion_params as cp
 from . import live_calibration as lc
 
@@ -439,7 +439,7 @@ class VibrationNode(Node):
             self.subscription = self.create_subscription(Float64MultiArray, "excitation",
                                                          self._guarded("excitation", self._on_array), qos)
             return
-        # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.cdr): a typed
+        # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.bags.cdr): a typed
         # take of an Imu costs tens of microseconds, the read ~1 us.
         self._msgtype = MSGTYPES[self.input_type]
         self._field = {"imu": f"linear_acceleration.{self._p('input.axis')}", "accel": "accel.linear.z",

@@ -1,6 +1,6 @@
 """Offline analysis of a bag (``wc-vibration analyze``): the streaming integrator over a whole topic.
 
-The excitation is decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.cdr`), cleaned exactly as the
+The excitation is decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.bags.cdr`), cleaned exactly as the
 live node cleans it (non-finite samples and stamps not after the previous one are dropped and counted),
 integrated block-wise with the same first-order-hold discretisation (runs of equal spacing vectorised,
 anything else sample by sample), and written per cushion as a bag with the node's topic names and
@@ -17,13 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import bags, cdr
-from .core import cushions
-from .core.errors import WcVibrationError
-from .core.frequency import find_peak
-from .core.spectral import estimated_peak, h1_transmissibility
-from .core.statespace import model_statespace
-from .core.stepper import StreamingIntegrator
+from .. import bags
+from ..bags import cdr
+from ..bags.columns import read_columns
+from ..core import cushions
+from ..core.errors import InputError, WcVibrationError
+from ..core.frequency import find_peak
+from ..core.spectral import estimated_peak, h1_transmissibility
+from ..core.statespace import model_statespace
+from ..core.stepper import StreamingIntegrator
 
 G = 9.80665
 INPUTS = {  # input type -> (message types it may come in, field, integrator input kind)
@@ -44,6 +46,28 @@ class Excitation:
     segments: list[tuple[int, str]] = field(default_factory=list)
 
 
+#: Largest deviation of a sample interval from the median that still counts as uniform sampling.
+UNIFORM_TOLERANCE = 0.05
+
+
+def sample_rate(stamps_ns: np.ndarray, what: str) -> float:
+    """The sampling rate [Hz] of uniformly spaced stamps; InputError naming the first gap or jitter."""
+    if stamps_ns.size < 2:
+        raise InputError(f"{what}: needs at least 2 samples, got {stamps_ns.size}")
+    d = np.diff(stamps_ns.astype(np.int64) if stamps_ns.dtype.kind == "i" else stamps_ns)
+    if np.any(d <= 0):
+        i = int(np.flatnonzero(d <= 0)[0])
+        raise InputError(f"{what}: time does not increase at sample {i + 1}")
+    median = float(np.median(d))
+    bad = np.flatnonzero(np.abs(d - median) > UNIFORM_TOLERANCE * median)
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(f"{what}: not uniformly sampled (interval {d[i] / median:.3g}x the median at sample "
+                         f"{i + 1}, {bad.size} such); ISO 2631-1 figures need an even rate: resample or split")
+    scale = 1e9 if stamps_ns.dtype.kind == "i" else 1.0
+    return scale / median
+
+
 def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravity: bool = True,
                     gravity: float = G) -> Excitation:
     """Decode ``topic`` of the bag into clean samples; BagError / WcVibrationError on bad input."""
@@ -57,25 +81,33 @@ def load_excitations(path: str | Path, topics: list[str], input_type: str, remov
         raise WcVibrationError(f"input type {input_type!r} unknown; valid: {', '.join(INPUTS)}")
     msgtypes, fld, _ = INPUTS[input_type]
     available = bags.topics(path)
-    wanted = list(dict.fromkeys(topics)) + ([SEGMENT_TOPIC] if SEGMENT_TOPIC in available
-                                            and SEGMENT_TOPIC not in topics else [])
-    data = bags.read_topics(path, wanted, supported={topic: msgtypes for topic in topics})
+    topics = list(dict.fromkeys(topics))
+    bags.check_topics(path, available, topics, {topic: msgtypes for topic in topics})
+    fields = [fld] + (["linear_acceleration_covariance[0]"] if input_type == "imu" else [])
+    columns = {}
+    for topic in topics:  # MCAP at the storage's speed where it is sure to give the same numbers
+        fast = read_columns(path, topic, available[topic][0], fields, available[topic][1])
+        if fast is not None and fast[0].size:
+            columns[topic] = fast
+    slow = [t for t in topics if t not in columns]
+    wanted = slow + ([SEGMENT_TOPIC] if SEGMENT_TOPIC in available and SEGMENT_TOPIC not in topics else [])
+    data = bags.read_topics(path, wanted, supported={topic: msgtypes for topic in slow}) if wanted else {}
+    for topic in slow:
+        try:
+            columns[topic] = cdr.field_column(data[topic].raw, data[topic].msgtype, fields)
+        except cdr.CdrError as err:
+            raise bags.BagError(f"{path}: topic {topic!r}: {err}") from None
     markers = []
     if SEGMENT_TOPIC in data:
         store = bags.typestore()
         for t, m in zip(data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw):
             markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
-    return {topic: _clean(path, topic, data[topic], input_type, fld, remove_gravity, gravity, markers)
+    return {topic: _clean(path, topic, *columns[topic], input_type, remove_gravity, gravity, markers)
             for topic in topics}
 
 
-def _clean(path: str | Path, topic: str, raw: bags.TopicData, input_type: str, fld: str, remove_gravity: bool,
-           gravity: float, markers: list[tuple[int, str]]) -> Excitation:
-    fields = [fld] + (["linear_acceleration_covariance[0]"] if input_type == "imu" else [])
-    try:
-        stamps, values = cdr.field_column(raw.raw, raw.msgtype, fields)
-    except cdr.CdrError as err:
-        raise bags.BagError(f"{path}: topic {topic!r}: {err}") from None
+def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray, input_type: str,
+           remove_gravity: bool, gravity: float, markers: list[tuple[int, str]]) -> Excitation:
     u = values[:, 0] - (gravity if input_type == "imu" and remove_gravity else 0.0)
     rejected: Counter = Counter()
     keep = np.isfinite(u)
@@ -159,8 +191,7 @@ def summarize(cushion: str | cushions.Cushion, segments: tuple[str, ...], stamps
 def exposure_summary(segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray, daily_hours: float) -> dict:
     """ISO 2631-1 (Wk, exact weighting) figures of seat and head; ``exposure_note`` says why if not computable
     (an unevenly sampled or too short record)."""
-    from .comparison import sample_rate
-    from .core import exposure as ex
+    from ..core import exposure as ex
 
     try:
         fs = sample_rate(stamps, "excitation")

@@ -27,7 +27,7 @@ def measured_from_bag(path: str | Path, frame_topic: str, seat_topic: str, input
     accel.linear.z); NaN samples and stamps that go backwards are dropped, and a missing topic, an
     unsupported type or a corrupt bag is a one-line error.
     """
-    from ..analysis import load_excitations
+    from .analysis import load_excitations
 
     if frame_topic == seat_topic:
         raise cal.CalibrationError(f"--frame-topic and --seat-topic are both {frame_topic!r}")

@@ -14,37 +14,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import Excitation, integrate
-from .core import cushions, profiles
-from .core import exposure as ex
-from .core.errors import InputError
-from .core.frequency import find_peak
+from .analysis import Excitation, integrate, sample_rate
+from ..core import cushions, profiles
+from ..core import exposure as ex
+from ..core.errors import InputError
+from ..core.frequency import find_peak
 
 #: Daily exposure assumed for the health guidance zone when none is given: the standard's 8 h reference.
 DEFAULT_DAILY_HOURS = 8.0
-UNIFORM_TOLERANCE = 0.05
-
-
-def sample_rate(stamps_ns: np.ndarray, what: str) -> float:
-    """The sampling rate [Hz] of uniformly spaced stamps; InputError naming the first gap or jitter."""
-    if stamps_ns.size < 2:
-        raise InputError(f"{what}: needs at least 2 samples, got {stamps_ns.size}")
-    d = np.diff(stamps_ns.astype(np.int64) if stamps_ns.dtype.kind == "i" else stamps_ns)
-    if np.any(d <= 0):
-        i = int(np.flatnonzero(d <= 0)[0])
-        raise InputError(f"{what}: time does not increase at sample {i + 1}")
-    median = float(np.median(d))
-    bad = np.flatnonzero(np.abs(d - median) > UNIFORM_TOLERANCE * median)
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"{what}: not uniformly sampled (interval {d[i] / median:.3g}x the median at sample "
-                         f"{i + 1}, {bad.size} such); ISO 2631-1 figures need an even rate: resample or split")
-    scale = 1e9 if stamps_ns.dtype.kind == "i" else 1.0
-    return scale / median
 
 
 def course_excitation(course: profiles.Course) -> Excitation:
-    """Ground acceleration of a generated course as an :class:`~wc_vibration.analysis.Excitation`."""
+    """Ground acceleration of a generated course as an :class:`~wc_vibration.offline.analysis.Excitation`."""
     profile = profiles.generate(course)
     stamps = np.round(profile.t * 1e9).astype(np.int64)
     markers = [(int(round(t0 * 1e9)), name) for name, t0 in profile.segment_starts]

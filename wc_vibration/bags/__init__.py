@@ -1,0 +1,9 @@
+"""Bags through rosbags and raw CDR, no rclpy: reading and writing (:mod:`.io`, re-exported here), the
+fixed-offset CDR codec (:mod:`.cdr`), course recording (:mod:`.recording`) and the replay source and clock
+(:mod:`.replay`)."""
+
+from .io import (BagError, BagWriter, TopicData, atomic_path, check_topics, opened, qos_profile, read_topics, storage_plugin,
+                 storage_span, topics, typestore)
+
+__all__ = ["BagError", "BagWriter", "TopicData", "atomic_path", "check_topics", "opened", "qos_profile", "read_topics",
+           "storage_plugin", "storage_span", "topics", "typestore"]

@@ -1,0 +1,149 @@
+"""One topic's stamps and float64 fields out of MCAP bags at the storage's speed.
+
+rosbags yields one message at a time and walks every record of every chunk (a course bag interleaves five
+topics, two of them 300-byte Imus): ~21 us per wanted message. Here the ``mcap`` library reads the file's
+summary (chunk indexes, channels); each chunk that holds the wanted channel is read and decompressed once
+(zstd / lz4, the libraries ``mcap`` itself uses), the channel's message index gives the offset of every
+message in it, and numpy gathers the header stamp and the wanted fields of all of them at once at their
+CDR offsets (:data:`wc_vibration.bags.cdr.FIELDS`), frame_id lengths varying per message.
+
+:func:`read_columns` returns None where it cannot be sure to return exactly what the per-message path
+returns — a storage other than MCAP, a file without a summary or message indexes, a message that is not
+plain CDR of the layout, counts that disagree — and the caller then takes the per-message path.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .cdr import ENCAPSULATION, FIELDS, SIZES
+from .io import _storage_files
+
+_OP_CHUNK, _OP_MESSAGE_INDEX, _OP_MESSAGE = 0x06, 0x07, 0x05
+_MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log time, publish time
+_INDEX_ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
+
+
+class _Unsure(Exception):
+    """This file or message cannot be taken by the fast path; the caller falls back."""
+
+
+def _decompress(data: bytes, compression: str, size: int) -> bytes:
+    if compression == "":
+        return data
+    if compression == "zstd":
+        import zstandard
+
+        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+    if compression == "lz4":
+        import lz4.frame
+
+        return lz4.frame.decompress(data)
+    raise _Unsure(f"chunk compression {compression!r}")
+
+
+def _gather(buffer: np.ndarray, at: np.ndarray, width: int) -> np.ndarray:
+    """``width`` bytes at each offset ``at`` (M,) of ``buffer``, shape (M, width)."""
+    return buffer[at[:, None] + np.arange(width)]
+
+
+def decode_at(buffer: np.ndarray, starts: np.ndarray, lengths: np.ndarray, msgtype: str,
+              fields: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Header stamps [ns] (M,) and float64 ``fields`` (M, F) of the CDR messages at ``starts`` (M,) with
+    ``lengths`` (M,) bytes in ``buffer`` (uint8); _Unsure for anything but little-endian plain CDR of the
+    layout (the per-message path then gives the exact error)."""
+    if np.any(lengths < ENCAPSULATION + 12) or np.any(starts + lengths > buffer.size):
+        raise _Unsure("a message shorter than a stamped header")
+    head = _gather(buffer, starts, ENCAPSULATION + 12)
+    if np.any(head[:, 0] != 0) or np.any(head[:, 1] != 1):
+        raise _Unsure("not little-endian plain CDR")
+    sec = head[:, 4:8].copy().view("<i4").ravel().astype(np.int64)
+    nsec = head[:, 8:12].copy().view("<u4").ravel().astype(np.int64)
+    frame_id = head[:, 12:16].copy().view("<u4").ravel().astype(np.int64)
+    body_end = 12 + frame_id  # relative to the CDR body, which starts after the encapsulation
+    payload = ENCAPSULATION + (body_end + 7) // 8 * 8
+    if np.any(lengths < payload + SIZES[msgtype]):
+        raise _Unsure(f"a message too short for {msgtype}")
+    values = np.empty((starts.size, len(fields)))
+    for j, name in enumerate(fields):
+        values[:, j] = _gather(buffer, starts + payload + FIELDS[msgtype][name], 8).copy().view("<f8").ravel()
+    return sec * 1_000_000_000 + nsec, values
+
+
+def _file_columns(path: Path, topic: str, msgtype: str, fields: Sequence[str]):
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as stream:
+        try:
+            summary = make_reader(stream).get_summary()
+        except Exception as err:  # noqa: BLE001 - truncated, no summary: the per-message path says what
+            raise _Unsure(f"no summary ({err})") from None
+        if summary is None or not summary.chunk_indexes:
+            raise _Unsure("no chunk index")
+        ids = [c.id for c in summary.channels.values() if c.topic == topic]
+        if len(ids) != 1 or summary.channels[ids[0]].message_encoding != "cdr":
+            raise _Unsure("not one CDR channel")
+        channel = ids[0]
+        times, stamps, values = [], [], []
+        for index in summary.chunk_indexes:
+            if channel not in index.message_index_offsets:
+                continue
+            stream.seek(index.message_index_offsets[channel])
+            op, length = struct.unpack("<BQ", stream.read(9))
+            record = stream.read(length)
+            if op != _OP_MESSAGE_INDEX or struct.unpack_from("<H", record)[0] != channel:
+                raise _Unsure("bad message index")
+            (size,) = struct.unpack_from("<I", record, 2)
+            entries = np.frombuffer(record, _INDEX_ENTRY, size // 16, 6)
+            if entries.size == 0:
+                continue
+            stream.seek(index.chunk_start_offset)
+            op, length = struct.unpack("<BQ", stream.read(9))
+            chunk = stream.read(length)
+            if op != _OP_CHUNK or len(chunk) != length:
+                raise _Unsure("bad chunk")
+            uncompressed, = struct.unpack_from("<Q", chunk, 16)
+            (name_len,) = struct.unpack_from("<I", chunk, 28)
+            compression = chunk[32:32 + name_len].decode()
+            (records_len,) = struct.unpack_from("<Q", chunk, 32 + name_len)
+            start = 40 + name_len
+            data = _decompress(chunk[start:start + records_len], compression, uncompressed)
+            buffer = np.frombuffer(data, np.uint8)
+            at = entries["offset"].astype(np.int64)
+            if np.any(at + _MESSAGE_HEAD > buffer.size) or np.any(buffer[at] != _OP_MESSAGE):
+                raise _Unsure("message index does not point at messages")
+            record_len = _gather(buffer, at + 1, 8).copy().view("<u8").ravel().astype(np.int64)
+            s, v = decode_at(buffer, at + _MESSAGE_HEAD, record_len - (_MESSAGE_HEAD - 9), msgtype, fields)
+            times.append(entries["log_time"].astype(np.int64))
+            stamps.append(s)
+            values.append(v)
+    if not times:
+        return np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, len(fields)))
+    return np.concatenate(times), np.concatenate(stamps), np.concatenate(values)
+
+
+def read_columns(path: str | Path, topic: str, msgtype: str, fields: Sequence[str],
+                 expected: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """Stamps [ns] (N,) and ``fields`` (N, F) of every message of ``topic`` in bag time order, or None when
+    the fast path is not sure (see the module docstring); ``expected`` is the count the bag states."""
+    path = Path(path)
+    files = _storage_files(path)
+    if msgtype not in FIELDS or not files or any(f.suffix != ".mcap" for f in files):
+        return None
+    parts = []
+    try:
+        for file in files:
+            parts.append(_file_columns(file, topic, msgtype, fields))
+    except (_Unsure, OSError, struct.error, ValueError):
+        return None
+    times = np.concatenate([p[0] for p in parts])
+    if times.size != expected:
+        return None
+    order = np.argsort(times, kind="stable")  # rosbags yields messages by log time, files in order on ties
+    stamps = np.concatenate([p[1] for p in parts])[order]
+    values = np.concatenate([p[2] for p in parts])[order]
+    return stamps, values
