@@ -140,3 +140,13 @@ def test_a_truncated_file_is_the_same_clear_error(course_bag, tmp_path):
     assert read_columns(cut, "/wrc/frame_imu", msgtype, IMU_FIELDS, count) is None
     with pytest.raises(bags.BagError, match="cut.mcap"):
         analysis.load_excitation(cut, "/wrc/frame_imu", "imu")
+
+
+def test_course_markers_through_the_index_equal_rosbags(course_bag):
+    from wc_vibration.bags.columns import read_raw
+
+    data = bags.read_topics(course_bag, ["/wrc/segment"])["/wrc/segment"]
+    times, raw = read_raw(course_bag, "/wrc/segment", len(data.raw))
+    assert times == data.times_ns and raw == data.raw
+    assert analysis.load_excitation(course_bag, "/wrc/ground_accel", "accel").segments == [
+        (t, bags.typestore().deserialize_cdr(m, "std_msgs/msg/String").data) for t, m in zip(times, raw)]

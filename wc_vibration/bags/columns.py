@@ -74,7 +74,9 @@ def decode_at(buffer: np.ndarray, starts: np.ndarray, lengths: np.ndarray, msgty
     return sec * 1_000_000_000 + nsec, values
 
 
-def _file_columns(path: Path, topic: str, msgtype: str, fields: Sequence[str]):
+def _chunks(path: Path, topic: str):
+    """(decompressed records as uint8, message offsets (M,), record lengths (M,), log times (M,)) of every
+    chunk of one MCAP file that holds ``topic``, through the summary and the message indexes."""
     from mcap.reader import make_reader
 
     with open(path, "rb") as stream:
@@ -88,7 +90,6 @@ def _file_columns(path: Path, topic: str, msgtype: str, fields: Sequence[str]):
         if len(ids) != 1 or summary.channels[ids[0]].message_encoding != "cdr":
             raise _Unsure("not one CDR channel")
         channel = ids[0]
-        times, stamps, values = [], [], []
         for index in summary.chunk_indexes:
             if channel not in index.message_index_offsets:
                 continue
@@ -111,28 +112,58 @@ def _file_columns(path: Path, topic: str, msgtype: str, fields: Sequence[str]):
             compression = chunk[32:32 + name_len].decode()
             (records_len,) = struct.unpack_from("<Q", chunk, 32 + name_len)
             start = 40 + name_len
-            data = _decompress(chunk[start:start + records_len], compression, uncompressed)
-            buffer = np.frombuffer(data, np.uint8)
+            buffer = np.frombuffer(_decompress(chunk[start:start + records_len], compression, uncompressed), np.uint8)
             at = entries["offset"].astype(np.int64)
             if np.any(at + _MESSAGE_HEAD > buffer.size) or np.any(buffer[at] != _OP_MESSAGE):
                 raise _Unsure("message index does not point at messages")
             record_len = _gather(buffer, at + 1, 8).copy().view("<u8").ravel().astype(np.int64)
-            s, v = decode_at(buffer, at + _MESSAGE_HEAD, record_len - (_MESSAGE_HEAD - 9), msgtype, fields)
-            times.append(entries["log_time"].astype(np.int64))
-            stamps.append(s)
-            values.append(v)
+            yield buffer, at + _MESSAGE_HEAD, record_len - (_MESSAGE_HEAD - 9), entries["log_time"].astype(np.int64)
+
+
+def _file_columns(path: Path, topic: str, msgtype: str, fields: Sequence[str]):
+    times, stamps, values = [], [], []
+    for buffer, starts, lengths, log_times in _chunks(path, topic):
+        s, v = decode_at(buffer, starts, lengths, msgtype, fields)
+        times.append(log_times)
+        stamps.append(s)
+        values.append(v)
     if not times:
         return np.empty(0, np.int64), np.empty(0, np.int64), np.empty((0, len(fields)))
     return np.concatenate(times), np.concatenate(stamps), np.concatenate(values)
+
+
+def _mcap_files(path: Path) -> list[Path] | None:
+    files = _storage_files(path)
+    return files if files and all(f.suffix == ".mcap" for f in files) else None
+
+
+def read_raw(path: str | Path, topic: str, expected: int) -> tuple[list[int], list[bytes]] | None:
+    """Log times [ns] and raw CDR of every message of ``topic``, in bag time order, through the message
+    indexes (a few messages of a long bag, e.g. course markers, without walking every chunk); None where
+    :func:`read_columns` would step aside."""
+    files = _mcap_files(Path(path))
+    if files is None:
+        return None
+    found: list[tuple[int, int, bytes]] = []
+    try:
+        for number, file in enumerate(files):
+            for buffer, starts, lengths, log_times in _chunks(file, topic):
+                for t, a, n in zip(log_times.tolist(), starts.tolist(), lengths.tolist()):
+                    found.append((t, number, buffer[a:a + n].tobytes()))
+    except (_Unsure, OSError, struct.error, ValueError):
+        return None
+    if len(found) != expected:
+        return None
+    found.sort(key=lambda m: (m[0], m[1]))
+    return [t for t, _, _ in found], [raw for _, _, raw in found]
 
 
 def read_columns(path: str | Path, topic: str, msgtype: str, fields: Sequence[str],
                  expected: int) -> tuple[np.ndarray, np.ndarray] | None:
     """Stamps [ns] (N,) and ``fields`` (N, F) of every message of ``topic`` in bag time order, or None when
     the fast path is not sure (see the module docstring); ``expected`` is the count the bag states."""
-    path = Path(path)
-    files = _storage_files(path)
-    if msgtype not in FIELDS or not files or any(f.suffix != ".mcap" for f in files):
+    files = _mcap_files(Path(path))
+    if msgtype not in FIELDS or files is None:
         return None
     parts = []
     try:

@@ -113,8 +113,9 @@ def running_rms(weighted: np.ndarray, fs_hz: float, tau_s: float = RUNNING_TAU_S
     """
     x = np.asarray(weighted, dtype=float)
     n = max(int(round(tau_s * fs_hz)), 1)
-    energy = np.concatenate([[0.0], np.cumsum(x * x)])
-    window = energy[1:] - energy[np.maximum(np.arange(1, x.size + 1) - n, 0)]
+    energy = np.cumsum(x * x)
+    window = energy.copy()
+    window[n:] -= energy[:-n]  # the energy of the last n samples (all of them for the first n)
     return np.sqrt(np.maximum(window, 0.0) / n)
 
 
@@ -128,9 +129,10 @@ def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hou
     if not (np.isfinite(fs_hz) and fs_hz > 0):
         raise InputError(f"sampling rate {fs_hz!r} Hz must be finite and > 0")
     duration = x.size / fs_hz
-    a_w = float(np.sqrt(np.mean(x * x)))
+    x2 = x * x
+    a_w = float(np.sqrt(np.mean(x2)))
     mtvv = float(np.max(running_rms(x, fs_hz)))
-    vdv = float((np.sum(x ** 4) / fs_hz) ** 0.25)
+    vdv = float((np.dot(x2, x2) / fs_hz) ** 0.25)
     peak = float(np.max(np.abs(x)))
     crest = peak / a_w if a_w > 0 else float("nan")
     mtvv_ratio = mtvv / a_w if a_w > 0 else float("nan")
@@ -140,6 +142,19 @@ def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hou
     zone = health_zone(a_w, vdv, duration, daily_hours) if daily_hours is not None else None
     return Exposure(weighting, duration, a_w, mtvv, vdv, crest, peak, 1.4 * a_w * duration ** 0.25, mtvv_ratio,
                     vdv_ratio, sufficient, comfort_band(a_w), daily_hours, zone["daily_vdv"] if zone else None, zone)
+
+
+def exposures(signals: np.ndarray, fs_hz: float, weighting: str = "wk",
+              daily_hours: float | None = None) -> list[Exposure]:
+    """:func:`exposure` (exact weighting) of each column of ``signals`` (N, channels), weighted in one go."""
+    x = np.asarray(signals, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 2:
+        raise InputError(f"exposures need records of shape (N >= 2, channels), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"record holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
+    wt.get(weighting)
+    weighted = wt.apply_exact(weighting, x - np.mean(x, axis=0), fs_hz)
+    return [metrics(np.ascontiguousarray(weighted[:, j]), fs_hz, weighting, daily_hours) for j in range(x.shape[1])]
 
 
 def exposure(signal: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,

@@ -148,13 +148,17 @@ def apply_exact(weighting: str, signal: np.ndarray, fs_hz: float) -> np.ndarray:
 
     The record is zero-padded to at least twice its length, so the filter's response does not wrap around,
     and on to the next length ``scipy.fft`` transforms fast (``next_fast_len``): a record of N = k·rate + 1
-    samples (every course bag) or a prime N otherwise costs several times an N log N transform.
+    samples (every course bag) or a prime N otherwise costs several times an N log N transform. The
+    transforms use every core (``workers=-1``): pass channels as columns (N, channels) to weight them at once.
     """
     x = np.asarray(signal, dtype=float)
-    if x.ndim != 1 or x.size == 0:
-        raise InputError(f"signal must be a non-empty 1-D array, got shape {x.shape}")
-    n = scipy.fft.next_fast_len(2 * x.size, real=True)
-    return scipy.fft.irfft(scipy.fft.rfft(x, n) * _response_on_grid(get(weighting).name, n, float(fs_hz)), n)[: x.size]
+    if x.ndim not in (1, 2) or x.shape[0] == 0:
+        raise InputError(f"signal must be a non-empty array of shape (N,) or (N, channels), got {x.shape}")
+    size = x.shape[0]
+    n = scipy.fft.next_fast_len(2 * size, real=True)
+    h = _response_on_grid(get(weighting).name, n, float(fs_hz))
+    spectrum = scipy.fft.rfft(x, n, axis=0, workers=-1) * (h if x.ndim == 1 else h[:, None])
+    return scipy.fft.irfft(spectrum, n, axis=0, workers=-1)[:size]
 
 
 @functools.lru_cache(maxsize=4)

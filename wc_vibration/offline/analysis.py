@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import sys
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import numpy as np
 
 from .. import bags
 from ..bags import cdr
-from ..bags.columns import read_columns
+from ..bags.columns import read_columns, read_raw
 from ..core import cushions
 from ..core.errors import InputError, WcVibrationError
 from ..core.frequency import find_peak
@@ -90,17 +91,21 @@ def load_excitations(path: str | Path, topics: list[str], input_type: str, remov
         if fast is not None and fast[0].size:
             columns[topic] = fast
     slow = [t for t in topics if t not in columns]
-    wanted = slow + ([SEGMENT_TOPIC] if SEGMENT_TOPIC in available and SEGMENT_TOPIC not in topics else [])
+    marked = SEGMENT_TOPIC in available and SEGMENT_TOPIC not in topics
+    marks = read_raw(path, SEGMENT_TOPIC, available[SEGMENT_TOPIC][1]) if marked else None
+    wanted = slow + ([SEGMENT_TOPIC] if marked and marks is None else [])
     data = bags.read_topics(path, wanted, supported={topic: msgtypes for topic in slow}) if wanted else {}
     for topic in slow:
         try:
             columns[topic] = cdr.field_column(data[topic].raw, data[topic].msgtype, fields)
         except cdr.CdrError as err:
             raise bags.BagError(f"{path}: topic {topic!r}: {err}") from None
+    if marks is None and SEGMENT_TOPIC in data:
+        marks = (data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw)
     markers = []
-    if SEGMENT_TOPIC in data:
+    if marks is not None:
         store = bags.typestore()
-        for t, m in zip(data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw):
+        for t, m in zip(*marks):
             markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
     return {topic: _clean(path, topic, *columns[topic], input_type, remove_gravity, gravity, markers)
             for topic in topics}
@@ -135,16 +140,18 @@ def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray,
 
 
 def integrate(exc: Excitation, cushion: str | cushions.Cushion, point: str, input_type: str, max_gap_s: float = 0.1,
-              chunk: int = 200_000) -> tuple[tuple[str, ...], np.ndarray, int]:
+              chunk: int = 200_000, only: Sequence[str] | None = None) -> tuple[tuple[str, ...], np.ndarray, int]:
     """Absolute accelerations (N, segments) for ``cushion``; runs of equal spacing are vectorised.
 
-    Returns the segment names, the accelerations and the number of gap restarts.
+    ``only`` names the segments wanted (default all; fewer cost proportionally less). Returns the segment
+    names, the accelerations and the number of gap restarts.
     """
     params = cushions.resolve(cushion).parameters()
     kind = INPUTS[input_type][2]
     ss = model_statespace(params, point, kind)
     integrator = StreamingIntegrator(ss, max_gap_s=max_gap_s)
-    rows = [ss.output_index("acceleration", s) for s in ss.segments]
+    free = tuple(s for s in ss.segments if only is None or s in only)
+    rows = [ss.output_index("acceleration", s) for s in free]
     t, u = exc.stamps_ns, exc.values
     out = np.empty((u.size, len(rows)))
     d = np.diff(t)
@@ -161,9 +168,9 @@ def integrate(exc: Excitation, cushion: str | cushions.Cushion, point: str, inpu
             else:
                 out[lo:hi] = integrator.step_block(int(t[lo]), int(d[lo]), u[lo:hi], rows)
             lo = hi
-    if point == "frame" and kind == "acceleration":
-        return ("frame",) + ss.segments, np.column_stack([u, out]), integrator.restarts
-    return ss.segments, out, integrator.restarts
+    if point == "frame" and kind == "acceleration" and (only is None or "frame" in only):
+        return ("frame",) + free, np.column_stack([u, out]), integrator.restarts
+    return free, out, integrator.restarts
 
 
 def summarize(cushion: str | cushions.Cushion, segments: tuple[str, ...], stamps: np.ndarray, accel: np.ndarray) -> dict:

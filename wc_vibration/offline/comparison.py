@@ -36,11 +36,9 @@ def figures(exc: Excitation, cushion: str | cushions.Cushion, point: str = "grou
             daily_hours: float = DEFAULT_DAILY_HOURS, weighting: str = "wk") -> dict:
     """ISO 2631-1 figures of one cushion on ``exc``: seat, head and seat-base exposure, SEAT %, model peak."""
     fs = sample_rate(exc.stamps_ns, "excitation")
-    segments, accel, restarts = integrate(exc, cushion, point, input_type)
-    col = {name: accel[:, segments.index(name)] for name in ("seat", "head_neck", "frame")}
-    seat = ex.exposure(col["seat"], fs, weighting, daily_hours)
-    head = ex.exposure(col["head_neck"], fs, weighting, daily_hours)
-    base = ex.exposure(col["frame"], fs, weighting, daily_hours)
+    segments, accel, restarts = integrate(exc, cushion, point, input_type, only=("frame", "seat", "head_neck"))
+    seat, head, base = ex.exposures(accel[:, [segments.index(s) for s in ("seat", "head_neck", "frame")]], fs,
+                                    weighting, daily_hours)
     preset = cushions.resolve(cushion)
     peak = find_peak(preset.parameters())
     return {
