@@ -183,15 +183,18 @@ def test_integers_are_accepted_and_descriptors_state_the_real_bounds(rclpy_conte
             # what `ros2 param set /wc_vibration cushion.stiffness 60000` sends: an INTEGER
             request = SetParameters.Request(parameters=[
                 ParameterMsg(name="cushion.stiffness", value=value_msg(ParameterType.PARAMETER_INTEGER, 60000)),
-                ParameterMsg(name="exposure.daily_hours", value=value_msg(ParameterType.PARAMETER_INTEGER, 4))])
+                ParameterMsg(name="exposure.daily_hours", value=value_msg(ParameterType.PARAMETER_INTEGER, 4)),
+                # what `ros2 param set ... cushion.damping 1.2e3` sends: YAML 1.1 reads it as a STRING
+                ParameterMsg(name="cushion.damping", value=value_msg(ParameterType.PARAMETER_STRING, "1.2e3"))])
             future = set_one.call_async(request)
             assert spin_until(node, future.done, 10, proc)
             assert all(r.successful for r in future.result().results), future.result().results
-            future = get.call_async(GetParameters.Request(names=["cushion.stiffness", "exposure.daily_hours"]))
+            future = get.call_async(GetParameters.Request(names=["cushion.stiffness", "exposure.daily_hours",
+                                                                 "cushion.damping"]))
             assert spin_until(node, future.done, 10, proc)
             values = future.result().values
-            assert [v.type for v in values] == [ParameterType.PARAMETER_DOUBLE] * 2
-            assert [v.double_value for v in values] == [60000.0, 4.0]
+            assert [v.type for v in values] == [ParameterType.PARAMETER_DOUBLE] * 3
+            assert [v.double_value for v in values] == [60000.0, 4.0, 1200.0]
             # `ros2 param describe` shows the bounds the node enforces, not a 0 it refuses
             for name, kind in (("cushion.stiffness", "k"), ("cushion.damping", "c"), ("model.m5", "m")):
                 descriptor = _describe(node, name)

@@ -77,13 +77,23 @@ def _descriptor(description: str, *, low: float | None = None, high: float | Non
     return descriptor
 
 
+def _as_double(p: Parameter) -> Parameter:
+    if p.type_ == Parameter.Type.INTEGER:
+        return Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+    try:  # a STRING that is a number: YAML 1.1 (ros2 param set, -p) reads "2e8" without a dot as text
+        return Parameter(p.name, Parameter.Type.DOUBLE, float(p.value.strip()))
+    except ValueError:
+        return p
+
+
 def as_declared_types(parameters: list[Parameter], doubles: set[str]) -> list[Parameter]:
-    """Integers given for floating-point parameters, as doubles (``ros2 param set ... 50000`` sends an INTEGER).
+    """Numbers given as integers (``ros2 param set ... 50000`` sends an INTEGER) or as numeric text (``2e8``)
+    for floating-point parameters, as doubles.
 
     Every other parameter is returned unchanged, so the descriptors still refuse a wrong type.
     """
-    return [Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-            if p.type_ == Parameter.Type.INTEGER and p.name in doubles else p for p in parameters]
+    return [_as_double(p) if p.name in doubles and p.type_ in (Parameter.Type.INTEGER, Parameter.Type.STRING)
+            else p for p in parameters]
 
 
 def _array_message(rows: dict[str, np.ndarray], column_label: str) -> Float64MultiArray:
