@@ -106,3 +106,13 @@ def test_error_paths_are_one_line_exit_2(args, message):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
     assert message in lines[0] and "Traceback" not in result.stderr
+
+
+def test_tables_show_both_the_id_and_the_label():
+    for args in (("cushions",), ("transmissibility",)):
+        result = run(*args)
+        assert result.returncode == 0, result.stderr
+        header, *lines = result.stdout.splitlines()
+        assert header.split()[:2] == ["cushion", "label"]
+        for preset in cushions.presets().values():
+            assert any(line.startswith(preset.name) and preset.label in line for line in lines), (args, preset.name)
