@@ -166,7 +166,7 @@ def main() -> int:
             expected = min(expected, n_total)
             rows.append((f"replay 1 kHz at --rate {rate:g}: received / in bag span",
                          f"{run['received']} / {expected}", "0 lost"))
-            rows.append((f"  arrival vs bag schedule p50 / p99 / max",
+            rows.append(("  arrival vs bag schedule p50 / p99 / max",
                          f"{run['p50_ms']:.3f} / {run['p99_ms']:.3f} / {run['max_ms']:.2f} ms", "p99 <= 2 ms"))
     print_table(rows)
     return 0

@@ -405,7 +405,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                         ("seat VDV", "seat_vdv", ".2f"), ("head a_w", "head_a_w", ".3f"),
                         ("SEAT %", "seat_percent", ".1f"), ("T_peak", "t_peak", ".3f"),
                         ("f_res [Hz]", "f_res_hz", ".2f"), ("group", "group", "s")])
-    print(f"a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
+    print("a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
     for r in rows:
         print(f"  {r['rank']}. {r['cushion']}: {r['comfort']}; health guidance ({args.hours:g} h/day): "
               f"{r['health_zone']}")

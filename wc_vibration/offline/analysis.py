@@ -69,6 +69,15 @@ def sample_rate(stamps_ns: np.ndarray, what: str) -> float:
     return scale / median
 
 
+def is_number(text: str) -> bool:
+    """Whether ``text`` (a CSV cell) reads as a float."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravity: bool = True,
                     gravity: float = G) -> Excitation:
     """Decode ``topic`` of the bag into clean samples; BagError / WcVibrationError on bad input."""

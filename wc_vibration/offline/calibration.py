@@ -14,6 +14,7 @@ from ..core import calibration as cal
 from ..core import cushions
 from ..core.config import load_yaml
 from ..core.frequency import find_peak
+from .analysis import is_number
 
 CURVE_COLUMNS = ("frequency_hz", "magnitude", "coherence")
 
@@ -70,21 +71,13 @@ def read_curve_csv(path: str | Path) -> cal.MeasuredCurve:
         try:
             values.append([float(cell) for cell in row])
         except ValueError:
-            bad = next(c for c in row if not _is_number(c))
+            bad = next(c for c in row if not is_number(c))
             raise cal.CalibrationError(f"{path}: line {line}: {bad.strip()!r} is not a number") from None
     data = np.asarray(values, dtype=float).reshape(-1, len(header))
     try:
         return cal.curve(data[:, 0], data[:, 1], data[:, 2] if len(header) == 3 else None, str(path), lines)
     except cal.CalibrationError as err:
         raise cal.CalibrationError(f"{path}: {err}") from None
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def paper_targets() -> dict[str, dict[str, float]]:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import Excitation, integrate, sample_rate
+from .analysis import Excitation, integrate, is_number, sample_rate
 from ..core import cushions, profiles
 from ..core import exposure as ex
 from ..core.errors import InputError
@@ -85,7 +85,7 @@ def read_csv(path: str | Path, column: str | None = None) -> tuple[np.ndarray, n
     if len(header) < 2:
         raise InputError(f"{path}: line 1: expected a header row 'time, <acceleration columns...>', got "
                          f"{lines[0][:60]!r}" if lines else f"{path}: empty file")
-    if all(_is_number(h) for h in header):
+    if all(is_number(h) for h in header):
         raise InputError(f"{path}: line 1 holds numbers, not a header: name the columns, e.g. "
                          f"'time_s,{','.join(f'accel_{i}' for i in range(1, len(header)))}'")
     name = column or header[1]
@@ -109,14 +109,6 @@ def read_csv(path: str | Path, column: str | None = None) -> tuple[np.ndarray, n
     return data[:, 0], data[:, 1], name
 
 
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
 def _read_rows(path: Path, lines: list[str], header: list[str], columns: tuple[int, int]) -> np.ndarray:
     """The slow path of :func:`read_csv`: every row checked, the first bad one named by its line."""
     import csv
@@ -130,6 +122,6 @@ def _read_rows(path: Path, lines: list[str], header: list[str], columns: tuple[i
         try:
             values.append([float(row[c]) for c in columns])
         except ValueError:
-            bad = next(row[c] for c in columns if not _is_number(row[c]))
+            bad = next(row[c] for c in columns if not is_number(row[c]))
             raise InputError(f"{path}: line {number}: {bad.strip()!r} is not a number") from None
     return np.asarray(values, dtype=float).reshape(-1, 2)
