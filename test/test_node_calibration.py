@@ -146,3 +146,34 @@ def test_measurement_needs_frame_input_and_a_library_cushion_is_a_preset(tmp_pat
     expected = cushions.get(START).parameters({"c4": entry["damping"], "k4": entry["stiffness"], "m4": entry["mass"]})
     np.testing.assert_allclose(magnitude, seat_transmissibility(expected, f), rtol=1e-12)
     assert entry["damping"] == pytest.approx(TRUTH["c4"], rel=1e-3)
+
+
+def test_automatic_refits_report_the_drift_against_the_first_fit(rclpy_context):
+    frame, seat = measured_pair(20.0)
+    with node_process(*NODE_ARGS[:-4], "-p", "calibration.window_s:=8.0", "-p", "calibration.auto_period_s:=4.0",
+                      "-p", f"cushion.preset:={START}") as proc:
+        node = rclpy.create_node("probe_auto_calibration")
+        excitation = node.create_publisher(AccelStamped, "excitation", RELIABLE)
+        measured_seat = node.create_publisher(AccelStamped, "measured_seat", RELIABLE)
+        statuses, outputs = [], []
+        node.create_subscription(DiagnosticStatus, "wc_vibration/calibration", statuses.append, LATCHED)
+        out_sub = node.create_subscription(AccelStamped, "wc_vibration/accel/seat", outputs.append, RELIABLE)
+        try:
+            wait_for_subscriber(node, excitation, proc)
+            wait_for_subscriber(node, measured_seat, proc)
+            wait_for_publisher(node, out_sub, proc)
+            for k in range(frame.size):
+                t = 1_000_000_000 + k * DT_NS
+                measured_seat.publish(accel(t, seat[k]))
+                excitation.publish(accel(t, frame[k]))
+                if k % 100 == 99:
+                    assert spin_until(node, lambda: len(outputs) >= k - 300, 30, proc)
+            assert spin_until(node, lambda: len(statuses) >= 2, 20, proc), len(statuses)
+        finally:
+            node.destroy_node()
+    first = {kv.key: kv.value for kv in statuses[0].values}
+    later = {kv.key: kv.value for kv in statuses[-1].values}
+    assert "damping_drift_percent" not in first or float(first["damping_drift_percent"]) == 0.0
+    assert abs(float(later["stiffness_drift_percent"])) < 5.0  # the same cushion throughout: no drift
+    assert float(later["stiffness [N/m]"]) == pytest.approx(TRUTH["k4"], rel=0.05)
+    assert later["applied"].startswith("not applied")  # calibration.apply is false by default
