@@ -27,7 +27,7 @@ run: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q test
 
-# Benchmarks print tables of ratios and figures measured side by side in one run (about 12 minutes).
+# Benchmarks print tables of ratios and figures measured side by side in one run (about 15 minutes).
 bench: $(STAMP)
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_bags.py

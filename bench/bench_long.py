@@ -4,7 +4,7 @@
   the MCAP fast path (:mod:`wc_vibration.bags.columns`) against rosbags' per-message reading plus the bulk
   CDR decode, same bag, same run (target >= 20x), and whether they agree to the bit.
 - ``compare`` over the 7 presets and ``analyze --cushion all`` with and without ``--out``, as a user runs
-  them, on rides of ``--minutes`` (default 5 and 15): the growth per minute is what a one-hour ride costs
+  them, on rides of ``--minutes`` (default 3 and 9): the growth per minute is what a one-hour ride costs
   (target for compare: <= 15 s for an hour), or ``--hour`` measures an hour directly (3.3 GB bag).
 - ``exposure`` weighting on N = 3,600,001 against 3,600,000 samples (target within 1.2x).
 """
@@ -59,7 +59,7 @@ def reading(bag: Path) -> list[tuple[str, str, str]]:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--minutes", type=float, nargs="+", default=[5.0, 15.0])
+    parser.add_argument("--minutes", type=float, nargs="+", default=[3.0, 9.0])
     parser.add_argument("--hour", action="store_true", help="also measure a one-hour ride directly")
     args = parser.parse_args()
     minutes = sorted(set(args.minutes + ([60.0] if args.hour else [])))
