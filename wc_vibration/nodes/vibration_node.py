@@ -52,6 +52,7 @@ from . import live_calibration as lc
 INPUT_TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
 MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamped",
             "displacement": "geometry_msgs/msg/PointStamped"}
+IMU_TYPE = MSGTYPES["imu"]
 G_STANDARD = 9.80665
 #: Segments whose ISO 2631-1 exposure the node keeps (seat surface, pelvis, head).
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
@@ -458,7 +459,6 @@ class VibrationNode(Node):
         self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
         self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", self._on_raw, qos,
                                                      raw=True)
-        self.frame_window = self.seat_window = None
         if self.measurement != "none":
             window = self._p("calibration.window_s")
             self.frame_window, self.seat_window = cal.SampleWindow(window), cal.SampleWindow(window)
@@ -651,7 +651,7 @@ class VibrationNode(Node):
         """(stamp [ns], value) of one raw single-sample message, or None after counting why it was rejected."""
         try:
             t_ns, u = cdr.read_float(data, msgtype, field)
-            if msgtype == MSGTYPES["imu"]:
+            if msgtype == IMU_TYPE:
                 if cdr.read_float(data, msgtype, "linear_acceleration_covariance[0]")[1] == -1.0:
                     self._reject(prefix + "no_linear_acceleration",
                                  "Imu.linear_acceleration_covariance[0] is -1 (no data)")
