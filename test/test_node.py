@@ -414,7 +414,8 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
                 [Parameter("cushion.preset", value=new)])) if k == int(3 * FS) else None)
             assert spin_until(probe.node, lambda: futures[0].done(), 10, proc)
             assert futures[0].result().results[0].successful
-            spin_until(probe.node, lambda: False, 2.5, proc)  # two more reports
+            # the input has stopped: within the weighting's 2 s lag plus a 1 Hz report the record is ended
+            spin_until(probe.node, lambda: int(latest.get("v", {}).get("samples", 0)) > int(2 * FS), 6.0, proc)
             v = latest["v"]
         finally:
             probe.destroy()
