@@ -80,17 +80,34 @@ def read_mapping(path: str | os.PathLike[str], error: type[Exception] = ConfigEr
     return data
 
 
-def load_yaml(name: str | os.PathLike[str]) -> dict[str, Any]:
-    """Load a YAML mapping, either a path or a file name inside :func:`config_dir`.
+def load_yaml(name: str) -> dict[str, Any]:
+    """Load one of the package's own YAML files (``model.yaml``, ``cushions.yaml``, ...) from :func:`config_dir`.
+
+    Only the config directory is searched, never the working directory: a user's ``cushions.yaml`` in the
+    folder a command runs from must not replace the package's presets. A user's file is read where a user
+    names it, with :func:`read_yaml`.
+
+    Raises
+    ------
+    ConfigError
+        If ``name`` is not a bare file name, or the file is missing, is not valid YAML or holds no mapping.
+    """
+    if Path(name).name != str(name):
+        raise ConfigError(f"config file name {name!r}: expected a bare file name inside the config directory "
+                          "(a user's file is read with read_yaml)")
+    return read_yaml(config_dir() / name)
+
+
+def read_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Load a YAML mapping from ``path`` (a user's file, relative to the working directory), parsed once per
+    (path, modification time, size).
 
     Raises
     ------
     ConfigError
         If the file is missing, is not valid YAML or does not hold a mapping.
     """
-    path = Path(name)
-    if not path.is_absolute() and not path.exists():
-        path = config_dir() / path
+    path = Path(path)
     try:
         stat = path.stat()
     except OSError:

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .config import config_dir, load_yaml
+from .config import config_dir, read_yaml
 from .errors import ConfigError
 
 N0 = 0.1  # cycle/m, ISO 8608 reference spatial frequency
@@ -178,7 +178,7 @@ def default_course_path() -> Path:
 def load_course(path: str | Path | None = None) -> Course:
     """Load a course file (the shipped default when ``path`` is None)."""
     path = Path(path) if path is not None else default_course_path()
-    return parse_course(load_yaml(path), str(path))
+    return parse_course(read_yaml(path), str(path))
 
 
 # -- shapes ----------------------------------------------------------------------------------------------
