@@ -70,13 +70,14 @@ def analyze_vs_rosbags(bag: Path, work: Path) -> dict:
 
     from wc_vibration import bags
     from wc_vibration.bags import cdr
+    from wc_vibration import recordings
     from wc_vibration.offline import analysis
 
     topic, cushion = "/wrc/ground_accel", "roho_high_profile"
     counter = iter(range(10**6))
 
     def ours() -> int:
-        exc = analysis.load_excitation(bag, topic, "accel")
+        exc = recordings.topic(bag, topic, "accel")
         segments, accel, _ = analysis.integrate(exc, cushion, "ground", "accel")
         analysis.write_outputs_bag(work / f"ours_{next(counter)}", segments, exc.stamps_ns, accel)
         return exc.stamps_ns.size

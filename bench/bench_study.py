@@ -91,7 +91,8 @@ def rate_and_overhead(folder: Path, grid_n: int) -> list[tuple[str, str, str]]:
 
 def long_ride(folder: Path, minutes: float) -> list[tuple[str, str, str]]:
     from wc_vibration.core import cushions
-    from wc_vibration.offline import analysis, comparison
+    from wc_vibration import recordings
+    from wc_vibration.offline import comparison
 
     bag = folder / f"ride_{minutes:g}min"
     start = time.perf_counter()
@@ -107,7 +108,7 @@ def long_ride(folder: Path, minutes: float) -> list[tuple[str, str, str]]:
                    check=True, capture_output=True)
     end_to_end = time.perf_counter() - start
     start = time.perf_counter()
-    exc = analysis.load_excitation(bag, "/wrc/ground_accel", "accel")
+    exc = recordings.topic(bag, "/wrc/ground_accel", "accel")
     read = time.perf_counter() - start
     start = time.perf_counter()
     for name in cushions.preset_names():

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from wc_vibration import recordings
 from wc_vibration import bags
 from wc_vibration.bags import cdr, recording
 from wc_vibration.offline import analysis
@@ -62,7 +63,7 @@ def test_frame_imu_is_model_frame_acceleration_plus_gravity_bias_and_noise(cours
 
 
 def test_analyze_integration_equals_the_node_path_sample_by_sample(course_bag):
-    exc = analysis.load_excitation(course_bag, "/wrc/ground_accel", "accel")
+    exc = recordings.topic(course_bag, "/wrc/ground_accel", "accel")
     segments, accel, _ = analysis.integrate(exc, "jay_j2_deep_contour", "ground", "accel")
     ss = model_statespace(cushions.get("jay_j2_deep_contour").parameters(), "ground", "acceleration")
     it = StreamingIntegrator(ss)
@@ -83,7 +84,7 @@ def test_analyze_drops_bad_samples_like_the_node_and_handles_jitter(tmp_path):
     writer.add("/accel", "geometry_msgs/msg/AccelStamped")
     writer.write("/accel", t, enc.encode_many(t, {"accel.linear.z": u}))
     writer.close()
-    exc = analysis.load_excitation(tmp_path / "jitter", "/accel", "accel")
+    exc = recordings.topic(tmp_path / "jitter", "/accel", "accel", resample="off")  # as the node takes it
     assert dict(exc.rejected) == {"non_finite": 2, "stamp_not_increasing": 1}
     _, accel, _ = analysis.integrate(exc, "roho_high_profile", "ground", "accel")
     ss = model_statespace(cushions.get("roho_high_profile").parameters(), "ground", "acceleration")

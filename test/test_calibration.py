@@ -205,9 +205,11 @@ def test_calibrate_recovers_the_cushion_from_a_bag_and_saves_it(ride, tmp_path):
 
 def test_calibrate_from_a_csv_curve_equals_the_bag(ride, tmp_path):
     """The measured curve of the bag, exported as a CSV (as from a signal analyser), gives the same fit."""
-    from wc_vibration.offline.calibration import measured_from_bag
+    from wc_vibration import recordings
+    from wc_vibration.offline.calibration import measured_from_records
 
-    measured = measured_from_bag(ride, "/wrc/frame_imu", "/wrc/seat_imu")
+    frame, seat = recordings.read_many([recordings.Spec(str(ride), topic=t) for t in ("/wrc/frame_imu", "/wrc/seat_imu")])
+    measured = measured_from_records(frame, seat)
     path = tmp_path / "curve.csv"
     with open(path, "w", newline="") as stream:
         writer = csv.writer(stream)
@@ -238,7 +240,7 @@ def test_bad_curves_are_one_line_errors(tmp_path, content, message):
 
 def test_calibrate_argument_errors(ride, tmp_path):
     one_line_error(run("calibrate", "--f-res", 3.3, "--t-peak", 0.99), "T_peak 0.99 is unreachable")
-    one_line_error(run("calibrate"), "give one of BAG, --curve, --f-res with --t-peak, or --paper")
+    one_line_error(run("calibrate"), "give one of SOURCE, --curve, --f-res with --t-peak, or --paper")
     one_line_error(run("calibrate", "--paper", "--f-res", 3), "(got --f-res/--t-peak, --paper)")
     one_line_error(run("calibrate", "--f-res", 3.3, "--t-peak", 1.3, "--fit", "damping,spring"),
                    "cannot fit 'spring'; valid: damping, stiffness, mass")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from wc_vibration import recordings
 from wc_vibration.bags import recording
 from wc_vibration.core import cushions, profiles
 from wc_vibration.core import weighting as wt
@@ -68,10 +69,10 @@ def test_exposure_of_a_logger_csv(tmp_path):
     limits = out["health_zone"]["rms_limits"]
     assert limits == pytest.approx([0.45 * np.sqrt(2), 0.9 * np.sqrt(2)])  # 4 h: sqrt(8/4) wider
     assert "a_w (weighted r.m.s.)" in run(["exposure", csv, "--column", "seat_z"]).stdout
-    assert "no column 'z'; columns: x, seat_z" in error(["exposure", csv, "--column", "z"])
+    assert "no column 'z'; columns: time_s, x, seat_z" in error(["exposure", csv, "--column", "z"])
     uneven = tmp_path / "uneven.csv"
     uneven.write_text("t,a\n0,0\n0.01,1\n0.02,0\n0.05,1\n0.06,0\n")
-    assert "not uniformly sampled" in error(["exposure", uneven])
+    assert "not uniformly sampled" in error(["exposure", uneven, "--resample", "off"])
     bad = tmp_path / "bad.csv"
     bad.write_text("t,a\n0,0\n0.01,oops\n")
     assert str(bad) in error(["exposure", bad])
@@ -81,10 +82,11 @@ def test_exposure_of_a_logger_csv(tmp_path):
 @pytest.mark.parametrize("content, message", [
     ("t,a\n0,1\n0.01,2,3\n0.02,1\n", "line 3 has 3 fields, the header 2"),
     ("0,1\n0.01,2\n0.02,3\n", "line 1 holds numbers, not a header"),
-    ("hello world\nthis is text\n", "line 1: expected a header row"),
-    ("t,a\n0,1\n0.01,x\n0.02,1\n", "line 3: 'x' is not a number"),
-    ("t,a\n0,1\n0.01,inf\n0.02,1\n", "line 3: a value is not finite"),
-    ("t,a\n0,1\n0.001,2\n", "a record of 0.002 s (2 samples at 1000 Hz) is shorter than the 1 s"),
+    ("hello world\nthis is text\n", "line 1: cannot tell the delimiter"),
+    ("t,a\n0,1\n0.01,x\n0.02,1\n", "line 3, column 'a': 'x' is not a number"),
+    ("t,a\n0,1\n0.01,inf\n0.02,1\n0.03,1\n", "line 3, column 'a': the value is not finite"),
+    ("t,a\n0,1\n0.01,1\n", "2 data rows; a record needs at least 4"),
+    ("t,a\n0,1\n0.001,2\n0.002,1\n0.003,2\n", "a record of 0.004 s (4 samples at 1000 Hz) is shorter than the 1 s"),
 ])
 def test_exposure_csv_errors_name_the_line(tmp_path, content, message):
     path = tmp_path / "x.csv"
@@ -142,7 +144,7 @@ def test_compare_ranks_every_cushion_on_the_same_course(small_course, tmp_path):
     assert again[0]["seat_vdv"] == pytest.approx(rows[0]["seat_vdv"], rel=1e-9)
     table = run(["compare", "--course", small_course, "--cushions", "meridian_wave"]).stdout
     assert "ranked by seat VDV" in table and "meridian_wave" in table
-    assert "a BAG needs --topic and --input-type" in error(["compare", bag])
+    assert "is a bag: name the topic with --topic" in error(["compare", bag])
     assert "unknown cushion 'nope'; valid: jay_j2_deep_contour" in error(["compare", "--course", small_course,
                                                                   "--cushions", "nope"])
 
@@ -167,7 +169,7 @@ def test_compare_weights_the_excitation_once_and_equals_weighting_the_outputs():
     from wc_vibration.offline import analysis, comparison
 
     exc = comparison.course_excitation(profiles.load_course())
-    fs = analysis.sample_rate(exc.stamps_ns, "course")
+    fs = recordings.sample_rate(exc.stamps_ns, "course")
     for name in ("jay_j2_deep_contour", "comfort_mate_foam"):
         segments, accel, _ = analysis.integrate(exc, name, "ground", "accel")
         seat, head, base = ex.exposures(accel[:, [segments.index(s) for s in ("seat", "head_neck", "frame")]], fs)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from wc_vibration import recordings
+from wc_vibration.recordings.bag import read_topics
 from wc_vibration import bags
 from wc_vibration.bags import cdr, recording
 from wc_vibration.bags.cdr import StampedEncoder
 from wc_vibration.bags.columns import read_columns
 from wc_vibration.core import profiles
-from wc_vibration.offline import analysis
 
 IMU = "sensor_msgs/msg/Imu"
 ACCEL = "geometry_msgs/msg/AccelStamped"
@@ -88,9 +89,10 @@ def test_official_writer_compressed_chunks_and_varying_frame_ids(tmp_path, compr
 def test_a_file_without_message_indexes_falls_back(tmp_path):
     path = _official_bag(tmp_path / "x.mcap", "ZSTD", "NONE", ["imu"])
     assert fast(path, "/imu", IMU_FIELDS) is None
-    exc = analysis.load_excitation(path, "/imu", "imu")  # the per-message path, same numbers
+    readings = read_topics(path, ["/imu"], "imu")["/imu"]  # the per-message path, same numbers
     stamps, values = slow(path, "/imu", IMU_FIELDS)
-    assert np.array_equal(exc.stamps_ns, stamps) and np.array_equal(exc.values, values[:, 0] - analysis.G)
+    assert np.array_equal(readings.stamps_ns, stamps) and np.array_equal(readings.values[:, 2], values[:, 0])
+    assert readings.orientation is None  # a zero quaternion is no orientation
 
 
 def test_sqlite3_and_split_bags(course_bag, tmp_path):
@@ -139,7 +141,7 @@ def test_a_truncated_file_is_the_same_clear_error(course_bag, tmp_path):
     msgtype, count = bags.topics(course_bag)["/wrc/frame_imu"]
     assert read_columns(cut, "/wrc/frame_imu", msgtype, IMU_FIELDS, count) is None
     with pytest.raises(bags.BagError, match="cut.mcap"):
-        analysis.load_excitation(cut, "/wrc/frame_imu", "imu")
+        recordings.topic(cut, "/wrc/frame_imu", "imu")
 
 
 def test_course_markers_through_the_index_equal_rosbags(course_bag):
@@ -148,5 +150,5 @@ def test_course_markers_through_the_index_equal_rosbags(course_bag):
     data = bags.read_topics(course_bag, ["/wrc/segment"])["/wrc/segment"]
     times, raw = read_raw(course_bag, "/wrc/segment", len(data.raw))
     assert times == data.times_ns and raw == data.raw
-    assert analysis.load_excitation(course_bag, "/wrc/ground_accel", "accel").segments == [
+    assert recordings.topic(course_bag, "/wrc/ground_accel", "accel").segments == [
         (t, bags.typestore().deserialize_cdr(m, "std_msgs/msg/String").data) for t, m in zip(times, raw)]

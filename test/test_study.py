@@ -17,10 +17,11 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from wc_vibration import recordings
 from wc_vibration.bags import recording
 from wc_vibration.core import cushions, occupants, profiles
 from wc_vibration.core.config import load_yaml
-from wc_vibration.offline import analysis, comparison, results, study, study_file
+from wc_vibration.offline import comparison, results, study, study_file
 from wc_vibration.offline.design_map import Plane, refine
 
 CLI = [sys.executable, "-m", "wc_vibration.cli"]
@@ -86,7 +87,7 @@ def test_small_study_gives_one_row_per_case_equal_to_compare(tmp_path, rides):
     assert {r["status"] for r in rows} == {"ok"}
     assert {r["package_version"] for r in rows} == {"0.1.0"}
     for bag in sorted(rides.glob("ride_*")):
-        exc = analysis.load_excitation(bag, "/wrc/ground_accel", "accel")
+        exc = recordings.topic(bag, "/wrc/ground_accel", "accel")
         expected = {r["cushion"]: r for r in comparison.compare(exc, THREE, daily_hours=4)}
         for name in THREE:
             heavy = comparison.figures(exc, name, daily_hours=4, overrides=_hand_scaled_overrides(100))

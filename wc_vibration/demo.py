@@ -65,6 +65,7 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
 
     from . import bags
     from .bags import cdr
+    from . import recordings
     from .offline import analysis, comparison
     from .core import cushions
     from .plots import plot_comparison, plot_replay
@@ -141,7 +142,7 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
         print(f"  whole run: a_w {exposure.get('a_w [m/s^2]')} m/s^2, VDV {exposure.get('vdv [m/s^1.75]')}, "
               f"{exposure.get('comfort')}")
 
-        exc = analysis.load_excitation(bag, INPUT_TOPIC, "accel")
+        exc = recordings.topic(bag, INPUT_TOPIC, "accel")
         rows = comparison.compare(exc, [first, second])
         print("\noffline (wc-vibration compare): both cushions over the whole course, the fair comparison:")
         print(f"  {'rank':<5}{'cushion':<36} {'seat a_w':>9} {'seat VDV':>9} {'head a_w':>9} {'SEAT %':>7} "

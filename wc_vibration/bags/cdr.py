@@ -27,7 +27,8 @@ _FORMAT = {0: ">", 1: "<"}  # CDR_BE, CDR_LE (PL_CDR variants are not used by RO
 FIELDS: dict[str, dict[str, int]] = {
     "geometry_msgs/msg/AccelStamped": {"accel.linear.x": 0, "accel.linear.y": 8, "accel.linear.z": 16},
     "geometry_msgs/msg/PointStamped": {"point.x": 0, "point.y": 8, "point.z": 16},
-    "sensor_msgs/msg/Imu": {"orientation.w": 24, "orientation_covariance[0]": 32,
+    "sensor_msgs/msg/Imu": {"orientation.x": 0, "orientation.y": 8, "orientation.z": 16, "orientation.w": 24,
+                            "orientation_covariance[0]": 32,
                             "angular_velocity_covariance[0]": 128,
                             "linear_acceleration.x": 200, "linear_acceleration.y": 208,
                             "linear_acceleration.z": 216, "linear_acceleration_covariance[0]": 224,

@@ -7,7 +7,8 @@ Topics (header stamps equal bag times):
 - ``/wrc/frame_imu`` sensor_msgs/Imu: what an IMU bolted to the frame would record: the model's frame
   acceleration (default cushion, ground input) plus +g on z, plus white noise of ``IMU_NOISE_STD`` and a
   constant bias of ``IMU_BIAS`` (a MEMS accelerometer of ~120 ug/sqrt(Hz) over a 500 Hz band gives
-  ~0.026 m/s^2 r.m.s.; a 5 mg zero-g offset is typical). Orientation and angular velocity are marked
+  ~0.026 m/s^2 r.m.s.; a 5 mg zero-g offset is typical); x and y carry the same noise only (the model is
+  vertical). Orientation and angular velocity are marked
   absent (covariance[0] = -1); the linear-acceleration covariance diagonal is the noise variance.
 - ``/wrc/seat_imu`` sensor_msgs/Imu: a seat-pad accelerometer between cushion and occupant (ISO 10326-1):
   the model's seat acceleration plus +g, its own white noise of ``IMU_NOISE_STD`` and a bias of
@@ -49,7 +50,8 @@ TOPICS = {
 
 def imu_readings(profile: Profile, cushion: str | cushions.Cushion | None = None) -> tuple[np.ndarray, np.ndarray]:
     """What a frame IMU and a seat-pad IMU read along z [m/s^2], each shape (N,): the model's frame and seat
-    accelerations (``cushion``, default the config default; ground input) + g + each sensor's noise and bias."""
+    accelerations (``cushion``, default the config default; ground input) + g + each sensor's noise and bias.
+    (:func:`horizontal_noise` gives their x and y: noise only, the model being vertical.)"""
     params = cushions.resolve(cushion or cushions.default_preset()).parameters()
     ss = model_statespace(params, "ground", "acceleration")
     dt_ns = int(round(1e9 / profile.course.rate_hz))
@@ -59,6 +61,15 @@ def imu_readings(profile: Profile, cushion: str | cushions.Cushion | None = None
     frame = out[:, 0] + G + IMU_BIAS + rng.normal(0.0, IMU_NOISE_STD, out.shape[0])
     seat = out[:, 1] + G + SEAT_IMU_BIAS + rng.normal(0.0, IMU_NOISE_STD, out.shape[0])
     return frame, seat
+
+
+def horizontal_noise(profile: Profile) -> tuple[np.ndarray, np.ndarray]:
+    """The x and y readings [m/s^2] of the frame and the seat-pad IMU, each shape (N, 2): white noise of
+    ``IMU_NOISE_STD`` (a tri-axial sensor's own noise on the axes the vertical model does not move), drawn
+    after :func:`imu_readings`' z noise from a generator of its own."""
+    rng = np.random.default_rng(profile.course.seed + 2)
+    n = profile.t.size
+    return rng.normal(0.0, IMU_NOISE_STD, (n, 2)), rng.normal(0.0, IMU_NOISE_STD, (n, 2))
 
 
 def frame_imu(profile: Profile, cushion: str | cushions.Cushion | None = None) -> np.ndarray:
@@ -80,6 +91,7 @@ def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", 
     stamps = stamps_ns(profile)
     cushion = cushions.resolve(cushion or cushions.default_preset())
     imu, seat_imu = imu_readings(profile, cushion)
+    imu_xy, seat_xy = horizontal_noise(profile)
     writer = BagWriter(out, storage)
     try:
         sensor = qos_profile(reliable=False, depth=100)
@@ -111,8 +123,12 @@ def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", 
             s = stamps[lo:hi]
             for topic, enc, values in (("/wrc/ground_accel", accel, {"accel.linear.z": profile.a[lo:hi]}),
                                        ("/wrc/ground_displacement", disp, {"point.z": profile.z[lo:hi]}),
-                                       ("/wrc/frame_imu", imu_enc, {"linear_acceleration.z": imu[lo:hi]}),
-                                       ("/wrc/seat_imu", seat_enc, {"linear_acceleration.z": seat_imu[lo:hi]})):
+                                       ("/wrc/frame_imu", imu_enc, {"linear_acceleration.x": imu_xy[lo:hi, 0],
+                                                                    "linear_acceleration.y": imu_xy[lo:hi, 1],
+                                                                    "linear_acceleration.z": imu[lo:hi]}),
+                                       ("/wrc/seat_imu", seat_enc, {"linear_acceleration.x": seat_xy[lo:hi, 0],
+                                                                    "linear_acceleration.y": seat_xy[lo:hi, 1],
+                                                                    "linear_acceleration.z": seat_imu[lo:hi]})):
                 writer.write_block(topic, s, enc.encode_block(s, values))
         writer.close()
     except BaseException:

@@ -1,156 +1,35 @@
-"""Offline analysis of a bag (``wc-vibration analyze``): the streaming integrator over a whole topic.
+"""Offline analysis of a record (``wc-vibration analyze``): the streaming integrator over a whole record.
 
-The excitation is decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.bags.cdr`), cleaned exactly as the
-live node cleans it (non-finite samples and stamps not after the previous one are dropped and counted),
-integrated block-wise with the same first-order-hold discretisation (runs of equal spacing vectorised,
-anything else sample by sample), and written per cushion as a bag with the node's topic names and
-stamps, a CSV summary and plots.
+The excitation is a :class:`~wc_vibration.recordings.Record` (a bag topic or a text file's columns, cleaned
+as the live node cleans its input), integrated block-wise with the same first-order-hold discretisation
+(runs of equal spacing vectorised, anything else sample by sample), and written per cushion as a bag with
+the node's topic names and stamps, a CSV summary and plots.
 """
 
 from __future__ import annotations
 
 import csv
 import sys
-from collections import Counter
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .. import bags
 from ..bags import cdr
-from ..bags.columns import read_columns, read_raw
 from ..core import cushions
-from ..core.errors import InputError, WcVibrationError
+from ..core.errors import WcVibrationError
 from ..core.frequency import find_peak
 from ..core.spectral import estimated_peak, h1_transmissibility
 from ..core.statespace import model_statespace
 from ..core.stepper import StreamingIntegrator
+from ..recordings import Record
+from ..recordings.bag import INPUTS
 
-G = 9.80665
-INPUTS = {  # input type -> (message types it may come in, field, integrator input kind)
-    "imu": (("sensor_msgs/msg/Imu",), "linear_acceleration.z", "acceleration"),
-    "accel": (("geometry_msgs/msg/AccelStamped",), "accel.linear.z", "acceleration"),
-    "displacement": (("geometry_msgs/msg/PointStamped",), "point.z", "displacement"),
-}
 SEGMENT_TOPIC = "/wrc/segment"
 
 
-@dataclass
-class Excitation:
-    """Clean input samples: stamps [ns] (N,), values (N,), samples dropped by reason, course markers."""
-
-    stamps_ns: np.ndarray
-    values: np.ndarray
-    rejected: Counter = field(default_factory=Counter)
-    segments: list[tuple[int, str]] = field(default_factory=list)
-    #: the values weighted, by weighting name (filled by :func:`wc_vibration.offline.comparison.weighted`)
-    weighted: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
-
-
-#: Largest deviation of a sample interval from the median that still counts as uniform sampling.
-UNIFORM_TOLERANCE = 0.05
-
-
-def sample_rate(stamps_ns: np.ndarray, what: str) -> float:
-    """The sampling rate [Hz] of uniformly spaced stamps; InputError naming the first gap or jitter."""
-    if stamps_ns.size < 2:
-        raise InputError(f"{what}: needs at least 2 samples, got {stamps_ns.size}")
-    d = np.diff(stamps_ns.astype(np.int64) if stamps_ns.dtype.kind == "i" else stamps_ns)
-    if np.any(d <= 0):
-        i = int(np.flatnonzero(d <= 0)[0])
-        raise InputError(f"{what}: time does not increase at sample {i + 1}")
-    median = float(np.median(d))
-    bad = np.flatnonzero(np.abs(d - median) > UNIFORM_TOLERANCE * median)
-    if bad.size:
-        i = int(bad[0])
-        raise InputError(f"{what}: not uniformly sampled (interval {d[i] / median:.3g}x the median at sample "
-                         f"{i + 1}, {bad.size} such); ISO 2631-1 figures need an even rate: resample or split")
-    scale = 1e9 if stamps_ns.dtype.kind == "i" else 1.0
-    return scale / median
-
-
-def is_number(text: str) -> bool:
-    """Whether ``text`` (a CSV cell) reads as a float."""
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def load_excitation(path: str | Path, topic: str, input_type: str, remove_gravity: bool = True,
-                    gravity: float = G) -> Excitation:
-    """Decode ``topic`` of the bag into clean samples; BagError / WcVibrationError on bad input."""
-    return load_excitations(path, [topic], input_type, remove_gravity, gravity)[topic]
-
-
-def load_excitations(path: str | Path, topics: list[str], input_type: str, remove_gravity: bool = True,
-                     gravity: float = G) -> dict[str, Excitation]:
-    """:func:`load_excitation` for several topics of one bag, read in one pass."""
-    if input_type not in INPUTS:
-        raise WcVibrationError(f"input type {input_type!r} unknown; valid: {', '.join(INPUTS)}")
-    msgtypes, fld, _ = INPUTS[input_type]
-    available = bags.topics(path)
-    topics = list(dict.fromkeys(topics))
-    bags.check_topics(path, available, topics, {topic: msgtypes for topic in topics})
-    fields = [fld] + (["linear_acceleration_covariance[0]"] if input_type == "imu" else [])
-    columns = {}
-    for topic in topics:  # MCAP at the storage's speed where it is sure to give the same numbers
-        fast = read_columns(path, topic, available[topic][0], fields, available[topic][1])
-        if fast is not None and fast[0].size:
-            columns[topic] = fast
-    slow = [t for t in topics if t not in columns]
-    marked = SEGMENT_TOPIC in available and SEGMENT_TOPIC not in topics
-    marks = read_raw(path, SEGMENT_TOPIC, available[SEGMENT_TOPIC][1]) if marked else None
-    wanted = slow + ([SEGMENT_TOPIC] if marked and marks is None else [])
-    data = bags.read_topics(path, wanted, supported={topic: msgtypes for topic in slow}) if wanted else {}
-    for topic in slow:
-        try:
-            columns[topic] = cdr.field_column(data[topic].raw, data[topic].msgtype, fields)
-        except cdr.CdrError as err:
-            raise bags.BagError(f"{path}: topic {topic!r}: {err}") from None
-    if marks is None and SEGMENT_TOPIC in data:
-        marks = (data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw)
-    markers = []
-    if marks is not None:
-        store = bags.typestore()
-        for t, m in zip(*marks):
-            markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
-    return {topic: _clean(path, topic, *columns[topic], input_type, remove_gravity, gravity, markers)
-            for topic in topics}
-
-
-def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray, input_type: str,
-           remove_gravity: bool, gravity: float, markers: list[tuple[int, str]]) -> Excitation:
-    u = values[:, 0] - (gravity if input_type == "imu" and remove_gravity else 0.0)
-    rejected: Counter = Counter()
-    keep = np.isfinite(u)
-    if input_type == "imu":
-        absent = values[:, 1] == -1.0
-        rejected["no_linear_acceleration"] = int(np.count_nonzero(absent))
-        keep &= ~absent
-    rejected["non_finite"] = int(np.count_nonzero(~np.isfinite(u)))
-    # a stamp not after the last accepted one is dropped (as the node does): running maximum
-    order_ok = np.ones(stamps.size, dtype=bool)
-    if np.any(np.diff(stamps) <= 0):  # rare: walk the stamps (only then)
-        last = None
-        for i, t in enumerate(stamps.tolist()):
-            if not keep[i]:
-                continue
-            if last is not None and t <= last:
-                order_ok[i] = False
-            else:
-                last = t
-    rejected["stamp_not_increasing"] = int(np.count_nonzero(keep & ~order_ok))
-    keep &= order_ok
-    if not np.any(keep):
-        raise WcVibrationError(f"{path}: topic {topic!r} has no usable samples ({dict(rejected)})")
-    return Excitation(stamps[keep], u[keep], +rejected, markers)
-
-
-def integrate(exc: Excitation, cushion: str | cushions.Cushion, point: str, input_type: str, max_gap_s: float = 0.1,
+def integrate(exc: Record, cushion: str | cushions.Cushion, point: str, input_type: str, max_gap_s: float = 0.1,
               chunk: int = 200_000, only: Sequence[str] | None = None,
               overrides: Mapping[str, float] | None = None) -> tuple[tuple[str, ...], np.ndarray, int]:
     """Absolute accelerations (N, segments) for ``cushion``; runs of equal spacing are vectorised.

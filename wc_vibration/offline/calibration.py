@@ -14,29 +14,27 @@ from ..core import calibration as cal
 from ..core import cushions
 from ..core.config import load_yaml
 from ..core.frequency import find_peak
-from .analysis import is_number
+from ..recordings import Record
+from ..recordings.text import is_number
 
 CURVE_COLUMNS = ("frequency_hz", "magnitude", "coherence")
 
 
-def measured_from_bag(path: str | Path, frame_topic: str, seat_topic: str, input_type: str = "imu", *,
-                      segment_s: float = 4.0, overlap: float = 0.5, window: str = "hann",
-                      band_hz: tuple[float, float] = cal.DEFAULT_BAND_HZ) -> cal.MeasuredCurve:
-    """T_seat measured from a frame (seat-base) and a seat-pad topic of one bag.
+def measured_from_records(frame: Record, seat: Record, *, segment_s: float = 4.0, overlap: float = 0.5,
+                          window: str = "hann", band_hz: tuple[float, float] = cal.DEFAULT_BAND_HZ) -> cal.MeasuredCurve:
+    """T_seat measured from a frame (seat-base) and a seat-pad record (each a bag topic or text columns).
 
-    Both topics are read as the node reads its input (``imu``: linear_acceleration.z less g; ``accel``:
-    accel.linear.z); NaN samples and stamps that go backwards are dropped, and a missing topic, an
-    unsupported type or a corrupt bag is a one-line error.
+    Both are read as :mod:`wc_vibration.recordings` reads every source: the vertical channel (a tri-axial
+    sensor's projection on gravity), bad samples dropped, jittered clocks resampled.
     """
-    from .analysis import load_excitations
-
-    if frame_topic == seat_topic:
-        raise cal.CalibrationError(f"--frame-topic and --seat-topic are both {frame_topic!r}")
-    records = load_excitations(path, [frame_topic, seat_topic], input_type)
-    frame, seat = records[frame_topic], records[seat_topic]
+    if frame.source == seat.source:
+        raise cal.CalibrationError(f"the frame and the seat record are both {frame.source!r}")
+    a, b = frame.source.rsplit(" ", 1), seat.source.rsplit(" ", 1)
+    source = (f"{a[0]} {a[1]} -> {b[1]}" if len(a) == len(b) == 2 and a[0] == b[0]
+              else f"{frame.source} -> {seat.source}")  # one file or bag: named once
     return cal.measured_transmissibility(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values,
                                          segment_s=segment_s, overlap=overlap, window=window, band_hz=band_hz,
-                                         source=f"{path} {frame_topic} -> {seat_topic}")
+                                         source=source)
 
 
 def read_curve_csv(path: str | Path) -> cal.MeasuredCurve:

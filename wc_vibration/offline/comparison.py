@@ -11,38 +11,46 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 
-from .analysis import INPUTS, Excitation, integrate, is_number, sample_rate
+from .analysis import INPUTS, integrate
 from ..core import cushions, profiles
 from ..core import exposure as ex
 from ..core import weighting as wt
-from ..core.errors import InputError, WcVibrationError
+from ..core.errors import WcVibrationError
 from ..core.frequency import find_peak
+from ..recordings import Record, sample_rate
 
 #: Daily exposure assumed for the health guidance zone when none is given: the standard's 8 h reference.
 DEFAULT_DAILY_HOURS = 8.0
 
 
-def course_excitation(course: profiles.Course) -> Excitation:
-    """Ground acceleration of a generated course as an :class:`~wc_vibration.offline.analysis.Excitation`."""
+def course_excitation(course: profiles.Course) -> Record:
+    """Ground acceleration of a generated course as a :class:`~wc_vibration.recordings.Record`."""
     profile = profiles.generate(course)
     stamps = np.round(profile.t * 1e9).astype(np.int64)
     markers = [(int(round(t0 * 1e9)), name) for name, t0 in profile.segment_starts]
-    return Excitation(stamps, profile.a, Counter(), markers)
+    return Record(stamps, profile.a, Counter(), markers, source=f"course {course.name}")
 
 
-def weighted(exc: Excitation, weighting: str = "wk") -> Excitation:
-    """``exc`` with its values weighted exactly (mean removed first), computed once per excitation."""
+def weighted(exc: Record, weighting: str = "wk") -> Record:
+    """``exc`` with its values weighted exactly (mean removed first), computed once per excitation.
+
+    A record in pieces (gaps in its clock) is weighted piece by piece: nothing is filtered across a gap.
+    """
     if weighting not in exc.weighted:
-        fs = sample_rate(exc.stamps_ns, "excitation")
-        exc.weighted[weighting] = wt.apply_exact(weighting, exc.values - np.mean(exc.values), fs)
-    return Excitation(exc.stamps_ns, exc.weighted[weighting], exc.rejected, exc.segments)
+        fs = sample_rate(exc.stamps_ns, exc.source or "excitation")
+        out = np.empty_like(exc.values, dtype=float)
+        for part in exc.pieces():
+            x = exc.values[part]
+            out[part] = wt.apply_exact(weighting, x - np.mean(x), fs) if x.size > 1 else 0.0
+        exc.weighted[weighting] = out
+    return Record(exc.stamps_ns, exc.weighted[weighting], exc.rejected, exc.segments, source=exc.source,
+                  input_type=exc.input_type)
 
 
-def figures(exc: Excitation, cushion: str | cushions.Cushion, point: str = "ground", input_type: str = "accel",
+def figures(exc: Record, cushion: str | cushions.Cushion, point: str = "ground", input_type: str = "accel",
             daily_hours: float = DEFAULT_DAILY_HOURS, weighting: str = "wk",
             overrides: Mapping[str, float] | None = None) -> dict:
     """ISO 2631-1 figures of one cushion on ``exc``: seat, head and seat-base exposure, SEAT %, model peak.
@@ -78,7 +86,7 @@ def figures(exc: Excitation, cushion: str | cushions.Cushion, point: str = "grou
     }
 
 
-def iso_summary(exc: Excitation, cushion: str | cushions.Cushion, point: str, input_type: str,
+def iso_summary(exc: Record, cushion: str | cushions.Cushion, point: str, input_type: str,
                 daily_hours: float) -> dict:
     """The ISO 2631-1 columns of ``analyze`` (the figures of :func:`figures`); ``exposure_note`` says why
     they are missing when the record is not evenly sampled or too short."""
@@ -91,7 +99,7 @@ def iso_summary(exc: Excitation, cushion: str | cushions.Cushion, point: str, in
             "seat_comfort": f["comfort"], "health_zone": f["health_zone"], "daily_hours": daily_hours}
 
 
-def compare(exc: Excitation, names: list[str | cushions.Cushion], point: str = "ground", input_type: str = "accel",
+def compare(exc: Record, names: list[str | cushions.Cushion], point: str = "ground", input_type: str = "accel",
             daily_hours: float = DEFAULT_DAILY_HOURS) -> list[dict]:
     """:func:`figures` for each cushion, ranked (1 = lowest seat VDV, ties by seat a_w)."""
     rows = [figures(exc, name, point, input_type, daily_hours) for name in names]
@@ -99,68 +107,3 @@ def compare(exc: Excitation, names: list[str | cushions.Cushion], point: str = "
     for rank, row in enumerate(rows, start=1):
         row["rank"] = rank
     return rows
-
-
-def read_csv(path: str | Path, column: str | None = None) -> tuple[np.ndarray, np.ndarray, str]:
-    """Time [s] (first column) and one acceleration column [m/s²] of a CSV with a header row.
-
-    Returns (time, values, column name). InputError naming the file and its line number (1 = the header)
-    for a missing file, a text that is no CSV of numbers, a missing header, a ragged row, a missing column,
-    a cell that is not a number or is not finite.
-    """
-    import csv
-    import warnings
-
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot be read as text ({err})") from None
-    lines = text.splitlines()
-    rows = list(csv.reader(lines[:1]))
-    header = [h.strip() for h in rows[0]] if rows else []
-    if len(header) < 2:
-        raise InputError(f"{path}: line 1: expected a header row 'time, <acceleration columns...>', got "
-                         f"{lines[0][:60]!r}" if lines else f"{path}: empty file")
-    if all(is_number(h) for h in header):
-        raise InputError(f"{path}: line 1 holds numbers, not a header: name the columns, e.g. "
-                         f"'time_s,{','.join(f'accel_{i}' for i in range(1, len(header)))}'")
-    name = column or header[1]
-    if name not in header[1:]:
-        raise InputError(f"{path}: no column {name!r}; columns: {', '.join(header[1:])}")
-    columns = (0, header.index(name))
-    try:  # the fast path; a file it refuses is read again line by line to say where and why
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            data = np.loadtxt(lines[1:], delimiter=",", ndmin=2, usecols=columns)
-        commas = len(header) - 1
-        if any(line.count(",") != commas for line in lines[1:] if line.strip()):
-            raise ValueError("ragged")  # loadtxt takes rows with extra fields; the slow path names the line
-    except (ValueError, UserWarning):
-        data = _read_rows(path, lines, header, columns)
-    if data.shape[0] < 2:
-        raise InputError(f"{path}: needs at least 2 rows of data, got {data.shape[0]}")
-    if not np.all(np.isfinite(data)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(data), axis=1))[0])
-        raise InputError(f"{path}: line {row + 2}: a value is not finite")
-    return data[:, 0], data[:, 1], name
-
-
-def _read_rows(path: Path, lines: list[str], header: list[str], columns: tuple[int, int]) -> np.ndarray:
-    """The slow path of :func:`read_csv`: every row checked, the first bad one named by its line."""
-    import csv
-
-    values = []
-    for number, row in enumerate(csv.reader(lines[1:]), start=2):
-        if not row or not any(cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise InputError(f"{path}: line {number} has {len(row)} fields, the header {len(header)}")
-        try:
-            values.append([float(row[c]) for c in columns])
-        except ValueError:
-            bad = next(row[c] for c in columns if not is_number(row[c]))
-            raise InputError(f"{path}: line {number}: {bad.strip()!r} is not a number") from None
-    return np.asarray(values, dtype=float).reshape(-1, 2)

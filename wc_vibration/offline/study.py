@@ -100,12 +100,12 @@ def all_cases(study: Study) -> list[tuple[Source, Occupant, cushions.Cushion]]:
 
 
 def _load(source: Source):
-    from .analysis import load_excitation
+    from ..recordings import topic
     from .comparison import course_excitation
 
     if source.kind == "course":
         return course_excitation(source.course)
-    return load_excitation(source.path, source.topic, source.input_type)
+    return topic(source.path, source.topic, source.input_type)
 
 
 def _message(err: BaseException) -> str:

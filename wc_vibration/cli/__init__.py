@@ -1,0 +1,71 @@
+"""The ``wc-vibration`` command line: a thin front over the numerical core, one module per command family
+(:mod:`.model`, :mod:`.rides`, :mod:`.calibrate`, :mod:`.study`, :mod:`.replay`) over shared helpers
+(:mod:`.common`, and :mod:`.sources` for the record source options every offline command takes).
+
+Every error a user can cause ends in one readable line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from ..core.errors import WcVibrationError
+from . import calibrate, model, replay, rides, sources, study
+from .common import EXIT_USAGE, PROG, Parser
+
+FAMILIES = (model, rides, calibrate, study, replay)
+
+
+def build_parser() -> Parser:
+    """The argument parser with every sub-command."""
+    parser = Parser(prog=PROG, description="8-DOF occupant-wheelchair vibration model (wc_vibration).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for family in FAMILIES:
+        family.add_parsers(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "command", None) == "transmissibility" and args.cushion is None:
+        if args.damping is None and args.stiffness is None and args.mass is None:
+            args.cushion = "all"
+    try:
+        code = int(args.func(args))
+    except WcVibrationError as err:
+        sources.flush(False)  # a failed command says one line
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except BrokenPipeError:
+        raise  # console_main exits quietly
+    except OSError as err:
+        sources.flush(False)
+        print(f"{PROG}: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "), file=sys.stderr)
+        return EXIT_USAGE
+    sources.flush()
+    return code
+
+
+def console_main() -> NoReturn:
+    """Entry point of the ``wc-vibration`` console script.
+
+    A reader that stops early (``wc-vibration ... | head``) closes the pipe: exit quietly, as Unix tools do
+    (status 141 = 128 + SIGPIPE), instead of printing "Broken pipe".
+    """
+    try:
+        code = main()
+        sys.stdout.flush()
+    except BrokenPipeError:
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        sys.exit(141)
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    console_main()

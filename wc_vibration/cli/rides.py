@@ -1,0 +1,236 @@
+"""Rides: profile (course bags and instrument files), analyze, exposure, compare."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from ..core import cushions
+from . import sources
+from .common import CliError, catalog, chosen, library_option, positive_float, print_table
+
+
+def cmd_profile(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..core import profiles
+    from ..bags.recording import write_profile_bag
+
+    path = Path(args.course) if args.course else profiles.default_course_path()
+    course = profiles.load_course(path).with_options(args.speed, args.rate, args.seed)
+    profile = profiles.generate(course)
+    table = catalog(args)
+    cushion = cushions.get(args.cushion or cushions.default_preset(), table)
+    if args.damping is not None or args.stiffness is not None:
+        cushion = cushions.Cushion(name="custom", label=f"custom ({cushion.label} base)",
+                                   damping=args.damping or cushion.damping, stiffness=args.stiffness or cushion.stiffness,
+                                   mass=cushion.mass)
+        cushion.parameters()  # the bounds, before anything is written
+    counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"), cushion)
+    print(f"wrote {args.out} ({args.storage}): course {course.name}, {course.length_m:g} m at "
+          f"{course.speed_m_s:g} m/s = {course.duration_s:.1f} s, {course.rate_hz:g} Hz, seed {course.seed}; "
+          f"IMUs on cushion {cushion.name} (c4 {cushion.damping:g} N*s/m, k4 {cushion.stiffness:g} N/m)")
+    for topic, n in counts.items():
+        print(f"  {topic}: {n} messages")
+    return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..offline import analysis, comparison
+
+    names = chosen(args, [args.cushion])
+    exc, = sources.records(args, args.source)
+    kind = exc.input_type
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for cushion in names:
+        name = cushion.name
+        segments, accel, restarts = analysis.integrate(exc, cushion, args.point, kind)
+        summary = analysis.summarize(cushion, segments, exc.stamps_ns, accel)
+        summary.update(comparison.iso_summary(exc, cushion, args.point, kind, args.hours))
+        summary["gap_restarts"] = restarts
+        summary["rejected"] = dict(exc.rejected)
+        if out is not None:
+            bar = analysis.Progress(exc.stamps_ns.size, f"{name}: writing", force=args.progress)
+            analysis.write_outputs_bag(out / f"{name}_outputs", segments, exc.stamps_ns, accel, args.storage, bar)
+            from ..plots import plot_analysis
+
+            plot_analysis(out / f"{name}.png", cushion, segments, exc, accel, summary)
+        rows.append(summary)
+    if out is not None:
+        analysis.write_csv(out / "summary.csv", rows)
+    if args.json:
+        print(json.dumps([{k: v for k, v in r.items() if k != "estimate"} for r in rows], indent=2))
+        return 0
+    print(f"{exc.source} ({kind} at {args.point}): {exc.stamps_ns.size} samples"
+          + (f", dropped {dict(exc.rejected)}" if exc.rejected else ""))
+    print("\n".join(sources.notes(exc)))
+    fmt = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731
+    table = [{**r, "est_f": fmt(r["est_f_res_hz"], ".2f"), "est_t": fmt(r["est_t_peak"], ".3f")} for r in rows]
+    print_table(table, [("cushion", "cushion", "s"), ("seat rms", "seat_rms", ".3f"),
+                         ("seat peak", "seat_peak", ".2f"), ("head rms", "head_rms", ".3f"),
+                         ("head peak", "head_peak", ".2f"), ("est f_res [Hz]", "est_f", "s"),
+                         ("est T_peak", "est_t", "s"), ("model f_res", "model_f_res_hz", ".2f"),
+                         ("model T_peak", "model_t_peak", ".3f")])
+    print("accelerations in m/s^2 (absolute, vertical)")
+    if rows and rows[0].get("seat_a_w") is not None:
+        print(f"ISO 2631-1 (Wk; health guidance for {args.hours:g} h/day):")
+        print_table(rows, [("cushion", "cushion", "s"), ("seat a_w", "seat_a_w", ".3f"),
+                            ("seat MTVV", "seat_mtvv", ".3f"), ("seat VDV", "seat_vdv", ".2f"),
+                            ("crest", "seat_crest_factor", ".2f"), ("head a_w", "head_a_w", ".3f"),
+                            ("head VDV", "head_vdv", ".2f")])
+        for r in rows:
+            print(f"  {r['cushion']}: {r['seat_comfort']}; {r['health_zone']}")
+    elif rows:
+        print(f"ISO 2631-1 figures not computed: {rows[0]['exposure_note']}")
+    if out is not None:
+        print(f"wrote {out}/summary.csv, {out}/<cushion>.png and {out}/<cushion>_outputs/ (bags)")
+    return 0
+
+
+def cmd_exposure(args: argparse.Namespace) -> int:
+    from ..core import exposure as ex
+    from ..offline.comparison import weighted
+
+    record, = sources.records(args, args.file)
+    fs = record.rate_hz
+    values = record.values
+    name = record.source
+    duration = values.size / fs
+    if duration < ex.MIN_RECORD_S:
+        raise CliError(f"{args.file}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
+                       f"the {ex.MIN_RECORD_S:g} s running r.m.s. window every ISO 2631-1 figure here needs")
+    e = ex.metrics(weighted(record, args.weighting).values, fs, args.weighting, args.hours)
+    short = duration < ex.MIN_ASSESSMENT_S
+    note = (f"n/a: a record of {duration:.1f} s is shorter than the {ex.MIN_ASSESSMENT_S:g} s asked for an "
+            "assessment (docs/exposure.md)")
+    if args.json:
+        out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict(),
+               "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
+        if short:
+            out.update(comfort=None, health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note})
+        print(json.dumps(out, indent=2))
+        return 0
+    zone = e.health_zone
+    print(f"{name}: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting {e.weighting.upper()}")
+    print("\n".join(sources.notes(record)))
+    lines = [("a_w (weighted r.m.s.)", f"{e.a_w:.3f} m/s^2"), ("MTVV (max 1 s running r.m.s.)", f"{e.mtvv:.3f} m/s^2"),
+             ("VDV", f"{e.vdv:.3f} m/s^1.75"), ("crest factor", f"{e.crest_factor:.2f}"),
+             ("eVDV (1.4 a_w T^1/4)", f"{e.evdv:.3f} m/s^1.75"),
+             ("MTVV / a_w, VDV / (a_w T^1/4)", f"{e.mtvv_ratio:.2f} (limit 1.5), {e.vdv_ratio:.2f} (limit 1.75)"),
+             ("r.m.s. method sufficient", "yes" if e.rms_sufficient else "no: use VDV / MTVV (ISO 2631-1 6.3.3)"),
+             ("comfort (Annex C)", note if short else e.comfort),
+             (f"health guidance zone, {args.hours:g} h/day (Annex B)", note if short else
+              f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
+              f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})")]
+    width = max(len(k) for k, _ in lines)
+    for key, value in lines:
+        print(f"  {key.ljust(width)}  {value}")
+    return 0
+
+
+def _comparison_excitation(args: argparse.Namespace):
+    from pathlib import Path
+
+    from ..offline import comparison
+    from ..core import profiles
+
+    if args.source:
+        if args.course:
+            raise CliError("give a SOURCE or --course, not both")
+        exc, = sources.records(args, args.source)
+        args.input_type = exc.input_type
+        return exc, exc.source
+    path = Path(args.course) if args.course else profiles.default_course_path()
+    course = profiles.load_course(path)
+    args.input_type, args.point = "accel", "ground"
+    return comparison.course_excitation(course), f"course {course.name} ({path.name})"
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from ..offline import comparison
+
+    names = chosen(args, args.cushions)
+    exc, source = _comparison_excitation(args)
+    rows = comparison.compare(exc, names, args.point, args.input_type, args.hours)
+    if args.plot:
+        from ..plots import plot_comparison
+
+        by_name = {c.name: c for c in names}
+        plot_comparison([{**r, "cushion_object": by_name[r["cushion"]]} for r in rows], args.plot,
+                        f"{source}, input {args.input_type} at {args.point}; ISO 2631-1 Wk weighting (exact); "
+                        f"health guidance for {args.hours:g} h/day")
+    if args.json:
+        print(json.dumps([{k: v for k, v in r.items() if k not in ("seat", "head")} for r in rows], indent=2))
+        return 0
+    print(f"{source}: {exc.stamps_ns.size} samples; every cushion on the same excitation, ranked by seat VDV")
+    if exc.notes:
+        print("\n".join(sources.notes(exc)))
+    print_table(rows, [("cushion", "cushion", "s"), ("rank", "rank", "d"), ("seat a_w", "seat_a_w", ".3f"),
+                        ("seat VDV", "seat_vdv", ".2f"), ("head a_w", "head_a_w", ".3f"),
+                        ("SEAT %", "seat_percent", ".1f"), ("T_peak", "t_peak", ".3f"),
+                        ("f_res [Hz]", "f_res_hz", ".2f"), ("group", "group", "s")])
+    print("a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
+    for r in rows:
+        print(f"  {r['rank']}. {r['cushion']}: {r['comfort']}; health guidance ({args.hours:g} h/day): "
+              f"{r['health_zone']}")
+    if args.plot:
+        print(f"wrote plot: {args.plot}")
+    return 0
+
+
+def add_parsers(sub) -> None:
+    """Register this family's sub-commands."""
+    pr = sub.add_parser("profile", help="generate a WRC-like course and write it as a rosbag2 bag")
+    pr.add_argument("--out", required=True, metavar="BAG", help="bag to write (must not exist)")
+    pr.add_argument("--course", metavar="FILE", help="course YAML (default: the shipped config/course.yaml)")
+    pr.add_argument("--speed", type=positive_float, help="propulsion speed [m/s] (default: the course's, 1.0)")
+    pr.add_argument("--rate", type=positive_float, help="sampling rate [Hz] (default: the course's, 1000)")
+    pr.add_argument("--seed", type=int, help="random seed (default: the course's)")
+    pr.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage (default mcap)")
+    pr.add_argument("--cushion", help="cushion the frame and seat IMUs ride on (default: the config default)")
+    pr.add_argument("--damping", type=positive_float, help="a custom cushion's c4 [N*s/m] (on --cushion's base)")
+    pr.add_argument("--stiffness", type=positive_float, help="a custom cushion's k4 [N/m] (on --cushion's base)")
+    library_option(pr)
+    pr.set_defaults(func=cmd_profile)
+
+    an = sub.add_parser("analyze", help="run the model over a recorded excitation offline, per cushion")
+    an.add_argument("source", metavar="SOURCE", help="bag (directory, .mcap, .db3) or text file (CSV, TSV, ...)")
+    sources.add_source_options(an)
+    an.add_argument("--point", choices=["ground", "frame"], default="ground", help="where the input acts")
+    an.add_argument("--cushion", default="all", help="preset name or 'all' (default all)")
+    an.add_argument("--out", metavar="DIR", help="write per-cushion output bags, summary.csv and plots here")
+    an.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage of output bags")
+    an.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the ISO 2631-1 "
+                    "health guidance zone (default 8)")
+    an.add_argument("--json", action="store_true", help="print JSON")
+    an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
+    library_option(an)
+    an.set_defaults(func=cmd_analyze)
+
+    ex = sub.add_parser("exposure", help="ISO 2631-1 figures of an acceleration record (text file or bag topic)")
+    ex.add_argument("file", metavar="SOURCE", help="text file of a logger, meter or phone, or a bag with --topic")
+    sources.add_source_options(ex, what="acceleration")
+    ex.add_argument("--column", dest="columns", help="alias of --columns for one channel")
+    ex.add_argument("--weighting", default="wk", choices=["wk", "wd", "wb"], help="weighting (default wk)")
+    ex.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the health zone "
+                    "(default 8, the standard's reference)")
+    ex.add_argument("--json", action="store_true", help="print JSON")
+    ex.set_defaults(func=cmd_exposure)
+
+    co = sub.add_parser("compare", help="all cushions on one excitation, ranked by ISO 2631-1 seat VDV")
+    co.add_argument("source", nargs="?", metavar="SOURCE", help="bag or text file with the excitation (default: the "
+                    "default course)")
+    sources.add_source_options(co)
+    co.add_argument("--point", choices=["ground", "frame"], default="ground", help="where the input acts")
+    co.add_argument("--course", metavar="FILE", help="course YAML to generate instead of a bag")
+    co.add_argument("--cushions", nargs="+", default=["all"], help="preset names or 'all' (default all)")
+    co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
+    co.add_argument("--json", action="store_true", help="print JSON")
+    co.add_argument("--plot", metavar="FILE.png", help="write the ranking and T_seat curves")
+    library_option(co)
+    co.set_defaults(func=cmd_compare)

@@ -1,0 +1,128 @@
+"""Bag topics as raw readings: stamps and float64 fields of Imu, AccelStamped and PointStamped topics.
+
+The fields are decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.bags.cdr`; MCAP chunks at the
+storage's speed through :mod:`wc_vibration.bags.columns`) and cleaned exactly as the live node cleans its
+input: non-finite samples, Imu messages that mark their linear acceleration absent (covariance[0] = -1) and
+stamps not after the previous accepted one are dropped and counted.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import bags
+from ..bags import cdr
+from ..bags.columns import read_columns, read_raw
+from .record import RecordError
+
+#: input type -> (message types it may come in, fields read: the three axes, integrator input kind)
+INPUTS = {
+    "imu": (("sensor_msgs/msg/Imu",), ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"),
+            "acceleration"),
+    "accel": (("geometry_msgs/msg/AccelStamped",), ("accel.linear.x", "accel.linear.y", "accel.linear.z"),
+              "acceleration"),
+    "displacement": (("geometry_msgs/msg/PointStamped",), ("point.z",), "displacement"),
+}
+#: the input type each message type is read as when none is given
+TYPE_OF = {types[0]: name for name, (types, _, _) in INPUTS.items()}
+ORIENTATION = ("orientation.x", "orientation.y", "orientation.z", "orientation.w", "orientation_covariance[0]")
+SEGMENT_TOPIC = "/wrc/segment"
+
+
+@dataclass
+class Readings:
+    """One topic's clean samples: stamps [ns] (N,), fields (N, k) in the order of INPUTS, orientation
+    quaternions (N, 4) as (x, y, z, w) where every kept Imu message carries one, drops by reason, markers."""
+
+    stamps_ns: np.ndarray
+    values: np.ndarray
+    input_type: str
+    orientation: np.ndarray | None = None
+    rejected: Counter = field(default_factory=Counter)
+    markers: list[tuple[int, str]] = field(default_factory=list)
+
+
+def input_type_of(path: str | Path, topic: str, available: dict | None = None) -> str:
+    """The input type a topic is read as by default, from its message type."""
+    available = available if available is not None else bags.topics(path)
+    bags.check_topics(path, available, [topic], {topic: tuple(TYPE_OF)})
+    return TYPE_OF[available[topic][0]]
+
+
+def read_topics(path: str | Path, topics: list[str], input_type: str | None = None) -> dict[str, Readings]:
+    """Clean readings of several topics of one bag, read in one pass; BagError / RecordError on bad input.
+
+    ``input_type`` (``imu``, ``accel``, ``displacement``) applies to every topic; None reads each topic by its
+    message type.
+    """
+    available = bags.topics(path)
+    topics = list(dict.fromkeys(topics))
+    if input_type is not None and input_type not in INPUTS:
+        raise RecordError(f"input type {input_type!r} unknown; valid: {', '.join(INPUTS)}")
+    kinds = {t: input_type or input_type_of(path, t, available) for t in topics}
+    bags.check_topics(path, available, topics, {t: INPUTS[kinds[t]][0] for t in topics})
+    fields = {t: list(INPUTS[kinds[t]][1]) + (["linear_acceleration_covariance[0]", *ORIENTATION]
+                                               if kinds[t] == "imu" else []) for t in topics}
+    columns = {}
+    for topic in topics:  # MCAP at the storage's speed where it is sure to give the same numbers
+        fast = read_columns(path, topic, available[topic][0], fields[topic], available[topic][1])
+        if fast is not None and fast[0].size:
+            columns[topic] = fast
+    slow = [t for t in topics if t not in columns]
+    marked = SEGMENT_TOPIC in available and SEGMENT_TOPIC not in topics
+    marks = read_raw(path, SEGMENT_TOPIC, available[SEGMENT_TOPIC][1]) if marked else None
+    wanted = slow + ([SEGMENT_TOPIC] if marked and marks is None else [])
+    data = bags.read_topics(path, wanted, supported={t: INPUTS[kinds[t]][0] for t in slow}) if wanted else {}
+    for topic in slow:
+        try:
+            columns[topic] = cdr.field_column(data[topic].raw, data[topic].msgtype, fields[topic])
+        except cdr.CdrError as err:
+            raise bags.BagError(f"{path}: topic {topic!r}: {err}") from None
+    if marks is None and SEGMENT_TOPIC in data:
+        marks = (data[SEGMENT_TOPIC].times_ns, data[SEGMENT_TOPIC].raw)
+    markers = []
+    if marks is not None:
+        store = bags.typestore()
+        for t, m in zip(*marks):
+            markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
+    return {topic: _clean(path, topic, *columns[topic], kinds[topic], markers) for topic in topics}
+
+
+def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray, input_type: str,
+           markers: list[tuple[int, str]]) -> Readings:
+    k = len(INPUTS[input_type][1])
+    u = values[:, :k]
+    rejected: Counter = Counter()
+    finite = np.all(np.isfinite(u), axis=1)
+    keep = finite.copy()
+    orientation = None
+    if input_type == "imu":
+        absent = values[:, k] == -1.0
+        rejected["no_linear_acceleration"] = int(np.count_nonzero(absent))
+        keep &= ~absent
+        q = values[:, k + 1:k + 5]
+        oriented = (values[:, k + 5] != -1.0) & (np.abs(np.linalg.norm(q, axis=1) - 1.0) < 0.1)  # a unit quaternion
+        if np.any(oriented & keep) and np.all(oriented[keep]):
+            orientation = values[:, k + 1:k + 5]
+    rejected["non_finite"] = int(np.count_nonzero(~finite))
+    # a stamp not after the last accepted one is dropped (as the node does): running maximum
+    order_ok = np.ones(stamps.size, dtype=bool)
+    if np.any(np.diff(stamps) <= 0):  # rare: walk the stamps (only then)
+        last = None
+        for i, t in enumerate(stamps.tolist()):
+            if not keep[i]:
+                continue
+            if last is not None and t <= last:
+                order_ok[i] = False
+            else:
+                last = t
+    rejected["stamp_not_increasing"] = int(np.count_nonzero(keep & ~order_ok))
+    keep &= order_ok
+    if not np.any(keep):
+        raise RecordError(f"{path}: topic {topic!r} has no usable samples ({dict(+rejected)})")
+    return Readings(stamps[keep], u[keep], input_type, None if orientation is None else orientation[keep],
+                    +rejected, markers)

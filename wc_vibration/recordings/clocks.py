@@ -1,0 +1,155 @@
+"""Clocks of recordings: time units, jitter and gaps, and resampling onto a uniform grid.
+
+Time columns come as seconds from the start, as s / ms / us / ns since the Unix epoch, or as ISO-8601
+date-times (converted before they reach here). :func:`time_unit` decides a numeric column's unit: the one
+the header names, else the one whose epoch magnitude fits (a value above 1e8 can only be a time since the
+epoch), else the one that puts the median interval at a plausible accelerometer rate. What was decided is
+always said (``notes``).
+
+Phones and some loggers do not hold their rate: intervals vary by tens of percent. :func:`resample` puts
+each piece of a record (between gaps) on a uniform grid by piecewise-cubic Hermite interpolation with
+three-point (parabolic) slopes: exact for quadratics, local (a sample affects four intervals), and a
+fraction of the cost of a global spline. Measured on the ISO figures (docs/recordings.md, ``test_clocks``):
+a road-course record sampled at 200 Hz on a +-20 % jittered clock and resampled gives the seat a_w and VDV
+of the uniformly sampled record within 0.1 %. The grid's interval is a whole number of nanoseconds (every
+interval equal: the integrator's vectorised path). A target rate below the median first puts the record on a
+uniform grid at the median rate and low-passes it (zero-phase 8th-order Butterworth at 0.4 x the target), so
+nothing aliases. A gap (an interval above
+``GAP_FACTOR`` medians) is never interpolated across: each piece gets its own grid.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.signal
+
+from .record import GAP_FACTOR, UNIFORM_TOLERANCE, RecordError
+
+#: Seconds per unit of a numeric time column.
+SCALE_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+#: Rates [Hz] an accelerometer record plausibly has: a unit putting the median interval outside is refused.
+PLAUSIBLE_RATE_HZ = (1.0, 100_000.0)
+#: Rates preferred when a unit is guessed from the intervals alone (loggers, meters and phones).
+TYPICAL_RATE_HZ = (20.0, 20_000.0)
+#: A first time value above this can only be a time since the Unix epoch (1e8 s is 1973).
+EPOCH_S = 1e8
+#: Jitter (largest |interval / median - 1| of the 99th percentile) above which ``--resample auto`` resamples.
+RESAMPLE_ABOVE = 0.01
+
+
+@dataclass(frozen=True)
+class Clock:
+    """What a record's stamps look like: median rate [Hz], jitter (99th percentile of |d/median - 1|),
+    the largest interval deviation, and the gaps as (index of the sample after the gap, length [s])."""
+
+    rate_hz: float
+    jitter: float
+    worst: float
+    gaps: tuple[tuple[int, float], ...]
+
+    def describe(self) -> str:
+        gaps = (f"; {len(self.gaps)} gap(s), longest {max(g for _, g in self.gaps):.3g} s" if self.gaps else "")
+        return f"median rate {self.rate_hz:.6g} Hz, jitter +-{100 * self.jitter:.2g} % (p99){gaps}"
+
+
+def time_unit(raw: np.ndarray, declared: str | None, where: str) -> tuple[str, str]:
+    """The unit of numeric time values ``raw`` (N,) and how it was decided.
+
+    ``declared`` is the unit given (``--time-unit``) or read from the header, or None. RecordError when the
+    declared unit puts the rate outside :data:`PLAUSIBLE_RATE_HZ`, naming the unit that would fit.
+    """
+    d = np.diff(raw.astype(np.float64) if raw.dtype.kind != "f" else raw)
+    positive = d[d > 0]
+    if positive.size == 0:
+        raise RecordError(f"{where}: the time does not increase")
+    step = float(np.median(positive))
+    fits = [u for u, s in SCALE_S.items() if PLAUSIBLE_RATE_HZ[0] <= 1.0 / (step * s) <= PLAUSIBLE_RATE_HZ[1]]
+    if declared is not None:
+        rate = 1.0 / (step * SCALE_S[declared])
+        if declared not in fits:
+            better = [u for u in fits if TYPICAL_RATE_HZ[0] <= 1.0 / (step * SCALE_S[u]) <= TYPICAL_RATE_HZ[1]]
+            hint = f"; --time-unit {better[0]} gives {1.0 / (step * SCALE_S[better[0]]):.4g} Hz" if better else ""
+            raise RecordError(f"{where}: in {declared} the median interval {step:g} is {rate:.4g} Hz, not an "
+                              f"accelerometer's rate{hint}")
+        return declared, "as given"
+    first = abs(float(raw[0]))
+    if first >= EPOCH_S:  # since the epoch: the magnitude tells the unit (2026 is 1.8e9 s, 1.8e18 ns)
+        for unit, low in (("ns", 1e17), ("us", 1e14), ("ms", 1e11), ("s", EPOCH_S)):
+            if first >= low and unit in fits:
+                return unit, "since the epoch, by magnitude"
+    typical = [u for u in fits if TYPICAL_RATE_HZ[0] <= 1.0 / (step * SCALE_S[u]) <= TYPICAL_RATE_HZ[1]]
+    if typical:
+        return typical[0], "by the median interval"
+    if fits:
+        return fits[0], "by the median interval"
+    raise RecordError(f"{where}: no time unit puts the median interval {step:g} at an accelerometer's rate "
+                      f"({PLAUSIBLE_RATE_HZ[0]:g}-{PLAUSIBLE_RATE_HZ[1]:g} Hz)")
+
+
+def to_ns(raw: np.ndarray, unit: str) -> np.ndarray:
+    """Numeric times ``raw`` (N,) in ``unit`` as int64 ns (integers multiplied exactly, floats rounded)."""
+    if raw.dtype.kind in "iu":
+        factor = round(SCALE_S[unit] * 1e9)
+        return raw.astype(np.int64) * np.int64(factor)
+    return np.round(raw.astype(np.float64) * (SCALE_S[unit] * 1e9)).astype(np.int64)
+
+
+def clock(stamps_ns: np.ndarray) -> Clock:
+    """The :class:`Clock` of increasing stamps (N >= 2,) [ns]."""
+    d = np.diff(stamps_ns).astype(np.float64)
+    median = float(np.median(d))
+    gap = d > GAP_FACTOR * median
+    dev = np.abs(d[~gap] / median - 1.0) if np.any(~gap) else np.zeros(1)
+    gaps = tuple((int(i) + 1, float(d[i]) * 1e-9) for i in np.flatnonzero(gap))
+    return Clock(1e9 / median, float(np.quantile(dev, 0.99)), float(dev.max()), gaps)
+
+
+def needs_resampling(c: Clock) -> bool:
+    """Whether ``--resample auto`` resamples a record with clock ``c`` (jitter above :data:`RESAMPLE_ABOVE`)."""
+    return c.jitter > RESAMPLE_ABOVE or c.worst > UNIFORM_TOLERANCE
+
+
+def _hermite(t: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """Piecewise-cubic Hermite interpolation of ``y`` (N, k) at ``t`` (N,) onto ``grid`` (M,), slopes from the
+    parabola through each sample and its neighbours (one-sided at the ends)."""
+    h = np.diff(t)[:, None]
+    secant = np.diff(y, axis=0) / h
+    slope = np.empty_like(y)
+    slope[1:-1] = (secant[:-1] * h[1:] + secant[1:] * h[:-1]) / (h[:-1] + h[1:])
+    slope[0], slope[-1] = secant[0], secant[-1]
+    i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, t.size - 2)
+    hi = h[i]
+    s = ((grid - t[i])[:, None]) / hi
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * hi * slope[i]
+            + (-2 * s3 + 3 * s2) * y[i + 1] + (s3 - s2) * hi * slope[i + 1])
+
+
+def resample(stamps_ns: np.ndarray, values: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """``values`` (N, k) at ``stamps_ns`` (N,) put on a uniform grid at ``rate_hz``, piece by piece.
+
+    Each piece between gaps starts at its first stamp and ends at or before its last; a piece of fewer than
+    4 samples is dropped. Returns (stamps [ns] (M,), values (M, k)).
+    """
+    from .record import pieces
+
+    dt_ns = int(round(1e9 / rate_hz))  # whole nanoseconds: every interval equal, the integrator's fast path
+    out_t, out_y = [], []
+    for part in pieces(stamps_ns):
+        t_ns, y = stamps_ns[part], values[part]
+        if t_ns.size < 4:
+            continue
+        t = (t_ns - t_ns[0]).astype(np.float64)
+        median = float(np.median(np.diff(t)))
+        if dt_ns > 1.01 * median:  # a lower rate: uniform at the median rate first, filtered below the target's Nyquist
+            fine = np.arange(int(np.floor(t[-1] / median + 1e-9)) + 1) * median
+            sos = scipy.signal.butter(8, 0.4 * 1e9 / dt_ns, fs=1e9 / median, output="sos")
+            t, y = fine, scipy.signal.sosfiltfilt(sos, _hermite(t, y, fine), axis=0)
+        grid = np.arange(int(t[-1] // dt_ns) + 1, dtype=np.int64) * dt_ns
+        out_t.append(t_ns[0] + grid)
+        out_y.append(_hermite(t, y, grid.astype(np.float64)))
+    if not out_t:
+        raise RecordError("no piece of the record between gaps has 4 samples to resample")
+    return np.concatenate(out_t), np.concatenate(out_y)
