@@ -324,7 +324,7 @@ class _FakeClient:
 
 def test_workers_that_cannot_see_a_bag_are_named(tmp_path, rides):
     spec = study_file.load(_small_study(tmp_path, rides))
-    missing = spec.bag_paths()[0]
+    missing = spec.input_paths()[0]
     client = _FakeClient({"tcp://10.0.0.7:4000": {"version": "0.1.0", "missing": [missing]}})
     with pytest.raises(study.StudyError, match=f"worker tcp://10.0.0.7:4000 cannot see {missing}"):
         study.check_workers(client, spec)

@@ -84,6 +84,25 @@ def read_float(data: bytes | memoryview, msgtype: str, field: str) -> tuple[int,
     return stamp_ns, value
 
 
+def read_imu(data: bytes | memoryview) -> tuple[int, tuple[float, ...]]:
+    """Stamp (ns) and (ax, ay, az, qx, qy, qz, qw, orientation_covariance[0], linear_acceleration_covariance[0])
+    of one ``sensor_msgs/Imu`` message: two struct reads (the live node's gravity-aligned input).
+
+    Raises
+    ------
+    CdrError
+        If the buffer is shorter than the layout or not plain CDR.
+    """
+    msgtype = "sensor_msgs/msg/Imu"
+    stamp_ns, payload, little = header(data)
+    if len(data) < payload + SIZES[msgtype]:
+        raise CdrError(f"{len(data)} bytes is too short for {msgtype} (needs {payload + SIZES[msgtype]})")
+    order = "<" if little else ">"
+    qx, qy, qz, qw, q_cov = struct.unpack_from(order + "5d", data, payload)
+    ax, ay, az, a_cov = struct.unpack_from(order + "4d", data, payload + 200)
+    return stamp_ns, (ax, ay, az, qx, qy, qz, qw, q_cov, a_cov)
+
+
 def field_column(messages: Sequence[bytes | memoryview], msgtype: str,
                  fields: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     """Stamps and float64 fields of many messages of one type, decoded in bulk.

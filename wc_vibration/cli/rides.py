@@ -16,6 +16,9 @@ def cmd_profile(args: argparse.Namespace) -> int:
     from ..core import profiles
     from ..bags.recording import write_profile_bag
 
+    for kind, _ in args.export or []:
+        if kind not in ("logger", "phone"):
+            raise CliError(f"--export {kind!r}: valid: logger, phone")
     path = Path(args.course) if args.course else profiles.default_course_path()
     course = profiles.load_course(path).with_options(args.speed, args.rate, args.seed)
     profile = profiles.generate(course)
@@ -26,12 +29,21 @@ def cmd_profile(args: argparse.Namespace) -> int:
                                    damping=args.damping or cushion.damping, stiffness=args.stiffness or cushion.stiffness,
                                    mass=cushion.mass)
         cushion.parameters()  # the bounds, before anything is written
-    counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"), cushion)
-    print(f"wrote {args.out} ({args.storage}): course {course.name}, {course.length_m:g} m at "
-          f"{course.speed_m_s:g} m/s = {course.duration_s:.1f} s, {course.rate_hz:g} Hz, seed {course.seed}; "
-          f"IMUs on cushion {cushion.name} (c4 {cushion.damping:g} N*s/m, k4 {cushion.stiffness:g} N/m)")
-    for topic, n in counts.items():
-        print(f"  {topic}: {n} messages")
+    ride = (f"course {course.name}, {course.length_m:g} m at {course.speed_m_s:g} m/s = {course.duration_s:.1f} s, "
+            f"{course.rate_hz:g} Hz, seed {course.seed}; sensors on cushion {cushion.name} (c4 {cushion.damping:g} "
+            f"N*s/m, k4 {cushion.stiffness:g} N/m)")
+    if not args.out and not args.export:
+        raise CliError("give --out BAG, --export logger|phone FILE, or both")
+    if args.out:
+        counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"), cushion)
+        print(f"wrote {args.out} ({args.storage}): {ride}")
+        for topic, n in counts.items():
+            print(f"  {topic}: {n} messages")
+    for kind, file in args.export or []:
+        from ..recordings import export
+
+        rows = export.write(kind, profile, file, cushion)
+        print(f"wrote {file} ({kind} export, {rows} rows): {ride}")
     return 0
 
 
@@ -185,8 +197,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def add_parsers(sub) -> None:
     """Register this family's sub-commands."""
-    pr = sub.add_parser("profile", help="generate a WRC-like course and write it as a rosbag2 bag")
-    pr.add_argument("--out", required=True, metavar="BAG", help="bag to write (must not exist)")
+    pr = sub.add_parser("profile", help="generate a WRC-like course: a rosbag2 bag and/or instrument files")
+    pr.add_argument("--out", metavar="BAG", help="bag to write (must not exist)")
+    pr.add_argument("--export", nargs=2, action="append", metavar=("logger|phone", "FILE"),
+                    help="also write the ride as an instrument would (logger: frame and seat-pad tri-axial in g, "
+                    "ms epoch clock; phone: frame only, ns clock jittered +-20 %%, m/s^2); repeatable")
     pr.add_argument("--course", metavar="FILE", help="course YAML (default: the shipped config/course.yaml)")
     pr.add_argument("--speed", type=positive_float, help="propulsion speed [m/s] (default: the course's, 1.0)")
     pr.add_argument("--rate", type=positive_float, help="sampling rate [Hz] (default: the course's, 1000)")

@@ -40,6 +40,7 @@ from ..core import cushions
 from ..core.config import load_yaml
 from ..core.errors import InputError, WcVibrationError
 from ..core.exposure import ExposureTracker
+from ..core.gravity import TrackingGravity
 from ..core import weighting as wt
 from ..core.model import UNITS, bounds_from_config
 from ..core.spectral import EstimatedPeak, StreamingH1, estimated_peak
@@ -49,6 +50,9 @@ from ..bags.cdr import AccelStampedEncoder
 from . import cushion_params as cp
 from . import live_calibration as lc
 
+#: input.axis: a sensor axis, or the vertical along gravity (core/gravity.py)
+GRAVITY = "gravity"
+AXES = ("x", "y", "z", GRAVITY)
 INPUT_TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
 MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamped",
             "displacement": "geometry_msgs/msg/PointStamped"}
@@ -192,7 +196,10 @@ class VibrationNode(Node):
         self.declare_parameter("input.type", "imu", _descriptor(
             f"excitation message type: {', '.join(INPUT_TYPES)}", **ro))
         self.declare_parameter("input.point", "ground", _descriptor("where the excitation acts: ground | frame", **ro))
-        self.declare_parameter("input.axis", "z", _descriptor("imu: vertical axis of the IMU (x, y, z)", **ro))
+        self.declare_parameter("input.axis", "z", _descriptor(
+            "imu: the vertical: a sensor axis (x, y, z; less input.gravity) or 'gravity' (the reading along the "
+            "IMU's orientation when it carries one, else along a tracking gravity estimate; for tilted mounts "
+            "and ramps)", **ro))
         self.declare_parameter("input.remove_gravity", True, _descriptor(
             "imu: subtract input.gravity from the vertical reading (an IMU at rest reads +g)", **ro))
         self._declare_double("input.gravity", G_STANDARD, _descriptor("gravity [m/s^2]", low=0.0, high=20.0, **ro))
@@ -253,8 +260,8 @@ class VibrationNode(Node):
             raise WcVibrationError(f"input.type {self.input_type!r} unknown; valid: {', '.join(INPUT_TYPES)}")
         if self.point not in ("ground", "frame"):
             raise WcVibrationError(f"input.point {self.point!r} unknown; valid: ground, frame")
-        if self._p("input.axis") not in ("x", "y", "z"):
-            raise WcVibrationError(f"input.axis {self._p('input.axis')!r} unknown; valid: x, y, z")
+        if self._p("input.axis") not in AXES:
+            raise WcVibrationError(f"input.axis {self._p('input.axis')!r} unknown; valid: {', '.join(AXES)}")
         wt.get(self._p("exposure.weighting"))
         if self._p("input.stamp_source") not in STAMP_SOURCES:
             raise WcVibrationError(f"input.stamp_source {self._p('input.stamp_source')!r} unknown; "
@@ -453,8 +460,10 @@ class VibrationNode(Node):
         # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.bags.cdr): a typed
         # take of an Imu costs tens of microseconds, the read ~1 us.
         self._msgtype = MSGTYPES[self.input_type]
-        self._field = {"imu": f"linear_acceleration.{self._p('input.axis')}", "accel": "accel.linear.z",
-                       "displacement": "point.z"}[self.input_type]
+        axis = self._p("input.axis")
+        self._field = {"imu": GRAVITY if axis == GRAVITY else f"linear_acceleration.{axis}",
+                       "accel": "accel.linear.z", "displacement": "point.z"}[self.input_type]
+        self._trackers = {"": TrackingGravity(), "measured_seat_": TrackingGravity()}
         self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
         self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
         self.subscription = self.create_subscription(INPUT_TYPES[self.input_type], "excitation", self._on_raw, qos,
@@ -650,6 +659,8 @@ class VibrationNode(Node):
     def _read_sample(self, data: bytes, msgtype: str, field: str, prefix: str = "") -> tuple[int, float] | None:
         """(stamp [ns], value) of one raw single-sample message, or None after counting why it was rejected."""
         try:
+            if field == GRAVITY:
+                return self._read_gravity_aligned(data, prefix)
             t_ns, u = cdr.read_float(data, msgtype, field)
             if msgtype == IMU_TYPE:
                 if cdr.read_float(data, msgtype, "linear_acceleration_covariance[0]")[1] == -1.0:
@@ -666,6 +677,24 @@ class VibrationNode(Node):
             self._reject(prefix + "stamp_zero", STAMP_ZERO_HINT)
             return None
         return t_ns, u
+
+    def _read_gravity_aligned(self, data: bytes, prefix: str) -> tuple[int, float] | None:
+        """(stamp, vertical) of an Imu reading along its orientation's up, or a tracked gravity estimate."""
+        t_ns, (ax, ay, az, qx, qy, qz, qw, q_cov, a_cov) = cdr.read_imu(data)
+        if a_cov == -1.0:
+            self._reject(prefix + "no_linear_acceleration", "Imu.linear_acceleration_covariance[0] is -1 (no data)")
+            return None
+        if self._stamp_on_receipt:
+            t_ns = self.get_clock().now().nanoseconds
+        elif t_ns == 0:
+            self._reject(prefix + "stamp_zero", STAMP_ZERO_HINT)
+            return None
+        norm2 = qx * qx + qy * qy + qz * qz + qw * qw
+        if q_cov != -1.0 and 0.81 < norm2 < 1.21:  # an orientation (REP 145): up is the third row of R(q)
+            ux, uy, uz = (2 * (qx * qz - qw * qy) / norm2, 2 * (qy * qz + qw * qx) / norm2,
+                          1 - 2 * (qx * qx + qy * qy) / norm2)
+            return t_ns, ax * ux + ay * uy + az * uz - self._gravity
+        return t_ns, self._trackers[prefix].vertical(t_ns, ax, ay, az)
 
     def _take_sample(self, data: bytes) -> None:
         start = self._last_sample_ns = time.perf_counter_ns()

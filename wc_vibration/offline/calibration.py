@@ -29,8 +29,9 @@ def measured_from_records(frame: Record, seat: Record, *, segment_s: float = 4.0
     """
     if frame.source == seat.source:
         raise cal.CalibrationError(f"the frame and the seat record are both {frame.source!r}")
-    a, b = frame.source.rsplit(" ", 1), seat.source.rsplit(" ", 1)
-    source = (f"{a[0]} {a[1]} -> {b[1]}" if len(a) == len(b) == 2 and a[0] == b[0]
+    same = frame.path and frame.path == seat.path and frame.source.startswith(frame.path) \
+        and seat.source.startswith(seat.path)
+    source = (f"{frame.source} -> {seat.source[len(seat.path):].strip()}" if same
               else f"{frame.source} -> {seat.source}")  # one file or bag: named once
     return cal.measured_transmissibility(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values,
                                          segment_s=segment_s, overlap=overlap, window=window, band_hz=band_hz,

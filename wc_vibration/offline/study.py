@@ -32,7 +32,7 @@ from .study_file import TEXT_METRICS, Source, Study, grid_cushion
 #: 0.3 %; tasks of a second balanced 2 workers worse, 1.64x against 1.99x) and its reading at most
 #: READ_SHARE of it.
 CASE_S_PER_SAMPLE = 0.4e-6
-READ_S_PER_SAMPLE = {"course": 0.2e-6, "bag": 0.5e-6}
+READ_S_PER_SAMPLE = {"course": 0.2e-6, "bag": 0.5e-6, "file": 0.5e-6}
 TARGET_TASK_S = 0.5
 READ_SHARE = 0.1
 OK, FAILED = "ok", "error"
@@ -100,12 +100,12 @@ def all_cases(study: Study) -> list[tuple[Source, Occupant, cushions.Cushion]]:
 
 
 def _load(source: Source):
-    from ..recordings import topic
+    from ..recordings import read
     from .comparison import course_excitation
 
     if source.kind == "course":
         return course_excitation(source.course)
-    return topic(source.path, source.topic, source.input_type)
+    return read(source.spec())
 
 
 def _message(err: BaseException) -> str:
@@ -218,15 +218,15 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
 
 def check_workers(client, study: Study) -> int:
     """Every worker must run this package version and see every bag of the study; returns the worker count."""
-    answers = client.run(_worker_check, study.bag_paths())
+    answers = client.run(_worker_check, study.input_paths())
     if not answers:
         raise StudyError("the Dask cluster has no workers")
     for address, answer in sorted(answers.items()):
         if answer["version"] != __version__:
             raise StudyError(f"worker {address} runs wc_vibration {answer['version']}, this is {__version__}")
         if answer["missing"]:
-            raise StudyError(f"worker {address} cannot see {answer['missing'][0]} (bags must be on storage every "
-                             f"worker reads, at the same path)")
+            raise StudyError(f"worker {address} cannot see {answer['missing'][0]} (bags and recordings must be on "
+                             "storage every worker reads, at the same path)")
     return len(answers)
 
 

@@ -66,7 +66,7 @@ class Source:
 
     set: str
     id: str
-    kind: str  # "bag" or "course"
+    kind: str  # "bag", "file" (a text recording) or "course"
     input_type: str = "accel"
     point: str = "ground"
     path: str = ""
@@ -76,6 +76,18 @@ class Source:
     speed_m_s: float = math.nan
     seed: int = -1
     samples: int = 0  # expected number of samples (cost estimate)
+    #: how the recording is read (:class:`wc_vibration.recordings.Spec` fields: columns, time, units, ...)
+    options: tuple[tuple[str, str], ...] = ()
+
+    def spec(self):
+        """The :class:`~wc_vibration.recordings.Spec` of a bag or file source."""
+        from ..recordings import Spec, parse_columns
+
+        options = dict(self.options)
+        columns = parse_columns(options.pop("columns", None))
+        if self.kind == "bag":
+            return Spec(path=self.path, topic=self.topic, input_type=self.input_type, **options)
+        return Spec(path=self.path, columns=columns, **options)
 
 
 @dataclass(frozen=True)
@@ -100,9 +112,9 @@ class Study:
         """Excitation set names, in file order."""
         return list(dict.fromkeys(s.set for s in self.sources))
 
-    def bag_paths(self) -> list[str]:
-        """Every bag path the study reads (absolute)."""
-        return sorted({s.path for s in self.sources if s.kind == "bag"})
+    def input_paths(self) -> list[str]:
+        """Every bag and recording file the study reads (absolute)."""
+        return sorted({s.path for s in self.sources if s.kind in ("bag", "file")})
 
 
 class _Where:
@@ -214,6 +226,52 @@ def _path(entry: Any, base: Path) -> str:
     return str(path if path.is_absolute() else (base / path).resolve())
 
 
+#: Keys of a recorded excitation that say how to read it (the CLI's source options), by kind.
+READ_KEYS = {"bag": ("resample", "forward"),
+             "file": ("columns", "time", "time_unit", "accel_unit", "resample", "forward")}
+
+
+def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[tuple[str, str], ...]:
+    from ..recordings import RecordError, Spec
+    from ..recordings.source import check_spec, parse_columns
+
+    options = {}
+    for key in READ_KEYS[kind]:
+        if key in raw:
+            value = raw[key]
+            if key == "columns" and isinstance(value, (list, tuple)):
+                value = ",".join(str(v) for v in value)
+            options[key] = str(value)
+    try:
+        columns = parse_columns(options.get("columns"))
+        check_spec(Spec(path="", columns=columns, **{k: v for k, v in options.items() if k != "columns"}))
+    except RecordError as err:
+        raise where.error(place, str(err)) from None
+    return tuple(sorted(options.items()))
+
+
+def _matches(raw: Mapping, key: str, place: str, base: Path, where: _Where, what: str) -> list[tuple[int, str, str]]:
+    """(index, entry, path) of every path or glob match of ``raw[key]``."""
+    out = []
+    for j, entry in enumerate(_list(raw[key], f"{place}.{key}", where)):
+        pattern = _path(entry, base)
+        matches = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
+        if not matches:
+            raise where.error(f"{place}.{key}[{j}]", f"no file matches {str(entry)!r}")
+        for path in matches:
+            if not Path(path).exists():
+                raise where.error(f"{place}.{key}[{j}]", f"no such {what} {str(entry)!r}")
+            out.append((j, str(entry), path))
+    return out
+
+
+def _point(raw: Mapping, place: str, where: _Where) -> str:
+    point = str(raw.get("point", "ground"))
+    if point not in ("ground", "frame"):
+        raise where.error(f"{place}.point", f"{point!r} is not ground or frame")
+    return point
+
+
 def _bag_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) -> list[Source]:
     from .. import bags
 
@@ -221,29 +279,34 @@ def _bag_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) -> 
     for key in ("topic", "input_type"):
         if key not in raw:
             raise where.error(place, f"a bag excitation needs '{key}'")
-    input_type, point = str(raw["input_type"]), str(raw.get("point", "ground"))
+    input_type, point = str(raw["input_type"]), _point(raw, place, where)
     if input_type not in INPUTS:
         raise where.error(f"{place}.input_type", f"{input_type!r} unknown; valid: {', '.join(INPUTS)}")
-    if point not in ("ground", "frame"):
-        raise where.error(f"{place}.point", f"{point!r} is not ground or frame")
+    options = _read_options(raw, "bag", place, where)
     out = []
-    for j, entry in enumerate(_list(raw["bags"], f"{place}.bags", where)):
-        pattern = _path(entry, base)
-        matches = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
-        if not matches:
-            raise where.error(f"{place}.bags[{j}]", f"no file matches {str(entry)!r}")
-        for path in matches:
-            if not Path(path).exists():
-                raise where.error(f"{place}.bags[{j}]", f"no such bag {str(entry)!r}")
-            samples = 0
-            try:
-                available = bags.topics(path)
-                if raw["topic"] in available:
-                    samples = int(available[raw["topic"]][1])
-            except bags.BagError:
-                pass  # a corrupt bag fails as its own cases, the others go on
-            out.append(Source(set=name, id=f"{path}:{raw['topic']}", kind="bag", input_type=input_type, point=point,
-                              path=path, topic=str(raw["topic"]), samples=samples))
+    for _, _, path in _matches(raw, "bags", place, base, where, "bag"):
+        samples = 0
+        try:
+            available = bags.topics(path)
+            if raw["topic"] in available:
+                samples = int(available[raw["topic"]][1])
+        except bags.BagError:
+            pass  # a corrupt bag fails as its own cases, the others go on
+        out.append(Source(set=name, id=f"{path}:{raw['topic']}", kind="bag", input_type=input_type, point=point,
+                          path=path, topic=str(raw["topic"]), samples=samples, options=options))
+    return out
+
+
+def _file_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) -> list[Source]:
+    place = f"excitations[{i}]"
+    point = _point(raw, place, where)
+    options = _read_options(raw, "file", place, where)
+    columns = dict(options).get("columns", "")
+    out = []
+    for _, _, path in _matches(raw, "files", place, base, where, "file"):
+        size = Path(path).stat().st_size
+        out.append(Source(set=name, id=f"{path}:[{columns}]", kind="file", input_type="accel", point=point, path=path,
+                          topic=f"[{columns}]" if columns else "", samples=size // 40, options=options))
     return out
 
 
@@ -282,18 +345,27 @@ def _excitations(raw: Any, base: Path, where: _Where) -> list[Source]:
     names: set[str] = set()
     for i, entry in enumerate(raw):
         place = f"excitations[{i}]"
-        entry = _keys(entry, ("name", "bags", "topic", "input_type", "point", "course", "speeds_m_s", "seeds"),
-                      place, where)
-        if ("bags" in entry) == ("course" in entry):
-            raise where.error(place, "give either 'bags' (with topic and input_type) or 'course'")
+        entry = _keys(entry, ("name", "bags", "files", "topic", "input_type", "point", "course", "speeds_m_s", "seeds",
+                              *READ_KEYS["file"]), place, where)
+        if sum(k in entry for k in ("bags", "files", "course")) != 1:
+            raise where.error(place, "give one of 'bags' (with topic and input_type), 'files' (text recordings, "
+                              "with their columns) or 'course'")
         name = str(entry.get("name") or f"excitations[{i}]")
         if name in names:
             raise where.error(f"{place}.name", f"{name!r} is used twice")
         names.add(name)
         if "bags" in entry:
+            extra = sorted(set(READ_KEYS["file"]) - set(READ_KEYS["bag"]) & set(entry))
+            if extra:
+                raise where.error(place, f"{extra[0]!r} belongs to a text-file excitation ('files'), not a bag")
             sources += _bag_sources(entry, i, name, base, where)
+        elif "files" in entry:
+            extra = sorted({"topic", "input_type"} & set(entry))
+            if extra:
+                raise where.error(place, f"{extra[0]!r} belongs to a bag excitation; a text file takes 'columns'")
+            sources += _file_sources(entry, i, name, base, where)
         else:
-            extra = sorted({"topic", "input_type", "point"} & set(entry))
+            extra = sorted({"topic", "input_type", "point", *READ_KEYS["file"]} & set(entry))
             if extra:
                 raise where.error(place, f"{extra[0]!r} belongs to a bag excitation, not a course")
             sources += _course_sources(entry, i, name, base, where)

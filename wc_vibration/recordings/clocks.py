@@ -25,12 +25,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from .checks import MIN_RATE_HZ
 from .record import GAP_FACTOR, UNIFORM_TOLERANCE, RecordError
 
 #: Seconds per unit of a numeric time column.
 SCALE_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
-#: Rates [Hz] an accelerometer record plausibly has: a unit putting the median interval outside is refused.
-PLAUSIBLE_RATE_HZ = (1.0, 100_000.0)
+#: Rates [Hz] an accelerometer record plausibly has: a unit putting the median interval outside is refused
+#: (below the lowest rate any ISO 2631-1 figure can use, :data:`checks.MIN_RATE_HZ`, or above 100 kHz).
+PLAUSIBLE_RATE_HZ = (MIN_RATE_HZ, 100_000.0)
 #: Rates preferred when a unit is guessed from the intervals alone (loggers, meters and phones).
 TYPICAL_RATE_HZ = (20.0, 20_000.0)
 #: A first time value above this can only be a time since the Unix epoch (1e8 s is 1973).

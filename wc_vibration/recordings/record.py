@@ -53,6 +53,8 @@ class Record:
         What makes the figures of this record less certain (a low rate, a constant axis, ...).
     tilt_deg : float, optional
         Mean angle between the sensor's z axis and the vertical [deg] (tri-axial sources).
+    path : str
+        The bag or file the samples come from (``source`` names the topic or columns too).
     input_type : str
         How the model takes ``values``: ``accel`` or ``imu`` (an acceleration) or ``displacement``.
     """
@@ -67,6 +69,7 @@ class Record:
     warnings: list[str] = field(default_factory=list)
     tilt_deg: float | None = None
     input_type: str = "accel"
+    path: str = ""
     #: the values weighted, by weighting name (filled by :func:`wc_vibration.offline.comparison.weighted`)
     weighted: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 

@@ -351,7 +351,7 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
             notes.append(f"gravity removed from {names[0]} (mean {level:.4g} m/s^2)")
         checks.constant(values[:, None], [names[0]], source, [True])
     return Record(stamps, values, +rejected, list(markers), axes, source, notes, warnings, tilt,
-                  "accel" if kind in ("accel", "text") else kind)
+                  "accel" if kind in ("accel", "text") else kind, str(spec.path))
 
 
 def with_options(spec: Spec, **changes) -> Spec:

@@ -125,8 +125,7 @@ def _sniff(header: str, data: str) -> tuple[str, bool]:
     for d in DELIMITERS:
         n = len(_cells(data, d))
         if n > 1 and n == len(_cells(header, d)):
-            comma = d != "," and any("," in c for c in _cells(data, d))
-            return d, comma
+            return d, d != "," and any("," in c for c in _cells(data, d))
     n = len(data.split())
     if n > 1 and n == len(header.split()):
         return WHITESPACE, "," in data
@@ -180,8 +179,9 @@ def layout(path: str | Path) -> Layout:
     try:
         if delimiter is None:
             delimiter, comma = _sniff(lines[header_at], lines[j])
-        else:
-            comma = delimiter != "," and any("," in c for c in _cells(lines[j], delimiter))
+        # decimal commas: a comma inside a cell of any of the first rows (their first may be a whole number)
+        sample = [line for line in lines[j:j + 50] if line.strip() and not _is_comment(line)]
+        comma = delimiter not in (",",) and any("," in c for line in sample for c in _cells(line, delimiter))
     except RecordError as err:
         raise RecordError(f"{path}: line {header_at + 1}: {err}") from None
     names = [c.strip().strip('"').strip() for c in _cells(lines[header_at], delimiter)]
