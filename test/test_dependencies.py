@@ -117,7 +117,7 @@ def runtime_env(tmp_path_factory) -> Path:
 
 def test_every_module_imports_with_the_runtime_requirements_alone(runtime_env):
     modules = sorted(".".join(p.relative_to(REPO).with_suffix("").parts).removesuffix(".__init__")
-                     for p in PACKAGE.rglob("*.py"))
+                     for p in PACKAGE.rglob("*.py") if p.name != "__main__.py")  # __main__ runs the CLI
     script = "import importlib, sys\nfor m in sys.argv[1:]:\n    importlib.import_module(m)\nprint('ok', len(sys.argv) - 1)"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "LD_LIBRARY_PATH") and
            not k.startswith("_ROS_WHEELS")}

@@ -86,7 +86,7 @@ class Probe:
             wait_for_publisher(self.node, sub, proc)
 
     def stream(self, proc, u: np.ndarray, t0_ns: int = 1_000_000_000, block: int = 250,
-               on_sample=None, dt_ns: int = DT_NS) -> None:
+               on_sample=None, dt_ns: int = DT_NS, make=None) -> None:
         """Publish u at FS, paced so the node (reliable QoS) never falls more than a few hundred behind."""
         base = self.received()
         if self.kind == "accel_array":
@@ -95,7 +95,7 @@ class Probe:
                 assert spin_until(self.node, lambda: self.received() - base >= i, 30, proc)
         else:
             for k, value in enumerate(u):
-                self.pub.publish(make_msg(self.kind, t0_ns + k * dt_ns, float(value)))
+                self.pub.publish((make or make_msg)(self.kind, t0_ns + k * dt_ns, float(value)))
                 if on_sample is not None:
                     on_sample(k)
                 if k % 100 == 99:
@@ -156,6 +156,48 @@ def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
         frame_amp = amp * (w2 if kind == "displacement" else 1.0)
     expected = seat_transmissibility(cushions.get(cushion).parameters(), np.array(FREQS))
     np.testing.assert_allclose(seat_amp / frame_amp, expected, rtol=0.01)
+
+
+@pytest.mark.parametrize("oriented", [True, False])
+def test_a_tilted_imu_with_input_axis_gravity_gives_the_vertical(rclpy_context, oriented):
+    """An IMU rolled 20 deg (gravity rotated into its y and z, the same 1 m/s^2 vertical motion at 3.7 Hz):
+    input.axis gravity takes the reading along the orientation (or the tracked gravity) and the seat sees
+    neither an offset nor a loss; the sensor's z axis would give a -0.59 m/s^2 offset and a 6 % loss."""
+    from wc_vibration.recordings.export import rotation
+
+    cushion, f = "jay_j2_deep_contour", 3.7
+    r = rotation((20.0, 0.0, 0.0))
+    quat = (np.sin(np.radians(10.0)), 0.0, 0.0, np.cos(np.radians(10.0)))  # 20 deg about x: sensor -> chair
+
+    def tilted(kind: str, t_ns: int, value: float) -> Imu:
+        msg = Imu()
+        msg.header.stamp = stamp(t_ns)
+        ax, ay, az = np.array([0.0, 0.0, G + value]) @ r
+        msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = float(ax), float(ay), float(az)
+        if oriented:
+            msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = quat
+        else:
+            msg.orientation_covariance[0] = -1.0
+        return msg
+
+    t = np.arange(int(8 * FS)) / FS
+    u = np.sin(2 * np.pi * f * t)
+    with node_process(*NODE_ARGS, "-p", "input.type:=imu", "-p", "input.axis:=gravity", "-p", "input.point:=frame", "-p",
+                      f"cushion.preset:={cushion}") as proc:
+        probe = Probe("imu")
+        try:
+            probe.connect(proc)
+            probe.stream(proc, u, make=tilted)
+            frame, seat = probe.series("frame"), probe.series("seat")
+        finally:
+            probe.destroy()
+    settled = t >= 4.0
+    frame_amp = amplitudes(frame[settled], t[settled], [f])
+    seat_amp = amplitudes(seat[settled], t[settled], [f])
+    expected = seat_transmissibility(cushions.get(cushion).parameters(), np.array([f]))
+    assert frame_amp[0] == pytest.approx(1.0, rel=0.01)  # the vertical motion, whole
+    np.testing.assert_allclose(seat_amp / frame_amp, expected, rtol=0.01)
+    assert abs(np.mean(seat[settled])) < 0.02  # no offset (the z axis alone: -0.59 m/s^2)
 
 
 def test_runtime_cushion_switch_keeps_state(rclpy_context):
