@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_calibration.py
 	$(PY) bench/bench_long.py
 	$(PY) bench/bench_study.py
+	$(PY) bench/bench_recordings.py
 	$(PY) bench/soak.py --minutes 2 --switch-every-s 30 --bad-every-s 45
 
 # The node for an hour at 1 kHz: memory, drops, latency per minute (docs/benchmarks.md has the figures).

@@ -210,7 +210,7 @@ def test_the_imus_orientation_gives_the_same_vertical_as_the_estimate():
     q = np.tile(Rotation.from_matrix(r).as_quat(), (t.size, 1))  # sensor -> chair (world), (x, y, z, w)
     from_q, up_q = grav.align(sensor, fs, up=grav.up_from_quaternions(q))
     estimated, up_e = grav.align(sensor, fs)
-    np.testing.assert_allclose(up_q[0], up_e[t.size // 2], atol=1e-3)
+    np.testing.assert_allclose(up_q[0], up_e[len(up_e) // 2], atol=1e-3)
     assert figures(from_q[:, 2], fs)[0] == pytest.approx(figures(estimated[:, 2], fs)[0], rel=1e-4)
 
 

@@ -33,6 +33,10 @@ CUTOFF_HZ = 0.1
 #: Rate [Hz] the readings are averaged down to before the zero-phase low pass (far above CUTOFF_HZ; keeps an
 #: hour at 1 kHz cheap).
 DECIMATED_HZ = 10.0
+#: Up directions that stay within this angle [deg] of their mean over the whole record are one fixed mount:
+#: one rotation for the record (the vibration loses 1 - cos 0.25 deg = 1e-5, an axis takes 0.4 % of another's);
+#: a ramp or a chair that tilts more is followed block by block.
+FIXED_MOUNT_DEG = 0.25
 #: A forward axis closer than this to the vertical leaves no horizontal direction to call forward [deg].
 MIN_FORWARD_ANGLE_DEG = 10.0
 AXIS_VECTORS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
@@ -46,21 +50,91 @@ def forward_vector(axis: str) -> np.ndarray:
     return sign * np.array(AXIS_VECTORS[name])
 
 
+def _blocks(n: int, rate_hz: float) -> int:
+    """Samples per block of the decimated estimate (:data:`DECIMATED_HZ`)."""
+    return max(int(rate_hz // DECIMATED_HZ), 1)
+
+
+def _smooth(values: np.ndarray, rate_hz: float, cutoff_hz: float) -> tuple[np.ndarray, int] | None:
+    """Block means of ``values`` (N, k) low-passed zero-phase at the decimated rate: (M, k) and the block
+    length, or None for a record of under 8 blocks."""
+    n = values.shape[0]
+    block = _blocks(n, rate_hz)
+    m = n // block
+    if m < 8:
+        return None
+    if values.flags.c_contiguous:  # (M, block, k) is a view of the rows: no copy
+        means = values[:m * block].reshape(m, block, -1).mean(axis=1)
+    else:  # column by column: each a contiguous run
+        means = np.column_stack([values[:m * block, j].reshape(m, block).mean(axis=1)
+                                 for j in range(values.shape[1])])
+    fs = rate_hz / block
+    sos = scipy.signal.butter(2, min(cutoff_hz, 0.4 * fs), fs=fs, output="sos")
+    return scipy.signal.sosfiltfilt(sos, means, axis=0, padtype="even",
+                                    padlen=min(3 * int(fs / cutoff_hz), m - 1)), block
+
+
 def low_pass(values: np.ndarray, rate_hz: float, cutoff_hz: float = CUTOFF_HZ) -> np.ndarray:
     """Zero-phase 2nd-order low pass of ``values`` (N, k) sampled at ``rate_hz``: block means down to
     :data:`DECIMATED_HZ`, filtered forwards and backwards there, and linearly interpolated back."""
-    n = values.shape[0]
-    block = max(int(rate_hz // DECIMATED_HZ), 1)
-    m = n // block
-    if m < 8:  # a record of under a second: its mean is the best estimate there is
+    smooth = _smooth(values, rate_hz, cutoff_hz)
+    if smooth is None:  # a record of under a second: its mean is the best estimate there is
         return np.broadcast_to(values.mean(axis=0), values.shape).copy()
-    means = values[:m * block].reshape(m, block, -1).mean(axis=1)
-    fs = rate_hz / block
-    sos = scipy.signal.butter(2, min(cutoff_hz, 0.4 * fs), fs=fs, output="sos")
-    smooth = scipy.signal.sosfiltfilt(sos, means, axis=0, padtype="even", padlen=min(3 * int(fs / cutoff_hz), m - 1))
-    centres = (np.arange(m) + 0.5) * block - 0.5
-    idx = np.arange(n, dtype=np.float64)
-    return np.column_stack([np.interp(idx, centres, smooth[:, j]) for j in range(values.shape[1])])
+    return _expand(*smooth, values.shape[0])
+
+
+def _expand(coarse: np.ndarray, block: int, n: int) -> np.ndarray:
+    """The block estimates ``coarse`` (M, k) as N samples (N, k), linear through the block centres."""
+    m = coarse.shape[0]
+    # linear through the block centres with each block's central-difference slope (steps between blocks are
+    # second-order small for a 0.1 Hz estimate sampled at 10 Hz); the tail past the last whole block extends it
+    padded = np.vstack([2 * coarse[:1] - coarse[1:2], coarse, 2 * coarse[-1:] - coarse[-2:-1]])
+    slope = (padded[2:] - padded[:-2]) / (2.0 * block)
+    offsets = np.arange(block, dtype=np.float64) - (block - 1) / 2.0
+    out = np.empty((n, coarse.shape[1]), order="F")
+    for j in range(coarse.shape[1]):  # column by column: contiguous runs, no (M, block, k) temporaries
+        column = out[:m * block, j].reshape(m, block)
+        np.multiply(slope[:, j][:, None], offsets[None, :], out=column)
+        column += coarse[:, j][:, None]
+    if m * block < n:
+        tail = np.arange(m * block, n, dtype=np.float64) - (m - 0.5) * block + 0.5
+        out[m * block:] = coarse[-1] + slope[-1] * tail[:, None]
+    return out
+
+
+def _rotate(a: np.ndarray, frame: np.ndarray, coarse: np.ndarray | None = None, block: int = 1) -> np.ndarray:
+    """``a`` (N, 3) in the axes of ``frame`` (3 axes, 3 components), column-major (N, 3), less the expanded
+    block estimates ``coarse`` (M, 3) of the result when given; column by column with one scratch column
+    (numpy's matmul of an (N, 3) by a (3, 3) is several times slower here, threads gain nothing)."""
+    out = np.empty((a.shape[0], 3), order="F")
+    scratch = np.empty(a.shape[0])
+    for j in range(3):
+        np.multiply(a[:, 0], frame[j, 0], out=out[:, j])
+        for k in (1, 2):
+            np.multiply(a[:, k], frame[j, k], out=scratch)
+            out[:, j] += scratch
+    if coarse is not None:
+        _subtract_expanded(out, coarse, block)
+    return out
+
+
+def _subtract_expanded(target: np.ndarray, coarse: np.ndarray, block: int) -> None:
+    """``target`` (N, k) -= :func:`_expand` of ``coarse`` (M, k), in place, without an (N, k) temporary."""
+    n, m = target.shape[0], coarse.shape[0]
+    padded = np.vstack([2 * coarse[:1] - coarse[1:2], coarse, 2 * coarse[-1:] - coarse[-2:-1]]) if m > 1 else \
+        np.vstack([coarse] * 3)
+    slope = (padded[2:] - padded[:-2]) / (2.0 * block)
+    offsets = np.arange(block, dtype=np.float64) - (block - 1) / 2.0
+    whole = min(m * block, n)
+    term = np.empty((m, block))
+    for j in range(coarse.shape[1]):
+        view = target[:whole, j].reshape(m, block)
+        view -= coarse[:, j][:, None]
+        np.multiply(slope[:, j][:, None], offsets[None, :], out=term)
+        view -= term
+    if whole < n:
+        tail = np.arange(whole, n, dtype=np.float64) - (m - 0.5) * block + 0.5
+        target[whole:] -= coarse[-1] + slope[-1] * tail[:, None]
 
 
 def up_from_quaternions(q: np.ndarray) -> np.ndarray:
@@ -85,8 +159,8 @@ def basis(up: np.ndarray, forward: str = "x") -> tuple[np.ndarray, np.ndarray, n
     return f, np.cross(u, f), u
 
 
-def align(readings: np.ndarray, rate_hz: float, forward: str = "x",
-          up: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def align(readings: np.ndarray, rate_hz: float, forward: str = "x", up: np.ndarray | None = None,
+          scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Basicentric axes without gravity from tri-axial readings.
 
     Parameters
@@ -99,26 +173,55 @@ def align(readings: np.ndarray, rate_hz: float, forward: str = "x",
         The sensor axis closest to the chair's forward direction (``x``, ``-y``, ...).
     up : ndarray, shape (N, 3), optional
         Known up directions (from an IMU's orientation); default: estimated from the readings.
+    scale : float
+        Factor from the readings' unit to m/s^2 (9.80665 for g), applied with the rotation.
 
     Returns
     -------
     axes : ndarray, shape (N, 3)
         Fore-aft, lateral, vertical [m/s^2], gravity and sensor offsets removed.
-    up : ndarray, shape (N, 3)
-        The unit up direction used, in the sensor's axes.
+    up : ndarray, shape (M, 3)
+        The unit up direction used in each block of :data:`DECIMATED_HZ` (M = N / block), in the sensor's axes.
     """
     a = np.asarray(readings, dtype=float)
     if a.ndim != 2 or a.shape[1] != 3:
         raise InputError(f"tri-axial readings must have shape (N, 3), got {a.shape}")
-    if up is None:
-        up = low_pass(a, rate_hz)
-        if np.any(np.linalg.norm(up, axis=1) < 0.1 * 9.80665):
-            raise InputError("the readings carry no gravity (a low-passed magnitude under 0.1 g): they are "
-                             "linear acceleration already; read them without gravity alignment")
-    f, lat, u = basis(up, forward)
-    rotated = np.column_stack([np.einsum("ij,ij->i", a, f), np.einsum("ij,ij->i", a, lat),
-                               np.einsum("ij,ij->i", a, u)])
-    return rotated - low_pass(rotated, rate_hz), u
+    n = a.shape[0]
+    smooth = _smooth(a if up is None else up, rate_hz, CUTOFF_HZ)
+    if smooth is None:
+        coarse, block = (a if up is None else up).mean(axis=0, keepdims=True), n
+    else:
+        coarse, block = smooth
+    if up is None and np.any(scale * np.linalg.norm(coarse, axis=1) < 0.1 * 9.80665):
+        raise InputError("the readings carry no gravity (a low-passed magnitude under 0.1 g): they are "
+                         "linear acceleration already; read them without gravity alignment")
+    f, lat, u = basis(coarse, forward)
+    mean_up = u.mean(axis=0) / np.linalg.norm(u.mean(axis=0))
+    spread = float(np.degrees(np.arccos(np.clip((u @ mean_up).min(), -1.0, 1.0))))
+    if spread <= FIXED_MOUNT_DEG:  # one frame for the whole record: one matrix product
+        frame = scale * np.stack(basis(mean_up[None, :], forward), axis=1)[0]  # (3 axes, 3 components)
+        if up is None and smooth is not None:  # the low pass is linear: rotate the block estimates instead
+            return _rotate(a, frame, coarse @ frame.T, block), u
+        rotated = _rotate(a, frame)
+        rotated -= low_pass(rotated, rate_hz)
+        return rotated, u
+    # The up direction moves (a ramp): the basis is built per block of the decimated estimate (0.1 s) and held
+    # over the block; a tilt changing by 10 deg over 20 s steps by 0.05 deg per block.
+    frames = scale * np.stack([f, lat, u], axis=1)  # (M, 3 axes, 3 sensor components)
+    m = frames.shape[0]
+    rotated = np.empty((n, 3), order="F")  # column-major: each axis one contiguous run
+    whole = min(m * block, n)
+    term = np.empty((m, block))
+    for j in range(3):  # per axis: the sum of three components, each times its block's coefficient
+        out = rotated[:whole, j].reshape(m, block)
+        np.multiply(a[:whole, 0].reshape(m, block), frames[:, j, 0][:, None], out=out)
+        for k in (1, 2):
+            np.multiply(a[:whole, k].reshape(m, block), frames[:, j, k][:, None], out=term)
+            out += term
+    if whole < n:
+        rotated[whole:] = a[whole:] @ frames[-1].T
+    rotated -= low_pass(rotated, rate_hz)
+    return rotated, u
 
 
 def tilt_deg(up: np.ndarray) -> float:

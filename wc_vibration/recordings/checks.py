@@ -15,7 +15,7 @@ FULL_BAND_RATE_HZ = 200.0
 MIN_RATE_HZ = 16.0
 #: The weighted band [Hz] whose loss is measured.
 BAND_HZ = (0.5, 80.0)
-#: A channel whose standard deviation is below this [m/s^2] holds no vibration (a constant or zero axis).
+#: A channel whose range is below this [m/s^2] holds no vibration (a constant or zero axis).
 CONSTANT_STD = 1e-9
 G = 9.80665
 
@@ -50,8 +50,8 @@ def constant(values: np.ndarray, names: list[str], where: str, required: list[bo
     """Warnings for constant channels ``values`` (N, k); RecordError for a constant one that is ``required``."""
     notes = []
     for j, name in enumerate(names):
-        std = float(np.std(values[:, j]))
-        if std < CONSTANT_STD:
+        column = values[:, j]
+        if float(column.max()) - float(column.min()) < CONSTANT_STD:
             what = "all zero" if not np.any(values[:, j]) else f"constant ({values[0, j]:.6g})"
             if required[j]:
                 raise RecordError(f"{where}: {name} is {what} over all {values.shape[0]} samples: no vibration in it")

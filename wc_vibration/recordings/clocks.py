@@ -62,7 +62,10 @@ def time_unit(raw: np.ndarray, declared: str | None, where: str) -> tuple[str, s
     ``declared`` is the unit given (``--time-unit``) or read from the header, or None. RecordError when the
     declared unit puts the rate outside :data:`PLAUSIBLE_RATE_HZ`, naming the unit that would fit.
     """
-    d = np.diff(raw.astype(np.float64) if raw.dtype.kind != "f" else raw)
+    step_rows = max(raw.size // 100_000, 1)  # the unit needs the typical interval only: a sample of them
+    d = np.diff(raw[:(raw.size // step_rows) * step_rows].reshape(-1, step_rows)[:, :2], axis=1).ravel() \
+        if step_rows > 1 else np.diff(raw)
+    d = d.astype(np.float64)
     positive = d[d > 0]
     if positive.size == 0:
         raise RecordError(f"{where}: the time does not increase")
@@ -100,12 +103,18 @@ def to_ns(raw: np.ndarray, unit: str) -> np.ndarray:
 
 def clock(stamps_ns: np.ndarray) -> Clock:
     """The :class:`Clock` of increasing stamps (N >= 2,) [ns]."""
-    d = np.diff(stamps_ns).astype(np.float64)
+    d = np.diff(stamps_ns)
     median = float(np.median(d))
     gap = d > GAP_FACTOR * median
-    dev = np.abs(d[~gap] / median - 1.0) if np.any(~gap) else np.zeros(1)
     gaps = tuple((int(i) + 1, float(d[i]) * 1e-9) for i in np.flatnonzero(gap))
-    return Clock(1e9 / median, float(np.quantile(dev, 0.99)), float(dev.max()), gaps)
+    kept = d[~gap] if gaps else d
+    if kept.size == 0:
+        return Clock(1e9 / median, 0.0, 0.0, gaps)
+    worst = max(float(kept.max()) / median - 1.0, 1.0 - float(kept.min()) / median)
+    if worst <= UNIFORM_TOLERANCE * 1e-3:  # a steady clock (every interval within 0.005 %): no percentile needed
+        return Clock(1e9 / median, worst, worst, gaps)
+    dev = np.abs(kept / median - 1.0)
+    return Clock(1e9 / median, float(np.quantile(dev, 0.99)), worst, gaps)
 
 
 def needs_resampling(c: Clock) -> bool:
@@ -115,18 +124,29 @@ def needs_resampling(c: Clock) -> bool:
 
 def _hermite(t: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
     """Piecewise-cubic Hermite interpolation of ``y`` (N, k) at ``t`` (N,) onto ``grid`` (M,), slopes from the
-    parabola through each sample and its neighbours (one-sided at the ends)."""
-    h = np.diff(t)[:, None]
-    secant = np.diff(y, axis=0) / h
-    slope = np.empty_like(y)
-    slope[1:-1] = (secant[:-1] * h[1:] + secant[1:] * h[:-1]) / (h[:-1] + h[1:])
-    slope[0], slope[-1] = secant[0], secant[-1]
+    parabola through each sample and its neighbours (one-sided at the ends); column by column, in Horner form."""
+    h = np.diff(t)
     i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, t.size - 2)
-    hi = h[i]
-    s = ((grid - t[i])[:, None]) / hi
-    s2, s3 = s * s, s * s * s
-    return ((2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * hi * slope[i]
-            + (-2 * s3 + 3 * s2) * y[i + 1] + (s3 - s2) * hi * slope[i + 1])
+    s = (grid - t[i]) / h[i]
+    out = np.empty((grid.size, y.shape[1]), order="F")
+    hw = h[:-1] + h[1:]
+    for j in range(y.shape[1]):
+        step = np.diff(y[:, j])
+        secant = step / h
+        slope = np.empty(t.size)
+        slope[1:-1] = (secant[:-1] * h[1:] + secant[1:] * h[:-1]) / hw
+        slope[0], slope[-1] = secant[0], secant[-1]
+        m0, m1 = h * slope[:-1], h * slope[1:]  # slopes per interval, in units of the interval
+        c2 = 3 * step - 2 * m0 - m1
+        c3 = m0 + m1 - 2 * step
+        column = out[:, j]
+        np.multiply(c3[i], s, out=column)
+        column += c2[i]
+        column *= s
+        column += m0[i]
+        column *= s
+        column += y[:-1, j][i]
+    return out
 
 
 def resample(stamps_ns: np.ndarray, values: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:

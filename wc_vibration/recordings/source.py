@@ -210,7 +210,8 @@ def _accel_scale(spec: Spec, lay: text.Layout, cols: list[int], values: np.ndarr
         unit = declared.pop()
         notes.append(f"acceleration unit: {unit} (from the header)")
         return ACCEL_SCALE[unit]
-    level = float(np.median(np.linalg.norm(values, axis=1))) if values.shape[1] == 3 else abs(float(np.mean(values)))
+    some = values[::max(values.shape[0] // 10_000, 1)]  # the size of gravity needs a sample of the rows only
+    level = float(np.median(np.linalg.norm(some, axis=1))) if values.shape[1] == 3 else abs(float(np.mean(some)))
     if 0.7 <= level <= 1.3:
         notes.append(f"acceleration unit: g (no unit in the header; gravity reads {level:.3g} in it)")
         return ACCEL_SCALE["g"]
@@ -260,7 +261,7 @@ def _from_text(spec: Spec, lay: text.Layout) -> Record:
         raise RecordError(f"{where}: line {text.data_line(lay, row)}, column {tname!r}: the time "
                           f"{'repeats' if d[row - 1] == 0 else 'goes backwards'} (rows must be in time order)")
     scale = _accel_scale(spec, lay, cols, raw_v, notes, warnings)
-    readings = raw_v * scale
+    readings = raw_v if scale == 1.0 or len(cols) == 3 else raw_v * scale  # three axes: scaled as they are rotated
     names = [lay.names[k] for k in cols]
     source = f"{lay.path} [{','.join(names)}]"
     others = {}
@@ -276,7 +277,8 @@ def _from_text(spec: Spec, lay: text.Layout) -> Record:
             extra = text.read_columns(lay, time_col, list(others.values()))[1] * scale
             means = dict(zip(others, extra.mean(axis=0)))
         warnings.extend(checks.single_channel_gravity(float(np.mean(readings[:, 0])), means, names[0], where))
-    return _finish(spec, source, stamps, readings, names, Counter(), [], None, notes, warnings, kind="text")
+    return _finish(spec, source, stamps, readings, names, Counter(), [], None, notes, warnings, kind="text",
+                   scale=scale if len(cols) == 3 else 1.0)
 
 
 # -- bags ------------------------------------------------------------------------------------------------
@@ -297,7 +299,7 @@ def _from_readings(spec: Spec, r: Readings) -> Record:
 # -- common ----------------------------------------------------------------------------------------------
 def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, names: list[str], rejected: Counter,
             markers: list, orientation: np.ndarray | None, notes: list[str], warnings: list[str],
-            gravity: bool | None = None, kind: str = "accel") -> Record:
+            gravity: bool | None = None, kind: str = "accel", scale: float = 1.0) -> Record:
     """Clock, resampling, gravity and checks: the steps every source shares."""
     if stamps.size < 4:
         raise RecordError(f"{source}: {stamps.size} samples; a record needs at least 4")
@@ -328,11 +330,13 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
     tri = readings.shape[1] == 3
     if gravity is None:  # text columns: tri-axial readings include gravity; one channel may
         gravity = tri or abs(float(np.mean(readings[:, 0]))) > 0.5 * checks.G
+    if tri and not gravity and scale != 1.0:
+        readings = readings * scale
     if tri:
         warnings.extend(checks.constant(readings, names, source, [False, False, False]))
         if gravity:
             up = None if orientation is None else grav.up_from_quaternions(orientation)
-            axes, up = grav.align(readings, rate_hz, spec.forward, up)
+            axes, up = grav.align(readings, rate_hz, spec.forward, up, scale)
             tilt = grav.tilt_deg(up)
             u = np.mean(up, axis=0)
             u /= np.linalg.norm(u)

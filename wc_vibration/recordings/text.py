@@ -61,10 +61,15 @@ def split_name(name: str) -> tuple[str, str | None]:
     return name.strip(), None
 
 
+#: Bytes of a file's beginning decoded to find its layout (preamble, header, unit row, first data rows).
+HEAD_BYTES = 1 << 20
+
+
 @dataclass
 class Layout:
     """How a text table is laid out: names and units per column, the delimiter, decimal comma, encoding,
-    and the 1-based line number of the first data row."""
+    the 1-based line number of the first data row, and the file's bytes (decoded into lines only when the
+    line-by-line path needs them)."""
 
     path: Path
     names: list[str]
@@ -73,7 +78,20 @@ class Layout:
     decimal_comma: bool
     encoding: str
     first_data_line: int
-    lines: list[str] = field(repr=False, default_factory=list)
+    _lines: list[str] | None = field(repr=False, default=None)
+
+    @property
+    def lines(self) -> list[str]:
+        """Every line of the file (read and decoded once, on first use: the fast path never needs them)."""
+        if self._lines is None:
+            raw = _read(self.path, None)
+            try:
+                text_value = raw.decode("utf-8-sig" if self.encoding == "utf-8" else "latin-1")
+            except UnicodeDecodeError:  # the head was UTF-8, a later line is not: a Latin-1 export after all
+                self.encoding = "latin-1"
+                text_value = raw.decode("latin-1")
+            self._lines = text_value.splitlines()
+        return self._lines
 
     def index(self, ref: str, what: str) -> int:
         """The 0-based column of ``ref``: a name (exactly, then ignoring case and unit) or a 1-based index."""
@@ -133,9 +151,11 @@ def _sniff(header: str, data: str) -> tuple[str, bool]:
                       "numbers of fields by ',', ';', tab and spaces")
 
 
-def _decode(path: Path) -> tuple[str, str]:
+def _read(path: Path, size: int | None) -> bytes:
+    """The first ``size`` bytes of the file (None: all of them)."""
     try:
-        raw = path.read_bytes()
+        with open(path, "rb") as stream:
+            raw = stream.read(-1 if size is None else size)
     except FileNotFoundError:
         raise RecordError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -144,10 +164,7 @@ def _decode(path: Path) -> tuple[str, str]:
         raise RecordError(f"{path}: cannot be read ({err.strerror or err})") from None
     if b"\0" in raw[:4096]:
         raise RecordError(f"{path}: a binary file, not a text table")
-    try:
-        return raw.decode("utf-8-sig"), "utf-8"
-    except UnicodeDecodeError:
-        return raw.decode("latin-1"), "latin-1"
+    return raw
 
 
 def layout(path: str | Path) -> Layout:
@@ -157,8 +174,18 @@ def layout(path: str | Path) -> Layout:
     numbers), or a header whose fields do not match the data rows.
     """
     path = Path(path)
-    text, encoding = _decode(path)
-    lines = text.splitlines()
+    raw = _read(path, HEAD_BYTES + 1)
+    cut = len(raw) > HEAD_BYTES
+    raw = raw[:HEAD_BYTES]
+    try:  # UTF-8 (with or without a byte-order mark), else Latin-1; a character cut at the end is no error
+        head, encoding = raw.decode("utf-8-sig", errors="strict" if not cut else "ignore"), "utf-8"
+        if cut and raw[:-4].decode("utf-8-sig", errors="replace").count("\ufffd"):
+            raise UnicodeDecodeError("utf-8", raw, 0, 1, "not UTF-8")
+    except UnicodeDecodeError:
+        head, encoding = raw.decode("latin-1"), "latin-1"
+    lines = head.splitlines()
+    if cut:
+        lines = lines[:-1]  # the last may be cut
     i, delimiter = 0, None
     while i < len(lines) and (not lines[i].strip() or _is_comment(lines[i])):
         i += 1
@@ -203,7 +230,7 @@ def layout(path: str | Path) -> Layout:
             j += 1
         if j >= len(lines):
             raise RecordError(f"{path}: line {header_at + 2}: a header and a unit row but no data rows")
-    return Layout(path, names, units, delimiter, comma, encoding, j + 1, lines)
+    return Layout(path, names, units, delimiter, comma, encoding, j + 1, None if cut else lines)
 
 
 def _iso_ns(cell: str) -> int:
@@ -234,9 +261,8 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
     """pyarrow's parser; None wherever it cannot be sure to give what the line-by-line path gives."""
     if lay.delimiter == WHITESPACE or len(lay.names) != len(set(lay.names)):
         return None
-    data_lines = lay.lines[lay.first_data_line - 1:]
-    if any(_is_comment(line) for line in data_lines):
-        return None
+    # A comment among the rows needs no search: pyarrow refuses such a row (too few fields, or text in a
+    # float column or in the time column, which then reads as strings), and the slow path takes the file.
     try:
         import pyarrow as pa
         import pyarrow.csv as pc
@@ -249,8 +275,7 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
         table = pc.read_csv(
             lay.path,
             read_options=pc.ReadOptions(skip_rows=lay.first_data_line - 1, column_names=names,
-                                        encoding="utf8" if lay.encoding == "utf-8" else "latin1",
-                                        block_size=1 << 24),
+                                        encoding="utf8" if lay.encoding == "utf-8" else "latin1"),
             parse_options=pc.ParseOptions(delimiter=lay.delimiter, ignore_empty_lines=True),
             convert_options=pc.ConvertOptions(include_columns=wanted, column_types=types,
                                               decimal_point="," if lay.decimal_comma else ".",
@@ -258,7 +283,7 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
     except (pa.ArrowInvalid, pa.ArrowNotImplementedError, UnicodeDecodeError):
         return None
     n = table.num_rows
-    values = np.empty((n, len(value_cols)))
+    values = np.empty((n, len(value_cols)), order="F")  # each channel one contiguous run
     for j, name in enumerate(wanted[1:]):
         column = table.column(name)
         if column.null_count:

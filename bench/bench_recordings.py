@@ -1,0 +1,97 @@
+"""Recordings (``make bench``): reading instrument text files into a record, against pyarrow's parse alone.
+
+- An hour of a 1 kHz tri-axial logger (3.6 M rows, ms epoch clock, g, a tilted mount; ~130 MB): the time
+  ``recordings.read`` takes to reach the record (parse, units, clock, gravity alignment, checks) against
+  ``pyarrow.csv.read_csv`` of the same file alone, best of three each, interleaved (target <= 1.5x).
+- An hour of a phone (200 Hz, intervals +-20 %, ns epoch clock, m/s^2): the resampling of the parsed readings
+  onto a uniform grid against the parse of its file (target: resampling within the parse time).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "bench"))
+
+from bench_node import print_table  # noqa: E402
+
+G = 9.80665
+EPOCH_MS = 1_765_800_000_000
+
+
+def logger_file(path: Path, seconds: float) -> None:
+    from wc_vibration.recordings.export import rotation
+    from wc_vibration.recordings.text import write_table
+
+    n = int(seconds * 1000)
+    rng = np.random.default_rng(1)
+    chair = np.column_stack([rng.normal(0, 0.1, n), rng.normal(0, 0.1, n), G + rng.normal(0, 0.8, n)])
+    sensor = chair @ rotation((-4.0, 12.0, 0.0)) / G
+    with open(path, "w", encoding="utf-8") as stream:
+        write_table(stream, ["Timestamp (ms)", "X (g)", "Y (g)", "Z (g)"],
+                    [EPOCH_MS + np.arange(n), *sensor.T], ["%d", "%.6f", "%.6f", "%.6f"])
+
+
+def phone_file(path: Path, seconds: float) -> None:
+    from wc_vibration.recordings.text import write_table
+
+    rng = np.random.default_rng(2)
+    n = int(seconds * 200 * 1.01)
+    t = np.cumsum((1 + rng.uniform(-0.2, 0.2, n)) / 200.0)
+    readings = np.column_stack([rng.normal(0, 0.2, n), rng.normal(0, 0.2, n), G + rng.normal(0, 0.8, n)])
+    with open(path, "w", encoding="utf-8") as stream:
+        write_table(stream, ["time", "seconds_elapsed", "z", "y", "x"],
+                    [EPOCH_MS * 1_000_000 + np.round(t * 1e9).astype(np.int64), t, *readings[:, ::-1].T],
+                    ["%d", "%.9f", "%.6f", "%.6f", "%.6f"])
+
+
+def best_of_three(*tasks):
+    """The best time of each task over three interleaved rounds (the page cache and the other core move all)."""
+    best = [float("inf")] * len(tasks)
+    for _ in range(3):
+        for i, task in enumerate(tasks):
+            start = time.perf_counter()
+            task()
+            best[i] = min(best[i], time.perf_counter() - start)
+    return best
+
+
+def main() -> None:
+    import pyarrow.csv as pc
+
+    from wc_vibration import recordings
+    from wc_vibration.recordings import clocks, text
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="wc_bench_rec_") as tmp:
+        logger = Path(tmp) / "logger_hour.csv"
+        logger_file(logger, 3600.0)
+        size = logger.stat().st_size
+        record = recordings.read(recordings.Spec(str(logger)))
+        parse, read = best_of_three(lambda: pc.read_csv(logger), lambda: recordings.read(recordings.Spec(str(logger))))
+        rows.append((f"an hour at 1 kHz, tri-axial ({record.values.size:,} rows, {size / 1e6:.0f} MB): pyarrow parse / "
+                     "record", f"{parse:.2f} / {read:.2f} s = {read / parse:.2f}x", "<= 1.5x"))
+        rows.append(("  the record: rate, tilt", f"{record.rate_hz:g} Hz, {record.tilt_deg:.1f} deg", "1000 Hz, 12.6 deg"))
+
+        phone = Path(tmp) / "phone_hour.csv"
+        phone_file(phone, 3600.0)
+        lay = text.layout(phone)
+        times, values, _ = text.read_columns(lay, 0, [4, 3, 2])
+        stamps = clocks.to_ns(times, "ns")
+        rate = clocks.clock(stamps).rate_hz
+        parse, resample = best_of_three(lambda: pc.read_csv(phone), lambda: clocks.resample(stamps, values, rate))
+        rows.append((f"an hour of a phone, 200 Hz +-20 % ({stamps.size:,} rows): parse / resample",
+                     f"{parse:.2f} / {resample:.2f} s = {resample / parse:.2f}x", "<= 1x"))
+        whole = best_of_three(lambda: recordings.read(recordings.Spec(str(phone))))[0]
+        rows.append(("  the whole phone record (parse, resample, gravity)", f"{whole:.2f} s", ""))
+    print_table(rows)
+
+
+if __name__ == "__main__":
+    main()
