@@ -5,6 +5,8 @@
   ``pyarrow.csv.read_csv`` of the same file alone, best of three each, interleaved (target <= 1.5x).
 - An hour of a phone (200 Hz, intervals +-20 %, ns epoch clock, m/s^2): the resampling of the parsed readings
   onto a uniform grid against the parse of its file (target: resampling within the parse time).
+- The resampling's error on the ISO figures: a broadband record (sines 0.5-80 Hz) on a +-20 % clock,
+  resampled, against the same record sampled uniformly.
 """
 
 from __future__ import annotations
@@ -51,6 +53,31 @@ def phone_file(path: Path, seconds: float) -> None:
                     ["%d", "%.9f", "%.6f", "%.6f", "%.6f"])
 
 
+def resampling_error(seconds: float = 300.0) -> tuple[float, float, float]:
+    """(a_w error, VDV error, weighted residual / a_w) of a broadband record sampled at 200 Hz on a +-20 %
+    jittered clock and resampled, against the same record sampled uniformly (Wk, exact weighting)."""
+    from wc_vibration.core import exposure as ex
+    from wc_vibration.core import weighting as wt
+    from wc_vibration.recordings import clocks
+
+    rng = np.random.default_rng(5)
+    f = np.geomspace(0.5, 80.0, 80)
+    amp, phase = 0.4 / np.sqrt(1 + (f / 8.0) ** 2), rng.uniform(0, 2 * np.pi, f.size)
+
+    def signal(t: np.ndarray) -> np.ndarray:
+        return np.sin(2 * np.pi * f[None, :] * t[:, None] + phase[None, :]) @ amp
+
+    uniform = ex.exposure(signal(np.arange(int(seconds * 200)) / 200.0), 200.0)
+    t = np.cumsum((1 + rng.uniform(-0.2, 0.2, int(seconds * 220))) / 200.0)
+    t = t[t < seconds]
+    stamps = np.round(t * 1e9).astype(np.int64)
+    grid, values = clocks.resample(stamps, signal(t)[:, None], clocks.clock(stamps).rate_hz)
+    fs = 1e9 / float(grid[1] - grid[0])
+    got = ex.exposure(values[:, 0], fs)
+    residual = wt.apply_exact("wk", values[:, 0] - signal(grid * 1e-9), fs)
+    return got.a_w / uniform.a_w - 1, got.vdv / uniform.vdv - 1, float(np.sqrt(np.mean(residual ** 2))) / uniform.a_w
+
+
 def best_of_three(*tasks):
     """The best time of each task over three interleaved rounds (the page cache and the other core move all)."""
     best = [float("inf")] * len(tasks)
@@ -90,6 +117,9 @@ def main() -> None:
                      f"{parse:.2f} / {resample:.2f} s = {resample / parse:.2f}x", "<= 1x"))
         whole = best_of_three(lambda: recordings.read(recordings.Spec(str(phone))))[0]
         rows.append(("  the whole phone record (parse, resample, gravity)", f"{whole:.2f} s", ""))
+    a_w, vdv, residual = resampling_error()
+    rows.append(("resampling error, 0.5-80 Hz broadband at 200 Hz +-20 %: a_w, VDV, Wk residual / a_w",
+                 f"{100 * a_w:+.3f} %, {100 * vdv:+.3f} %, {100 * residual:.2f} %", "within 1 %"))
     print_table(rows)
 
 

@@ -34,6 +34,12 @@ occupants:
 #     topic: /imu/data
 #     input_type: imu
 #     point: frame
+# or text recordings of loggers and phones, with the command line's source options as keys
+# (docs/recordings.md):
+#   - name: logged
+#     files: [/data/rides/*.csv]
+#     columns: [Frame X, Frame Y, Frame Z]
+#     point: frame
 excitations:
   - name: wrc_course
     course: default

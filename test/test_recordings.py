@@ -48,7 +48,8 @@ def test_phyphox_dialects_give_the_same_record(tmp_path):
     comma = write(tmp_path / "comma.csv", ",".join(names), [",".join(c) for c in cells])
     tab = write(tmp_path / "tab.csv", "\t".join(names), ["\t".join(c) for c in cells])
     semi = write(tmp_path / "semi.csv", ";".join(names), [";".join(c).replace(".", ",") for c in cells])
-    records = [recordings.read(Spec(p)) for p in (comma, tab, semi)]
+    sep = write(tmp_path / "sep.csv", "sep=;\n" + ";".join(names), [";".join(c).replace(".", ",") for c in cells])
+    records = [recordings.read(Spec(p)) for p in (comma, tab, semi, sep)]
     for r in records[1:]:
         assert np.array_equal(r.stamps_ns, records[0].stamps_ns)
         np.testing.assert_allclose(r.axes, records[0].axes, rtol=0, atol=1e-12)
