@@ -18,7 +18,7 @@ setup(
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml"],
-    extras_require={"bags": ["rosbags", "mcap", "zstandard", "lz4"], "study": ["dask[distributed]", "pyarrow"]},
+    extras_require={"bags": ["rosbags", "mcap", "zstandard", "lz4"], "study": ["dask[distributed]", "pyarrow", "threadpoolctl"]},
     zip_safe=True,
     maintainer="wc_vibration maintainers",
     maintainer_email="maintainers@wc-vibration.org",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -181,6 +182,9 @@ def test_calibrate_recovers_the_cushion_from_a_bag_and_saves_it(ride, tmp_path):
         assert out["identifiable"][name] is True
     assert out["deviation_percent_after"] < 2.0 < out["deviation_percent_before"]
     assert plot.stat().st_size > 10_000
+    umask = os.umask(0)
+    os.umask(umask)
+    assert library.stat().st_mode & 0o777 == 0o666 & ~umask  # follows the umask (mkstemp alone gives 0600)
     saved = yaml.safe_load(library.read_text())["presets"]["measured_roho"]
     assert saved["damping"] == out["fitted"]["damping"] and saved["stiffness"] == out["fitted"]["stiffness"]
     assert saved["provenance"]["source"].endswith("/wrc/frame_imu -> /wrc/seat_imu")
@@ -201,6 +205,40 @@ def test_calibrate_recovers_the_cushion_from_a_bag_and_saves_it(ride, tmp_path):
     assert forced.returncode == 0, forced.stderr
     one_line_error(run("calibrate", "--f-res", 3.3, "--t-peak", 1.3, "--save", START, "--cushion-library", library),
                    "is a built-in preset")
+
+
+def test_the_documented_calibration_figures_are_what_the_command_prints(ride):
+    """docs/calibration.md quotes the fit of its own example (the ride of the `ride` fixture): keep them equal."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "calibration.md").read_text(encoding="utf-8")
+    quoted = re.search(r"It recovers c4 ([\d,]+) N·s/m \[([\d,]+), ([\d,]+)\] and k4 ([\d,]+) N/m "
+                       r"\[([\d,]+), ([\d,]+)\]", text)
+    assert quoted, "the sentence with the example's figures is gone from docs/calibration.md"
+    c, c_lo, c_hi, k, k_lo, k_hi = (int(g.replace(",", "")) for g in quoted.groups())
+    result = run("calibrate", ride, "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert (round(out["fitted"]["damping"]), *map(round, out["ci95"]["damping"])) == (c, c_lo, c_hi)
+    assert (round(out["fitted"]["stiffness"]), *map(round, out["ci95"]["stiffness"])) == (k, k_lo, k_hi)
+
+
+def test_transmissibility_csv_reads_back_as_a_measured_curve(tmp_path):
+    """What `transmissibility --csv` writes, `calibrate --curve` reads: a model curve recovers its cushion."""
+    truth = cushions.get("comfort_mate_foam")
+    curve = tmp_path / "t.csv"
+    assert run("transmissibility", "--cushion", truth.name, "--csv", curve).returncode == 0
+    fit = run("calibrate", "--curve", curve, "--start", START, "--json")
+    assert fit.returncode == 0, fit.stderr
+    out = json.loads(fit.stdout)
+    assert out["fitted"]["damping"] == pytest.approx(truth.damping, rel=1e-3)
+    assert out["fitted"]["stiffness"] == pytest.approx(truth.stiffness, rel=1e-3)
+    every = tmp_path / "all.csv"
+    assert run("transmissibility", "--csv", every).returncode == 0
+    one_line_error(run("calibrate", "--curve", every), "of 7 cushions: write one cushion's curve")
+    one_line_error(run("calibrate", "--paper", "--plot", tmp_path / "p.png"), "with no curve to draw")
+    assert not (tmp_path / "p.png").exists()
 
 
 def test_calibrate_from_a_csv_curve_equals_the_bag(ride, tmp_path):

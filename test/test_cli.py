@@ -59,6 +59,22 @@ def test_text_table_lists_every_cushion():
         assert cushion.label in result.stdout
 
 
+def test_modes_of_a_custom_or_library_cushion(tmp_path):
+    from wc_vibration.core.frequency import undamped_modes
+
+    base = cushions.get(cushions.default_preset())
+    custom = json.loads(run("modes", "--damping", "1300", "--stiffness", "70000", "--json").stdout)
+    expected = undamped_modes(base.parameters({"c4": 1300.0, "k4": 70000.0}))
+    assert [m["frequency_hz"] for m in custom["undamped"]] == pytest.approx([m.frequency_hz for m in expected])
+    library = tmp_path / "lib.yaml"
+    library.write_text("presets:\n  mine: {label: Mine, damping: 1300.0, stiffness: 70000.0, mass: %r}\n" % base.mass)
+    mine = json.loads(run("modes", "--cushion", "mine", "--cushion-library", library, "--json").stdout)
+    assert mine["undamped"] == custom["undamped"] and mine["cushion"] == "mine"
+    both = json.loads(run("cushions", "--json").stdout)
+    ranked = json.loads(run("compare", "--cushions", "all", "mine", "--cushion-library", library, "--json").stdout)
+    assert sorted(r["cushion"] for r in ranked) == sorted([c["cushion"] for c in both] + ["mine"])
+
+
 def test_modes_json():
     result = run("modes", "--cushion", "comfort_mate_foam", "--json")
     assert result.returncode == 0, result.stderr

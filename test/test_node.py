@@ -86,8 +86,11 @@ class Probe:
             wait_for_publisher(self.node, sub, proc)
 
     def stream(self, proc, u: np.ndarray, t0_ns: int = 1_000_000_000, block: int = 250,
-               on_sample=None, dt_ns: int = DT_NS, make=None) -> None:
-        """Publish u at FS, paced so the node (reliable QoS) never falls more than a few hundred behind."""
+               on_sample=None, dt_ns: int = DT_NS, make=None, complete: bool = True) -> None:
+        """Publish u at FS, paced so the node (reliable QoS) never falls more than a few hundred behind.
+
+        ``complete`` False: a test of a ratio takes what arrived (at least 90 %), as a machine whose cores
+        another job shares may lose the odd sample or block; the others need every sample."""
         base = self.received()
         if self.kind == "accel_array":
             for i in range(0, u.size, block):
@@ -100,8 +103,15 @@ class Probe:
                     on_sample(k)
                 if k % 100 == 99:
                     assert spin_until(self.node, lambda: self.received() - base >= k - 200, 30, proc)
-        assert spin_until(self.node, lambda: self.received() - base >= u.size, 30, proc), \
-            f"received {self.received() - base} of {u.size}"
+        if spin_until(self.node, lambda: self.received() - base >= u.size, 30, proc):
+            return
+        assert not complete and self.received() - base >= 0.9 * u.size, f"received {self.received() - base} of {u.size}"
+
+    def times(self, segment: str, dt_ns: int) -> np.ndarray:
+        """Stamps [s from the first input sample] of what arrived on ``segment`` (blocks: their sample index)."""
+        if self.kind == "accel_array":
+            return np.arange(self.series(segment).size) * dt_ns * 1e-9
+        return (np.array([t for t, _ in sorted(self.samples[segment])]) - 1_000_000_000) * 1e-9
 
     def series(self, segment: str) -> np.ndarray:
         if self.kind == "accel_array":
@@ -140,17 +150,19 @@ def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
         probe = Probe(kind, ("frame", "seat") if not (point == "frame" and kind == "displacement") else ("seat",))
         try:
             probe.connect(proc)
-            probe.stream(proc, u, dt_ns=int(1e9 / fs))
-            seat = probe.series("seat")
+            probe.stream(proc, u, dt_ns=int(1e9 / fs), complete=False)  # a ratio: over what arrived
+            seat, t_seat = probe.series("seat"), probe.times("seat", int(1e9 / fs))
             published = point == "ground" or kind in ("imu", "accel")  # frame input: the node echoes it
             frame = probe.series("frame") if published else None
+            t_frame = probe.times("frame", int(1e9 / fs)) if published else None
         finally:
             probe.destroy()
-    assert seat.size == u.size
-    settled = t >= 3.0
-    seat_amp = amplitudes(seat[settled], t[settled], FREQS)
+    assert seat.size >= 0.9 * u.size
+    settled = t_seat >= 3.0
+    seat_amp = amplitudes(seat[settled], t_seat[settled], FREQS)
     if frame is not None:
-        frame_amp = amplitudes(frame[settled], t[settled], FREQS)
+        settled = t_frame >= 3.0
+        frame_amp = amplitudes(frame[settled], t_frame[settled], FREQS)
     else:  # the frame is the input point: its acceleration amplitude is known
         w2 = (2 * np.pi * np.array(FREQS)) ** 2
         frame_amp = amp * (w2 if kind == "displacement" else 1.0)

@@ -162,3 +162,39 @@ def test_a_low_rate_phone_is_warned_with_the_band_it_loses(ride, tmp_path):
     done = ok("exposure", slow, "--forward", "y")
     warnings = [line for line in done.stderr.splitlines() if line.startswith("wc-vibration: warning: ")]
     assert len(warnings) == 1 and "keeps content to ~40 Hz" in warnings[0] and "% low" in warnings[0]
+
+
+def _interrupted(args: list, scratch_parent, name: str) -> subprocess.CompletedProcess:
+    """Run the CLI, send Ctrl-C (SIGINT to its process group) once it is writing ``name``, and collect it."""
+    import os
+    import signal
+    import time
+
+    proc = subprocess.Popen([str(EXE), *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not any(p.name.startswith(f".{name}.partial-") for p in scratch_parent.iterdir()):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "it never started writing"
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return subprocess.CompletedProcess(args, proc.returncode, out, err)
+
+
+def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path):
+    long_ride = run("profile", "--out", tmp_path / "long", "--speed", "0.2")  # 5 minutes at 1 kHz
+    assert long_ride.returncode == 0, long_ride.stderr
+    for args, name in ((["analyze", tmp_path / "long", "--topic", "/wrc/ground_accel", "--cushion", "all", "--out",
+                         tmp_path / "analysis"], "analysis"),
+                       (["profile", "--out", tmp_path / "again", "--speed", "0.05"], "again")):
+        done = _interrupted(args, tmp_path, name)
+        assert done.returncode == 130, (done.returncode, done.stderr)
+        assert done.stderr.strip().splitlines() == ["wc-vibration: interrupted (nothing half-written is left behind)"]
+        assert not (tmp_path / name).exists()
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(f".{name}.partial-")]

@@ -155,11 +155,15 @@ def _listening(pids: list[int]) -> list[str]:
 
 
 def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_path, rides):
+    """A study of bags and the shipped example (a grid, its refined optimum per occupant): every column of every
+    row, and so every case id, is the same serially, on a local cluster and on a separately started one."""
     spec = _small_study(tmp_path, rides)
-    serial = _cli("study", str(spec), "--out", str(tmp_path / "serial.parquet"), "--workers", "0")
-    local = _cli("study", str(spec), "--out", str(tmp_path / "local.parquet"), "--workers", "2")
-    assert serial.returncode == 0 and local.returncode == 0, serial.stderr + local.stderr
-    assert "local Dask cluster on 127.0.0.1" in local.stdout
+    example = Path(__file__).resolve().parents[1] / "config" / "study.yaml"
+    for study_path, prefix in ((spec, ""), (example, "example_")):
+        serial = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}serial.parquet"), "--workers", "0")
+        local = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}local.parquet"), "--workers", "2")
+        assert serial.returncode == 0 and local.returncode == 0, serial.stderr + local.stderr
+        assert "local Dask cluster on 127.0.0.1" in local.stdout
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     scheduler = _start([str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
@@ -175,20 +179,24 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
             client.wait_for_workers(2, timeout=60)
         listening = _listening([scheduler.pid, worker.pid])
         assert listening and set(listening) == {"127.0.0.1"}, listening
-        remote = _cli("study", str(spec), "--out", str(tmp_path / "remote.parquet"), "--scheduler", address)
-        assert remote.returncode == 0, remote.stderr
-        assert f"2 worker(s) of the Dask cluster at {address}" in remote.stdout
+        for study_path, prefix in ((spec, ""), (example, "example_")):
+            remote = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}remote.parquet"),
+                          "--scheduler", address)
+            assert remote.returncode == 0, remote.stderr
+            assert f"2 worker(s) of the Dask cluster at {address}" in remote.stdout
     finally:
         if worker is not None:
             _stop(worker)
         _stop(scheduler)
-    tables = [_rows(tmp_path / f"{name}.parquet") for name in ("serial", "local", "remote")]
-    assert len(tables[0]) == 12
-    for other in tables[1:]:
-        assert len(other) == len(tables[0])
-        for a, b in zip(tables[0], other):
-            assert a.keys() == b.keys()
-            assert all(_same(a[k], b[k]) for k in a), a["case_id"]
+    for prefix, cases in (("", 12), ("example_", 648)):
+        tables = [_rows(tmp_path / f"{prefix}{name}.parquet") for name in ("serial", "local", "remote")]
+        assert len(tables[0]) == cases
+        assert sum(r["cushion"].startswith("optimum_") for r in tables[0]) == (6 if prefix else 0)
+        for other in tables[1:]:
+            assert len(other) == len(tables[0])
+            for a, b in zip(tables[0], other):
+                assert a.keys() == b.keys()
+                assert all(_same(a[k], b[k]) for k in a), (a["case_id"], [k for k in a if not _same(a[k], b[k])])
 
 
 def test_the_local_cluster_listens_on_loopback_only():
@@ -311,7 +319,23 @@ def test_other_refusals_are_one_line_too(tmp_path, rides):
     other = _write(tmp_path / "other.yaml", {**yaml.safe_load(spec.read_text()), "hours": 8})
     assert _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0").returncode == 0
     run = _cli("study", str(other), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--resume")
-    assert run.returncode == 2 and "different study file" in run.stderr
+    assert run.returncode == 2 and "different study file" in run.stderr and "--force to replace" in run.stderr
+    # the corrected study replaces the folder's results with --force; every row is then the new study's
+    forced = _cli("study", str(other), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert {r["study_sha256"] for r in _rows(tmp_path / "r.parquet")} == {study_file.load(other).sha256}
+    both = _cli("study", str(other), "--out", str(tmp_path / "r.parquet"), "--force", "--resume")
+    assert both.returncode == 2 and "give one" in both.stderr
+
+
+def test_a_topic_missing_from_a_bag_is_refused_before_anything_runs(tmp_path, rides):
+    raw = yaml.safe_load(_small_study(tmp_path, rides).read_text())
+    raw["excitations"][0]["topic"] = "/wrc/nope"
+    spec = _write(tmp_path / "small.yaml", raw)
+    run = _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"))
+    assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
+    assert "small.yaml: excitations[0].bags[0]: " in run.stderr and "has no topic '/wrc/nope' (it has: " in run.stderr
+    assert "/wrc/ground_accel" in run.stderr and not (tmp_path / "r.parquet").exists()
 
 
 class _FakeClient:

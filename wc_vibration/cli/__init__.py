@@ -15,6 +15,8 @@ from ..core.errors import WcVibrationError
 from . import calibrate, model, replay, rides, sources, study
 from .common import EXIT_USAGE, PROG, Parser
 
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command ended by Ctrl-C
+
 FAMILIES = (model, rides, calibrate, study, replay)
 
 
@@ -40,6 +42,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sources.flush(False)  # a failed command says one line
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:
+        sources.flush(False)
+        print(f"{PROG}: interrupted (nothing half-written is left behind)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         raise  # console_main exits quietly
     except OSError as err:

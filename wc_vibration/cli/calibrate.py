@@ -94,6 +94,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         raise CliError(f"--fmin {args.fmin:g} must be below --fmax {args.fmax:g}")
     if args.save and not args.cushion_library:
         raise CliError("--save NAME needs --cushion-library FILE.yaml (the library to write)")
+    if args.plot and (args.paper or args.f_res is not None or args.t_peak is not None):
+        raise CliError("--plot draws a measured curve against the model; --paper and --f-res/--t-peak fit peak "
+                       "pairs, with no curve to draw: leave out --plot (the printed table has the figures)")
     if args.save and args.paper:
         raise CliError("--save takes one fitted cushion; --paper fits seven")
     if args.paper:

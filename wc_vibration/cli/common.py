@@ -73,9 +73,11 @@ def catalog(args: argparse.Namespace) -> dict[str, cushions.Cushion]:
 def chosen(args: argparse.Namespace, names: Sequence[str]) -> list[cushions.Cushion]:
     """The cushions named (``all``: every preset and library cushion), looked up in :func:`catalog`."""
     table = catalog(args)
-    if list(names) == ["all"]:
-        return list(table.values())
-    return [cushions.get(n, table) for n in names]
+    out: dict[str, cushions.Cushion] = {}
+    for name in names:  # 'all' may stand beside names: every cushion once, in the order named
+        for cushion in (table.values() if name == "all" else [cushions.get(name, table)]):
+            out.setdefault(cushion.name, cushion)
+    return list(out.values())
 
 
 def selected_models(args: argparse.Namespace) -> list[tuple[str, str, ModelParameters]]:

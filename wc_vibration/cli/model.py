@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core import cushions
 from ..core.frequency import find_peak, poles, seat_transmissibility, undamped_modes
-from .common import (catalog, check_band, library_option, nonnegative_float, positive_float, print_table,
+from .common import (CliError, catalog, check_band, library_option, nonnegative_float, positive_float, print_table,
                      selected_models)
 
 
@@ -51,8 +51,10 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
-    args.cushion = args.cushion or cushions.default_preset()
-    args.damping = args.stiffness = args.mass = None
+    if args.cushion == "all":
+        raise CliError("modes are of one cushion: name it with --cushion (or give --damping and --stiffness)")
+    if args.cushion is None and args.damping is None and args.stiffness is None and args.mass is None:
+        args.cushion = cushions.default_preset()
     (name, label, params), = selected_models(args)
     undamped = [{"frequency_hz": m.frequency_hz, "shape": m.shape} for m in undamped_modes(params)]
     damped = [{"frequency_hz": p.frequency_hz, "damping_ratio": p.damping_ratio,
@@ -126,13 +128,17 @@ def cmd_weighting(args: argparse.Namespace) -> int:
     return 0
 
 
+def _custom_cushion_options(parser) -> None:
+    parser.add_argument("--damping", type=positive_float, help="cushion damping c4 [N*s/m]")
+    parser.add_argument("--stiffness", type=positive_float, help="cushion stiffness k4 [N/m]")
+    parser.add_argument("--mass", type=positive_float, help="cushion mass m4 [kg]")
+
+
 def add_parsers(sub) -> None:
     """Register this family's sub-commands."""
     tr = sub.add_parser("transmissibility", help="seat transmissibility, resonance and peak per cushion")
     tr.add_argument("--cushion", help="preset name or 'all' (default: all unless a custom cushion is given)")
-    tr.add_argument("--damping", type=positive_float, help="cushion damping c4 [N*s/m]")
-    tr.add_argument("--stiffness", type=positive_float, help="cushion stiffness k4 [N/m]")
-    tr.add_argument("--mass", type=positive_float, help="cushion mass m4 [kg]")
+    _custom_cushion_options(tr)
     tr.add_argument("--fmin", type=nonnegative_float, default=0.1, help="lowest frequency [Hz] (default 0.1)")
     tr.add_argument("--fmax", type=positive_float, default=20.0, help="highest frequency [Hz] (default 20)")
     tr.add_argument("--df", type=positive_float, default=0.01, help="grid step [Hz] (default 0.01)")
@@ -143,8 +149,10 @@ def add_parsers(sub) -> None:
     tr.set_defaults(func=cmd_transmissibility)
 
     mo = sub.add_parser("modes", help="undamped natural modes and damped poles")
-    mo.add_argument("--cushion", help="preset name (default: the config default)")
+    mo.add_argument("--cushion", help="preset or library cushion (default: the config default)")
+    _custom_cushion_options(mo)
     mo.add_argument("--json", action="store_true", help="print JSON")
+    library_option(mo)
     mo.set_defaults(func=cmd_modes)
 
     cu = sub.add_parser("cushions", help="list the cushion presets")

@@ -55,26 +55,34 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     names = chosen(args, [args.cushion])
     exc, = sources.records(args, args.source)
     kind = exc.input_type
-    out = Path(args.out) if args.out else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for cushion in names:
-        name = cushion.name
-        segments, accel, restarts = analysis.integrate(exc, cushion, args.point, kind)
-        summary = analysis.summarize(cushion, segments, exc.stamps_ns, accel)
-        summary.update(comparison.iso_summary(exc, cushion, args.point, kind, args.hours))
-        summary["gap_restarts"] = restarts
-        summary["rejected"] = dict(exc.rejected)
-        if out is not None:
-            bar = analysis.Progress(exc.stamps_ns.size, f"{name}: writing", force=args.progress)
-            analysis.write_outputs_bag(out / f"{name}_outputs", segments, exc.stamps_ns, accel, args.storage, bar)
-            from ..plots import plot_analysis
+    from contextlib import nullcontext
 
-            plot_analysis(out / f"{name}.png", cushion, segments, exc, accel, summary)
-        rows.append(summary)
-    if out is not None:
-        analysis.write_csv(out / "summary.csv", rows)
+    from ..bags import atomic_path
+
+    out = Path(args.out) if args.out else None
+    rows = []
+    # --out is written under a hidden name and moved into place when complete: an interrupted or failed run
+    # leaves nothing behind (and a rerun is not blocked by a half-filled folder)
+    with atomic_path(out) if out is not None else nullcontext() as target:
+        if target is not None:
+            target.mkdir()
+        for cushion in names:
+            name = cushion.name
+            segments, accel, restarts = analysis.integrate(exc, cushion, args.point, kind)
+            summary = analysis.summarize(cushion, segments, exc.stamps_ns, accel)
+            summary.update(comparison.iso_summary(exc, cushion, args.point, kind, args.hours))
+            summary["gap_restarts"] = restarts
+            summary["rejected"] = dict(exc.rejected)
+            if target is not None:
+                bar = analysis.Progress(exc.stamps_ns.size, f"{name}: writing", force=args.progress)
+                analysis.write_outputs_bag(target / f"{name}_outputs", segments, exc.stamps_ns, accel, args.storage,
+                                           bar)
+                from ..plots import plot_analysis
+
+                plot_analysis(target / f"{name}.png", cushion, segments, exc, accel, summary)
+            rows.append(summary)
+        if target is not None:
+            analysis.write_csv(target / "summary.csv", rows)
     if args.json:
         print(json.dumps([{k: v for k, v in r.items() if k != "estimate"} for r in rows], indent=2))
         return 0

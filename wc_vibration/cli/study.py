@@ -34,7 +34,9 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.scheduler and args.workers is not None:
         raise CliError("--scheduler uses the cluster's workers: give --scheduler or --workers, not both")
     spec = study_file.load(args.study)
-    store = results.ResultStore(args.out, spec, args.resume)
+    if args.force and args.resume:
+        raise CliError("--force replaces the results, --resume goes on with them: give one")
+    store = results.ResultStore(args.out, spec, args.resume, args.force)
     bars: dict[int, Progress] = {}
 
     def progress(done: int, total: int, failed: int) -> None:
@@ -96,6 +98,7 @@ def add_parsers(sub) -> None:
     st.add_argument("--workers", type=count_type, metavar="N", help="local cluster worker processes (default: one per "
                     "core); 0 runs serially in this process")
     st.add_argument("--resume", action="store_true", help="go on with the cases not yet in --out (failed ones rerun)")
+    st.add_argument("--force", action="store_true", help="replace the results already in --out (a corrected study)")
     st.add_argument("--plot", metavar="DIR", help="write the design maps and summaries into DIR")
     st.set_defaults(func=cmd_study)
 

@@ -57,9 +57,13 @@ def read_curve_csv(path: str | Path) -> cal.MeasuredCurve:
     if not rows:
         raise cal.CalibrationError(f"{path}: empty file")
     header = [h.strip() for h in rows[0]]
+    if len(header) == 2 and header[0] == CURVE_COLUMNS[0] and header[1] != CURVE_COLUMNS[1]:
+        header = list(CURVE_COLUMNS[:2])  # one curve of `transmissibility --csv`: frequency_hz,<cushion>
     if header[:2] != list(CURVE_COLUMNS[:2]) or len(header) > 3 or header[2:] not in ([], ["coherence"]):
-        raise cal.CalibrationError(f"{path}: line 1 must be the header 'frequency_hz,magnitude[,coherence]', got "
-                                   f"{','.join(header)!r}")
+        several = (f" (`transmissibility --csv` of {len(header) - 1} cushions: write one cushion's curve)"
+                   if header[:1] == [CURVE_COLUMNS[0]] and len(header) > 2 else "")
+        raise cal.CalibrationError(f"{path}: line 1 must be the header 'frequency_hz,magnitude[,coherence]' or "
+                                   f"'frequency_hz,<one curve>', got {','.join(header)!r}{several}")
     values, lines = [], []
     for line, row in enumerate(rows[1:], start=2):
         if not any(cell.strip() for cell in row):

@@ -69,15 +69,25 @@ class ResultStore:
     study file; the cases that failed are taken out (their part files rewritten) so that they run again.
     """
 
-    def __init__(self, path: str | Path, study: Study, resume: bool) -> None:
+    def __init__(self, path: str | Path, study: Study, resume: bool, force: bool = False) -> None:
         self.path = Path(path)
         self.study = study
         self.schema = schema(study.metrics)
         if self.path.exists() and not self.path.is_dir():
             raise ResultsError(f"{self.path}: exists and is not a results folder")
         parts = sorted(self.path.glob("part-*.parquet")) if self.path.is_dir() else []
+        if force and parts:
+            others = [p.name for p in self.path.iterdir() if not (p.name.startswith("part-") or
+                                                                  p.name.startswith(".part-"))]
+            if others:
+                raise ResultsError(f"{self.path}: --force replaces a results folder, but this one also holds "
+                                   f"{others[0]!r}: remove it yourself")
+            for part in parts:
+                part.unlink()
+            parts = []
         if parts and not resume:
-            raise ResultsError(f"{self.path}: holds results already; add --resume to go on, or choose another --out")
+            raise ResultsError(f"{self.path}: holds results already; add --resume to go on, --force to replace them, "
+                               "or choose another --out")
         self.path.mkdir(parents=True, exist_ok=True)
         for stale in self.path.glob(".part-*.tmp"):
             stale.unlink()  # a part an interrupted run had not finished writing
@@ -93,8 +103,8 @@ class ResultStore:
             shas = set(table.column("study_sha256").to_pylist())
             if shas != {self.study.sha256}:
                 raise ResultsError(f"{self.path}: was written by a different study file (SHA-256 "
-                                   f"{sorted(shas)[0][:12]}..., this one {self.study.sha256[:12]}...); use the same "
-                                   f"file to resume, or another --out")
+                                   f"{sorted(shas)[0][:12]}..., this one {self.study.sha256[:12]}...); resume with the "
+                                   "file that wrote it, --force to replace its results, or another --out")
             failed = pc.equal(table.column("status"), "error")
             if pc.any(failed).as_py():
                 kept = table.filter(pc.invert(failed))

@@ -131,7 +131,19 @@ def _base_row(task: Task, occ: Occupant, cushion: cushions.Cushion) -> dict[str,
 
 
 def run_task(task: Task) -> list[dict[str, Any]]:
-    """Every case of ``task`` as a row; never raises (a failure is recorded in the rows it concerns)."""
+    """Every case of ``task`` as a row; never raises (a failure is recorded in the rows it concerns).
+
+    BLAS runs on one thread here wherever the task runs: Dask's workers start with one (its nanny sets
+    OPENBLAS_NUM_THREADS=1), and a BLAS on more threads sums in another order, so the same case would differ in
+    its last bits between a serial run and a cluster, and the optimum refined from the grid in its 7th digit.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _run_task(task)
+
+
+def _run_task(task: Task) -> list[dict[str, Any]]:
     from .comparison import figures
 
     try:
@@ -204,8 +216,17 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
         finally:
             client.close()
         return
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    import signal
+
+    # The worker processes start with SIGINT ignored (a disposition a new process inherits): Ctrl-C in the
+    # terminal reaches the whole process group, and only this process is to act on it (stop the run, keep what
+    # is written, close the cluster) instead of every worker printing its traceback.
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     try:
         client = Client(cluster)
         try:

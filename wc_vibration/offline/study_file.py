@@ -284,14 +284,18 @@ def _bag_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) -> 
         raise where.error(f"{place}.input_type", f"{input_type!r} unknown; valid: {', '.join(INPUTS)}")
     options = _read_options(raw, "bag", place, where)
     out = []
-    for _, _, path in _matches(raw, "bags", place, base, where, "bag"):
+    for j, entry, path in _matches(raw, "bags", place, base, where, "bag"):
         samples = 0
         try:
-            available = bags.topics(path)
-            if raw["topic"] in available:
-                samples = int(available[raw["topic"]][1])
+            available = bags.topics(path)  # metadata or summary only: nothing is read
         except bags.BagError:
-            pass  # a corrupt bag fails as its own cases, the others go on
+            available = None  # a corrupt bag fails as its own cases, the others go on
+        if available is not None:
+            if raw["topic"] not in available:
+                listed = ", ".join(sorted(available)) or "no topics"
+                raise where.error(f"{place}.bags[{j}]", f"{Path(path).name} has no topic {raw['topic']!r} "
+                                  f"(it has: {listed})")
+            samples = int(available[raw["topic"]][1])
         out.append(Source(set=name, id=f"{path}:{raw['topic']}", kind="bag", input_type=input_type, point=point,
                           path=path, topic=str(raw["topic"]), samples=samples, options=options))
     return out
