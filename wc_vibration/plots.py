@@ -78,7 +78,7 @@ def plot_analysis(path, cushion, segments: Sequence[str], exc, accel: np.ndarray
     bx.plot(f, seat_transmissibility(cushion.parameters(), f), "k", label="model T_seat")
     est = summary.get("estimate")
     if est is not None:
-        good = est.coherence > 0.9
+        good = (est.coherence > 0.9) & (est.frequency_hz > 0)  # 0 Hz is the detrended mean: no estimate there
         bx.plot(est.frequency_hz, np.where(good, est.magnitude, np.nan), "C1o", ms=3, label="estimate (coherence > 0.9)")
     bx.set_xlabel("frequency [Hz]")
     bx.set_ylabel("|Z4/Z3|")
@@ -104,28 +104,37 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     colours = [f"C{i % 10}" for i in range(len(rows))]
     y = np.arange(len(rows))[::-1]
     fig = plt.figure(figsize=(13.5, 7.5))
-    grid = fig.add_gridspec(2, 4, height_ratios=[1.0, 1.1], hspace=0.4, wspace=0.12, left=0.17, right=0.98,
-                            top=0.96, bottom=0.1)
-    panels = [("seat_vdv", "seat VDV [m/s^1.75]"), ("seat_a_w", "seat a_w [m/s²]"),
-              ("daily_vdv", f"daily seat VDV, {rows[0]['daily_hours']:g} h [m/s^1.75]"), ("head_a_w", "head a_w [m/s²]")]
+    grid = fig.add_gridspec(2, 4, height_ratios=[1.0, 1.1], hspace=0.45, wspace=0.12, left=0.17, right=0.98,
+                            top=0.91, bottom=0.1)
+    panels = [("seat_vdv", "seat VDV [m/s^1.75]", "Seat VDV of the record (ranking)"),
+              ("seat_a_w", "seat a_w [m/s²]", "Seat a_w, Annex C comfort bands"),
+              ("daily_vdv", f"daily seat VDV, {rows[0]['daily_hours']:g} h [m/s^1.75]", "Daily VDV, Annex B health guidance"),
+              ("head_a_w", "head a_w [m/s²]", "Head a_w")]
     axes = []
-    for i, (key, xlabel) in enumerate(panels):
+    for i, (key, xlabel, title) in enumerate(panels):
         ax = fig.add_subplot(grid[0, i], sharey=axes[0] if axes else None)
         values = [r[key] for r in rows]
         top = 1.15 * max(values)
-        if key == "seat_a_w":  # Annex C bands behind the bars (they overlap: shades add up)
+        if key == "seat_a_w":  # Annex C bands behind the bars (they overlap: shades add up), named on top
+            top = 2.6 * max(values)
+            starts, names = [], []
             for k, (name, lo, hi) in enumerate(ex.COMFORT_BANDS):
                 if lo < top:
                     ax.axvspan(lo, min(hi, top), color="0.5", alpha=0.07 * (1 + k % 2), lw=0)
+                    starts.append(lo)
+                    names.append(name.replace(" uncomfortable", "") if name != "uncomfortable" else "uncomf.")
+            band_axis = ax.secondary_xaxis("top")
+            band_axis.set_xticks(starts, names, fontsize=6, rotation=40, ha="left", color="0.3")
+            band_axis.tick_params(length=2, pad=1)
             for r, yi in zip(rows, y):
                 ax.text(r["seat_a_w"], yi, f" {r['comfort']}", va="center", fontsize=6.5)
-            top = 2.6 * max(values)
         if key == "daily_vdv":
             top = max(top, 1.1 * ex.CAUTION_VDV[1])
             ax.axvspan(*ex.CAUTION_VDV, color="C3", alpha=0.12, lw=0, label="Annex B caution zone")
             ax.legend(fontsize=6.5, loc="lower right")
         ax.barh(y, values, 0.7, color=colours)
         ax.set_xlim(0, top)
+        ax.set_title(title, fontsize=8.5, y=1.17)  # one line for all four, above the comfort-band names
         ax.set_xlabel(xlabel, fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(axis="x", alpha=0.3)
@@ -136,13 +145,19 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     bx = fig.add_subplot(grid[1, 0:3])
     f = np.linspace(0.1, 20.0, 400)
     bx.axvspan(*RESONANCE_BAND_HZ, color="0.92")
-    for r, colour, label in zip(rows, colours, labels):
+    styles = ["-", "--", "-.", ":"]
+    markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
+    for n, (r, colour, label) in enumerate(zip(rows, colours, labels)):
         cushion = r.get("cushion_object") or cu.get(r["cushion"])
-        bx.plot(f, seat_transmissibility(cushion.parameters(), f), color=colour, lw=1.3, label=label)
+        bx.plot(f, seat_transmissibility(cushion.parameters(), f), color=colour, lw=1.4, ls=styles[n % 4],
+                marker=markers[n % 8], markevery=(n * 7, 50), markersize=4, label=label)
+    bx.set_xlim(0, 20.0)
+    bx.set_title("Model seat transmissibility of each cushion (shaded: 3-4 Hz, the paper's resonance band)",
+                 fontsize=8.5)
     bx.set_xlabel("frequency [Hz]", fontsize=8)
     bx.set_ylabel("model T_seat = |Z4/Z3| [-]", fontsize=8)
     bx.grid(alpha=0.3)
-    bx.legend(fontsize=6.5, loc="upper right")
+    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), title="cushion (rank)", title_fontsize=7.5)
     fig.text(0.5, 0.015, caption, ha="center", fontsize=8.5)
     return fig
 

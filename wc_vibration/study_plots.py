@@ -14,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter  # noqa: E402
 
 from .offline.design_map import column, deflection_limit, surface  # noqa: E402
 
@@ -73,9 +74,10 @@ def design_map(table, set_name: str, occupant: str, path: Path, caption: str) ->
         filled = ax.contourf(c, k, plane.values, levels=14, cmap="viridis")
         ax.contour(c, k, plane.values, levels=14, colors="k", linewidths=0.3)
         fig.colorbar(filled, ax=ax, label=UNITS.get(plane.metric, plane.metric))
-        for name, (cd, kd, label) in named.items():
+        for (cd, kd, label), (dx, dy, ha, va) in zip(named.values(), _label_places(list(named.values()), plane)):
             ax.plot(cd, kd, "o", color="w", markeredgecolor="k", markersize=5)
-            ax.annotate(label, (cd, kd), xytext=(3, 3), textcoords="offset points", fontsize=6, color="w")
+            ax.annotate(label, (cd, kd), xytext=(dx, dy), textcoords="offset points", fontsize=6, color="w",
+                        ha=ha, va=va)
         i, j = np.unravel_index(int(np.argmin(planes[0].values)), planes[0].values.shape)
         ax.plot(planes[0].damping[i], planes[0].stiffness[j], "x", color="r", markersize=8, clip_on=False,
                 label="grid best (unconstrained)")
@@ -84,15 +86,37 @@ def design_map(table, set_name: str, occupant: str, path: Path, caption: str) ->
                     label=f"optimum c4 {best[0]:.0f}, k4 {best[1]:.0f} (seat VDV {best[2]:.3f})")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):  # plain numbers at 1, 2, 3, 5 x 10^n; no labels on the minor ticks
+            axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 3.0, 5.0)))
+            axis.set_major_formatter(StrMethodFormatter("{x:,.0f}"))
+            axis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("cushion damping c4 [N*s/m]")
         ax.set_ylabel("cushion stiffness k4 [N/m]")
         title = f"{UNITS.get(plane.metric, plane.metric)}" + (f", mean of {plane.rides} rides"
                                                               if plane.metric.startswith(("seat", "head")) else "")
         ax.set_title(title, fontsize=9)
-    axes.flat[0].legend(fontsize=7, loc="upper right")
+    handles, labels = axes.flat[0].get_legend_handles_labels()  # one legend for the four maps, outside them
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=7.5, bbox_to_anchor=(0.5, 0.03),
+               facecolor="0.8", framealpha=1.0)
     for ax in list(axes.flat)[len(planes):]:
         ax.axis("off")
-    return _finish(fig, f"Cushion design map: {set_name}, occupant {occupant}", caption, path, 0.04)
+    return _finish(fig, f"Cushion design map: {set_name}, occupant {occupant}", caption, path, 0.08)
+
+
+def _label_places(points: list[tuple[float, float, str]], plane) -> list[tuple[int, int, str, str]]:
+    """(dx, dy [points], ha, va) for each named cushion's label: right and up by default, to the left near the
+    map's right edge, below near its top, and below-left of a point whose label would sit on another's."""
+    x0, x1 = np.log10(plane.damping[0]), np.log10(plane.damping[-1])
+    y0, y1 = np.log10(plane.stiffness[0]), np.log10(plane.stiffness[-1])
+    places, taken = [], []
+    for cd, kd, _ in points:
+        x, y = (np.log10(cd) - x0) / (x1 - x0), (np.log10(kd) - y0) / (y1 - y0)  # 0..1 across the map
+        left, low = x > 0.72, y > 0.93
+        if any(abs(x - tx) < 0.15 and abs(y - ty) < 0.05 for tx, ty in taken):
+            low = True  # a neighbour's label is there already: go below the point
+        taken.append((x, y))
+        places.append((-3 if left else 3, -3 if low else 3, "right" if left else "left", "top" if low else "bottom"))
+    return places
 
 
 def rides_figure(table, set_name: str, occupant: str, path: Path, caption: str) -> bool:
@@ -130,10 +154,12 @@ def occupants_figure(table, set_name: str, path: Path, caption: str) -> bool:
     names, mass = column(table, "cushion")[mask], column(table, "body_mass_kg")[mask].astype(float)
     vdv = column(table, "seat_vdv")[mask].astype(float)
     fig, ax = plt.subplots(figsize=(8.0, 5.0), dpi=110)
-    for name in sorted(set(names)):
+    styles, markers = ["-", "--", "-.", ":"], ["o", "s", "^", "D", "v", "P", "X", "*"]
+    for n, name in enumerate(sorted(set(names))):  # line style and marker as well as colour: equal curves show
         sel = names == name
         xs = np.unique(mass[sel])
-        ax.plot(xs, [np.mean(vdv[sel & (mass == x)]) for x in xs], "o-", linewidth=1.2, markersize=4, label=name)
+        ax.plot(xs, [np.mean(vdv[sel & (mass == x)]) for x in xs], ls=styles[n % 4], marker=markers[n % 8],
+                linewidth=1.3, markersize=9 - n, markerfacecolor="none", markeredgewidth=1.3, label=name)
     ax.set_xlabel("occupant body mass [kg] (seated mass / seated fraction, config/model.yaml)")
     ax.set_ylabel(UNITS["seat_vdv"] + ", mean over the rides")
     ax.grid(True, linewidth=0.4)

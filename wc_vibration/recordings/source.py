@@ -333,8 +333,8 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
     if tri and not gravity and scale != 1.0:
         readings = readings * scale
     if tri:
-        warnings.extend(checks.constant(readings, names, source, [False, False, False]))
-        if gravity:
+        if gravity:  # a sensor's readings: a dead axis is worth a word (an AccelStamped often carries z alone)
+            warnings.extend(checks.constant(readings, names, source, [False, False, False]))
             up = None if orientation is None else grav.up_from_quaternions(orientation)
             axes, up = grav.align(readings, rate_hz, spec.forward, up, scale)
             tilt = grav.tilt_deg(up)
