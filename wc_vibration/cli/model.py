@@ -161,7 +161,7 @@ def add_parsers(sub) -> None:
     cu.set_defaults(func=cmd_cushions)
 
     we = sub.add_parser("weighting", help="ISO 2631-1 weighting factors, analog and digital at a rate")
-    we.add_argument("--weighting", default="wk", choices=["wk", "wd", "wb"], help="weighting (default wk)")
+    we.add_argument("--weighting", default="wk", choices=["wk", "wd", "wc", "wb"], help="weighting (default wk)")
     we.add_argument("--rate", type=positive_float, default=1000.0, help="sampling rate [Hz] (default 1000)")
     we.add_argument("--json", action="store_true", help="print JSON")
     we.set_defaults(func=cmd_weighting)

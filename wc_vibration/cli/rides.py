@@ -83,8 +83,10 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             rows.append(summary)
         if target is not None:
             analysis.write_csv(target / "summary.csv", rows)
+    measured = _measured_triaxial(exc, args.hours)
     if args.json:
-        print(json.dumps([{k: v for k, v in r.items() if k != "estimate"} for r in rows], indent=2))
+        print(json.dumps([{**{k: v for k, v in r.items() if k != "estimate"}, "measured_triaxial": measured}
+                          for r in rows], indent=2))
         return 0
     print(f"{exc.source} ({kind} at {args.point}): {exc.stamps_ns.size} samples"
           + (f", dropped {dict(exc.rejected)}" if exc.rejected else ""))
@@ -107,6 +109,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             print(f"  {r['cushion']}: {r['seat_comfort']}; {r['health_zone']}")
     elif rows:
         print(f"ISO 2631-1 figures not computed: {rows[0]['exposure_note']}")
+    _print_measured(measured)
     if out is not None:
         print(f"wrote {out}/summary.csv, {out}/<cushion>.png and {out}/<cushion>_outputs/ (bags)")
     return 0
@@ -128,11 +131,26 @@ def cmd_exposure(args: argparse.Namespace) -> int:
     short = duration < ex.MIN_ASSESSMENT_S
     note = (f"n/a: a record of {duration:.1f} s is shorter than the {ex.MIN_ASSESSMENT_S:g} s asked for an "
             "assessment (docs/exposure.md)")
+    three = None
+    if record.axes is not None:
+        from ..core import triaxial
+
+        axes_weighted = triaxial.weighted_axes(record.axes, fs, args.position, record.pieces())
+        three = triaxial.assess(axes_weighted, fs, args.position, None if short else args.hours)
+        if args.plot:
+            from ..plots import plot_triaxial
+
+            plot_triaxial(args.plot, axes_weighted, fs, three, args.hours, f"{name}, {args.position}")
+    elif args.plot:
+        raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
     if args.json:
         out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict(),
                "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
         if short:
             out.update(comfort=None, health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note})
+        if three is not None:
+            out.update({k: three[k] for k in ("position", "axes", "vector_sum")},
+                       health=three.get("health"), vector_sum_health=three.get("vector_sum_health"))
         print(json.dumps(out, indent=2))
         return 0
     zone = e.health_zone
@@ -148,9 +166,65 @@ def cmd_exposure(args: argparse.Namespace) -> int:
               f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
               f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})")]
     width = max(len(k) for k, _ in lines)
+    if three is not None:
+        print(f"vertical channel ({e.weighting.upper()}):")
     for key, value in lines:
         print(f"  {key.ljust(width)}  {value}")
+    if three is not None:
+        _print_triaxial(three, args.hours, note if short else None)
+        if args.plot:
+            print(f"wrote plot: {args.plot}")
     return 0
+
+
+def _measured_triaxial(exc, hours: float) -> dict | None:
+    """The ISO 2631-1 figures of a measured tri-axial input (a sensor's readings aligned to gravity; seat
+    weightings), which the vertical model takes only the z of; None for other records."""
+    from ..core import exposure as ex
+    from ..core import triaxial
+
+    if exc.axes is None or exc.tilt_deg is None:
+        return None
+    fs = exc.rate_hz
+    long_enough = exc.values.size / fs >= ex.MIN_ASSESSMENT_S
+    return triaxial.exposure(exc.axes, fs, "seat", hours if long_enough else None, exc.pieces())
+
+
+def _print_measured(three: dict | None) -> None:
+    if three is None:
+        return
+    a = three["axes"]
+    line = ", ".join(f"{axis} a_w {a[axis]['a_w']:.3f} VDV {a[axis]['vdv']:.2f}" for axis in "xyz")
+    print(f"measured input, three axes (seat weightings Wd, Wd, Wk): {line}; a_v {three['vector_sum']['a_v']:.3f}"
+          + (f"; health on axis {three['health']['axis']}: {three['health']['zone']}" if "health" in three else ""))
+    print("  the model is vertical: it takes z alone, and its seat and head figures above are vertical only")
+
+
+def _print_triaxial(three: dict, hours: float, short_note: str | None) -> None:
+    """The per-axis table and the totals of a tri-axial assessment (x fore-aft, y lateral, z vertical)."""
+    rows = [{"axis": axis, **a, "k_h": "-" if a["k_health"] is None else f"{a['k_health']:g}",
+             "k_c": f"{a['k_comfort']:g}", "w": a["weighting"].upper()} for axis, a in three["axes"].items()]
+    print(f"three axes at the {three['position']} (ISO 2631-1; x fore-aft, y lateral, z vertical, aligned to gravity):")
+    print_table(rows, [("axis", "axis", "s"), ("weighting", "w", "s"), ("k health", "k_h", "s"),
+                       ("k comfort", "k_c", "s"), ("a_w", "a_w", ".3f"), ("VDV", "vdv", ".3f"), ("MTVV", "mtvv", ".3f"),
+                       ("crest", "crest_factor", ".2f"), ("peak", "peak", ".2f")])
+    total = three["vector_sum"]
+    print(f"  point vibration total value a_v = sqrt(sum (k a_w)^2): {total['a_v']:.3f} m/s^2; total VDV "
+          f"(sum (k VDV)^4)^1/4: {total['vdv']:.3f} m/s^1.75")
+    print(f"  comfort on a_v (Annex C): {short_note or total['comfort']}")
+    health = three.get("health")
+    if health is None:
+        why = short_note or f"ISO 2631-1 gives health factors for the seat surface only, not the {three['position']}"
+        print(f"  health guidance ({hours:g} h/day): {why}")
+        return
+    print(f"  health guidance ({hours:g} h/day, Annex B) on the dominant axis {health['axis']}: k a_w "
+          f"{health['k_a_w']:.3f} m/s^2, k VDV {health['k_vdv']:.3f}: {health['zone']}")
+    both = three.get("vector_sum_health")
+    if both is not None:
+        from ..core.triaxial import comparable_fraction
+
+        print(f"  {', '.join(health['comparable'])} comparable (>= {100 * comparable_fraction():.0f} % of it): on the vector sum of "
+              f"the k-weighted axes, a_v {both['a_v']:.3f} m/s^2, VDV {both['vdv']:.3f}: {both['zone']}")
 
 
 def _comparison_excitation(args: argparse.Namespace):
@@ -184,8 +258,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
         plot_comparison([{**r, "cushion_object": by_name[r["cushion"]]} for r in rows], args.plot,
                         f"{source}, input {args.input_type} at {args.point}; ISO 2631-1 Wk weighting (exact); "
                         f"health guidance for {args.hours:g} h/day")
+    measured = _measured_triaxial(exc, args.hours)
     if args.json:
-        print(json.dumps([{k: v for k, v in r.items() if k not in ("seat", "head")} for r in rows], indent=2))
+        print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "measured_triaxial": measured}
+                          for r in rows], indent=2))
         return 0
     print(f"{source}: {exc.stamps_ns.size} samples; every cushion on the same excitation, ranked by seat VDV")
     if exc.notes:
@@ -198,6 +274,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for r in rows:
         print(f"  {r['rank']}. {r['cushion']}: {r['comfort']}; health guidance ({args.hours:g} h/day): "
               f"{r['health_zone']}")
+    _print_measured(measured)
     if args.plot:
         print(f"wrote plot: {args.plot}")
     return 0
@@ -239,7 +316,11 @@ def add_parsers(sub) -> None:
     ex.add_argument("file", metavar="SOURCE", help="text file of a logger, meter or phone, or a bag with --topic")
     sources.add_source_options(ex, what="acceleration")
     ex.add_argument("--column", dest="columns", help="alias of --columns for one channel")
-    ex.add_argument("--weighting", default="wk", choices=["wk", "wd", "wb"], help="weighting (default wk)")
+    ex.add_argument("--position", choices=["seat", "back", "feet"], default="seat",
+                    help="where a tri-axial sensor measured (its weightings and k factors; default seat)")
+    ex.add_argument("--plot", metavar="FILE.png", help="a tri-axial record's figure: weighted axes, running r.m.s. "
+                    "and MTVV, k a_w and k VDV per axis beside the vector sum, the Annex B chart")
+    ex.add_argument("--weighting", default="wk", choices=["wk", "wd", "wc", "wb"], help="weighting (default wk)")
     ex.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the health zone "
                     "(default 8, the standard's reference)")
     ex.add_argument("--json", action="store_true", help="print JSON")

@@ -163,7 +163,7 @@ def exposure(signal: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hour
 
     Parameters
     ----------
-    weighting : {"wk", "wd", "wb"}
+    weighting : {"wk", "wd", "wc", "wb"}
     daily_hours : float, optional
         Daily exposure duration for the health guidance zone; None leaves it out.
     method : {"exact", "digital"}

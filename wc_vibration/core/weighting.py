@@ -1,4 +1,4 @@
-"""ISO 2631-1 / ISO 8041 frequency weightings Wk, Wd, Wb: analog response and digital filters.
+"""ISO 2631-1 / ISO 8041 frequency weightings Wk, Wd, Wc, Wb: analog response and digital filters.
 
 The analog weighting is the product of four stages (ISO 2631-1 Annex A),
 ``H = Hh Hl Ht Hs`` with ``Q1 = Q2 = 1/sqrt(2)``::
@@ -48,10 +48,12 @@ class Weighting:
     k: float = 1.0
 
 
-# ISO 2631-1:1997 Table A.2 (as quoted in the issue): Wk vertical seated, Wd horizontal, Wb (ISO 2631-4).
+# ISO 2631-1:1997 Table A.2 (as quoted in the issue): Wk vertical seated, Wd horizontal, Wc the backrest's
+# fore-aft axis, Wb (ISO 2631-4).
 WEIGHTINGS: dict[str, Weighting] = {
     "wk": Weighting("wk", 0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91, 1.0),
     "wd": Weighting("wd", 0.4, 100.0, 2.0, 2.0, 0.63),
+    "wc": Weighting("wc", 0.4, 100.0, 8.0, 8.0, 0.63),
     "wb": Weighting("wb", 0.4, 100.0, 16.0, 16.0, 0.55, 2.5, 0.9, 4.0, 0.95, 1.024),
 }
 
@@ -61,7 +63,7 @@ NOMINAL_HZ = np.array([0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0,
 
 
 def get(name: str) -> Weighting:
-    """The weighting called ``name`` (wk, wd, wb); InputError listing the valid names otherwise."""
+    """The weighting called ``name`` (wk, wd, wc, wb); InputError listing the valid names otherwise."""
     try:
         return WEIGHTINGS[name.lower()]
     except KeyError:
