@@ -477,3 +477,54 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
     # only what came after the switch (~3 s of the 6 s): the input then stopped for longer than the exact
     # weighting lags (2 s), so the record was ended and its last 2 s counted too
     assert int(2 * FS) < int(v["samples"]) <= int(3.5 * FS)
+
+
+def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_context):
+    """A tilted IMU with its orientation, input.axis gravity: ~/exposure/measured_input reports x, y, z (Wd, Wd,
+    Wk), a_v, total VDV and the dominant axis as the offline three-axis assessment of the same samples."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from scipy.spatial.transform import Rotation
+
+    from wc_vibration.core import gravity, triaxial
+    from wc_vibration.recordings.export import rotation
+
+    r = rotation((15.0, -10.0, 30.0))
+    qx, qy, qz, qw = Rotation.from_matrix(r).as_quat()  # sensor -> chair
+    t = np.arange(int(40 * FS)) / FS
+    rng = np.random.default_rng(4)
+    chair = np.column_stack([0.9 * np.sin(2 * np.pi * 1.5 * t), 0.3 * np.sin(2 * np.pi * 2.5 * t),
+                             G + np.sin(2 * np.pi * 5.0 * t)]) + 0.05 * rng.standard_normal((t.size, 3))
+    sensor = chair @ r
+
+    def tilted(kind: str, t_ns: int, k: float) -> Imu:
+        msg = Imu()
+        msg.header.stamp = stamp(t_ns)
+        row = sensor[int(k)]
+        msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = map(float, row)
+        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = map(float, (qx, qy, qz, qw))
+        return msg
+
+    latest = {}
+    with node_process(*NODE_ARGS, "-p", "input.type:=imu", "-p", "input.axis:=gravity") as proc:
+        probe = Probe("imu")
+        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/measured_input",
+                                       lambda m: latest.update(m=m, v={kv.key: kv.value for kv in m.values}), 10)
+        try:
+            probe.connect(proc)
+            probe.stream(proc, np.arange(t.size, dtype=float), make=tilted)
+            # the input stops: once idle for the weighting's 2 s lag, the record ends and every sample counts
+            assert spin_until(probe.node, lambda: latest.get("v", {}).get("duration_s") == f"{t.size / FS:.1f}", 15,
+                              proc), latest.get("v")
+            v, message = latest["v"], latest["m"].message
+        finally:
+            probe.destroy()
+    axes, _ = gravity.align(sensor, FS, up=gravity.up_from_quaternions(np.tile([qx, qy, qz, qw], (t.size, 1))))
+    offline = triaxial.exposure(axes, FS, "seat", 8.0)
+    for axis in "xyz":
+        assert v[f"weighting_{axis}"] == offline["axes"][axis]["weighting"]
+        for key, unit in (("a_w", "m/s^2"), ("vdv", "m/s^1.75"), ("mtvv", "m/s^2")):
+            assert float(v[f"{key}_{axis} [{unit}]"]) == pytest.approx(offline["axes"][axis][key], rel=0.01), (key, axis)
+    assert float(v["a_v [m/s^2]"]) == pytest.approx(offline["vector_sum"]["a_v"], rel=0.01)
+    assert float(v["vdv_total [m/s^1.75]"]) == pytest.approx(offline["vector_sum"]["vdv"], rel=0.01)
+    assert v["health_axis"] == offline["health"]["axis"] == "x"  # 1.4 x Wd(1.5 Hz) x 0.9 beats Wk(5 Hz) x 1
+    assert v["health_zone"] == offline["health"]["zone"] and "health guidance on axis x" in message

@@ -206,23 +206,23 @@ def test_the_local_cluster_listens_on_loopback_only():
     assert listening and set(listening) == {"127.0.0.1"}, listening
 
 
-def _course_study(folder: Path) -> Path:
+def _course_study(folder: Path, seeds: int = 3) -> Path:
     course = _write(folder / "short_course.yaml", SHORT)
     return _write(folder / "grid.yaml", {
         "name": "grid", "cushions_per_task": 1,
         "cushions": {"names": ["presets"], "grid": {"damping": [300, 2000, 6], "stiffness": [30000, 200000, 6]}},
         "occupants": ["paper", {"name": "light", "body_mass_kg": 60}],
-        "excitations": [{"name": "course", "course": course.name, "seeds": [1, 2, 3]}],
+        "excitations": [{"name": "course", "course": course.name, "seeds": list(range(1, seeds + 1))}],
         "metrics": ["seat_vdv", "seat_a_w", "t_peak", "f_res_hz"], "max_static_deflection_m": 0.015})
 
 
 def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
-    spec = _course_study(tmp_path)
+    spec = _course_study(tmp_path, seeds=8)  # long enough (~20 s) to be interrupted midway on any machine
     out = tmp_path / "r.parquet"
     proc = _start(CLI + ["study", str(spec), "--out", str(out), "--workers", "2"], tmp_path / "run.log")
     try:
         deadline = time.monotonic() + 120
-        while len(list(out.glob("part-*.parquet"))) < 20 and proc.poll() is None and time.monotonic() < deadline:
+        while len(list(out.glob("part-*.parquet"))) < 10 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.02)
         assert proc.poll() is None, (tmp_path / "run.log").read_text()
         os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C on a terminal reaches the whole group
@@ -232,8 +232,8 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     log = (tmp_path / "run.log").read_text()
     assert "--resume" in log
     partial = _rows(out)
-    cases = (36 + 7) * 2 * 3  # grid and presets x occupants x rides, then one optimum per occupant x 3 rides
-    assert 20 <= len(partial) < cases + 6
+    cases = (36 + 7) * 2 * 8  # grid and presets x occupants x rides, then one optimum per occupant x 8 rides
+    assert 10 <= len(partial) < cases + 16
     again = _cli("study", str(spec), "--out", str(out), "--workers", "2")
     assert again.returncode == 2 and "--resume" in again.stderr
     resumed = _cli("study", str(spec), "--out", str(out), "--workers", "2", "--resume")
@@ -241,7 +241,7 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     assert f"{len(partial)} already in" in resumed.stdout
     rows = _rows(out)
     ids = [r["case_id"] for r in rows]
-    assert len(ids) == len(set(ids)) == cases + 6
+    assert len(ids) == len(set(ids)) == cases + 16
     serial = _cli("study", str(spec), "--out", str(tmp_path / "serial.parquet"), "--workers", "0")
     assert serial.returncode == 0, serial.stderr
     for a, b in zip(rows, _rows(tmp_path / "serial.parquet")):

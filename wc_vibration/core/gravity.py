@@ -265,3 +265,29 @@ class TrackingGravity:
         if norm == 0.0:
             return 0.0
         return (ax * g[0] + ay * g[1] + az * g[2]) / norm - norm
+
+    def axes(self, t_ns: int, ax: float, ay: float, az: float,
+             forward: tuple[float, float, float] = (1.0, 0.0, 0.0)) -> tuple[float, float, float]:
+        """Fore-aft, lateral and vertical [m/s^2] of one reading: :meth:`vertical`, and the reading along the
+        ``forward`` sensor axis made horizontal and along up x forward (right-handed, REP 103)."""
+        z = self.vertical(t_ns, ax, ay, az)
+        g = self.g
+        norm = math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
+        if norm == 0.0:
+            return 0.0, 0.0, z
+        return (*horizontal(ax, ay, az, g[0] / norm, g[1] / norm, g[2] / norm, forward), z)
+
+
+def horizontal(ax: float, ay: float, az: float, ux: float, uy: float, uz: float,
+               forward: tuple[float, float, float]) -> tuple[float, float]:
+    """The reading (ax, ay, az) along the fore-aft and lateral directions of up (ux, uy, uz) and a forward
+    sensor axis (a unit vector); (0, 0) when forward is vertical."""
+    ex_, ey_, ez_ = forward
+    dot = ex_ * ux + ey_ * uy + ez_ * uz
+    fx, fy, fz = ex_ - dot * ux, ey_ - dot * uy, ez_ - dot * uz
+    n = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if n < 1e-9:
+        return 0.0, 0.0
+    fx, fy, fz = fx / n, fy / n, fz / n
+    lx, ly, lz = uy * fz - uz * fy, uz * fx - ux * fz, ux * fy - uy * fx  # up x forward: lateral (left)
+    return ax * fx + ay * fy + az * fz, ax * lx + ay * ly + az * lz

@@ -127,3 +127,74 @@ def exposure(axes: np.ndarray, fs_hz: float, position: str = "seat", daily_hours
              pieces: Sequence[slice] | None = None) -> dict:
     """:func:`assess` of unweighted basicentric axes ``axes`` (N, 3) [m/s^2] sampled at ``fs_hz``."""
     return assess(weighted_axes(axes, fs_hz, position, pieces), fs_hz, position, daily_hours)
+
+
+class LiveTriaxial:
+    """The live counterpart of :func:`exposure` for one tri-axial channel: one
+    :class:`~wc_vibration.core.exposure.ExposureTracker` per weighting of the position's axes (the node's
+    streaming weighting, buffered per sample and weighted in blocks), read out as :func:`assess` reports.
+
+    Parameters
+    ----------
+    position : str
+        ``seat``, ``back`` or ``feet``.
+    max_gap_s : float
+        A longer interval between samples ends a record (as the node's other exposure figures).
+    """
+
+    def __init__(self, position: str = "seat", max_gap_s: float = 0.1) -> None:
+        self.position = position
+        self.factors = factors(position)
+        groups: dict[str, list[str]] = {}
+        for axis in AXES:
+            groups.setdefault(self.factors[axis].weighting, []).append(axis)
+        self.trackers = {w: ex.ExposureTracker(tuple(axes), w, max_gap_s) for w, axes in groups.items()}
+        for tracker in self.trackers.values():
+            tracker.set_cushion("measured")
+
+    def push(self, t_ns: int, x: float, y: float, z: float) -> None:
+        """One tri-axial sample [m/s^2] at ``t_ns``."""
+        values = {"x": x, "y": y, "z": z}
+        for tracker in self.trackers.values():
+            tracker.push(t_ns, tuple(values[a] for a in tracker.segments))
+
+    def flush(self, end: bool = False) -> None:
+        for tracker in self.trackers.values():
+            tracker.flush(end=end)
+
+    def reset(self) -> None:
+        for tracker in self.trackers.values():
+            tracker.flush()
+            tracker.reset()
+
+    @property
+    def held(self) -> int:
+        return max(t.held for t in self.trackers.values())
+
+    @property
+    def fs_hz(self) -> float | None:
+        return next(iter(self.trackers.values())).fs_hz
+
+    def figures(self, daily_hours: float | None = None) -> dict | None:
+        """Per-axis figures, vector sum and (seat) health as :func:`assess` gives them; None before any."""
+        per_axis = {}
+        duration = None
+        for tracker in self.trackers.values():
+            for axis in tracker.segments:
+                fig = tracker.figures(axis)
+                if not fig.get("samples"):
+                    return None
+                f = self.factors[axis]
+                per_axis[axis] = {"weighting": f.weighting, "k_health": f.k_health, "k_comfort": f.k_comfort,
+                                  "a_w": fig["a_w"], "vdv": fig["vdv"], "mtvv": fig["mtvv"],
+                                  "crest_factor": fig["crest_factor"]}
+                duration = fig["duration_s"] if duration is None else min(duration, fig["duration_s"])
+        per_axis = {a: per_axis[a] for a in AXES}
+        k_a = [per_axis[a]["k_comfort"] * per_axis[a]["a_w"] for a in AXES]
+        k_v = [per_axis[a]["k_comfort"] * per_axis[a]["vdv"] for a in AXES]
+        a_v = math.sqrt(sum(v * v for v in k_a))
+        out = {"position": self.position, "duration_s": duration, "axes": per_axis,
+               "vector_sum": {"a_v": a_v, "vdv": sum(v ** 4 for v in k_v) ** 0.25, "comfort": ex.comfort_band(a_v)}}
+        if daily_hours is not None and all(self.factors[a].k_health is not None for a in AXES) and duration:
+            out.update(health(per_axis, duration, daily_hours))
+        return out

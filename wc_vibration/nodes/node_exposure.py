@@ -1,0 +1,176 @@
+"""The vibration node's ISO 2631-1 exposure and diagnostics: ``~/exposure/<segment>`` and ``/diagnostics``."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from ..core.exposure import ExposureTracker
+from ..core.stepper import NS_PER_S
+from . import cushion_params as cp
+from .node_inputs import STAMP_ZERO_HINT
+
+#: Segments whose ISO 2631-1 exposure the node reports (seat surface, pelvis, head).
+EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
+_ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
+               "above caution zone": DiagnosticStatus.WARN}
+
+
+
+class ExposureMixin:
+    """Exposure figures and the diagnostics of :class:`~.vibration_node.VibrationNode`."""
+
+    def _exposure_statuses(self) -> list[DiagnosticStatus]:
+        """Flush the buffered samples into the exposure figures; publish ``~/exposure/*``; statuses for
+        /diagnostics."""
+        self._flush_exposure()
+        hours = self._p("exposure.daily_hours")
+        statuses = []
+        for segment in EXPOSURE_SEGMENTS:
+            status = exposure_status(self.get_name(), segment, self.exposure.figures(segment, hours), self.exposure,
+                                     self._cushion_label())
+            self.exposure_pubs[segment].publish(status)
+            statuses.append(status)
+        for name, live in self.triaxial.items():
+            status = triaxial_status(self.get_fully_qualified_name(), name, live, hours)
+            self.triaxial_pubs[name].publish(status)
+            statuses.append(status)
+        return statuses
+
+    def _flush_exposure(self) -> None:
+        """Weigh the buffered samples; when the input has been idle for as long as the weighting lags (2 s
+        for the exact FIR), the record has ended and its last samples are weighted too."""
+        lag_s = self.exposure.held / self.exposure.fs_hz if self.exposure.fs_hz else 0.0
+        idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
+        self.exposure.flush(end=self.exposure.held > 0 and idle_s >= lag_s)
+        for live in self.triaxial.values():
+            lag_s = live.held / live.fs_hz if live.fs_hz else 0.0
+            live.flush(end=live.held > 0 and idle_s >= lag_s)
+
+    def _reset_exposure(self, _request, response):
+        try:
+            self.exposure.flush()
+            self.exposure.reset()
+            for live in self.triaxial.values():
+                live.reset()
+        except Exception as err:  # noqa: BLE001 - answered, counted; the node goes on
+            self.callback_failed("reset_exposure", err)
+            response.success, response.message = False, f"reset failed: {err}"
+            return response
+        response.success, response.message = True, "exposure figures reset"
+        self.get_logger().info("exposure figures reset")
+        return response
+
+    def _publish_diagnostics(self) -> None:
+        now = time.monotonic()
+        elapsed = max(now - self._last_diag, 1e-9)
+        processed = self.processed - self._window_counts[0]
+        busy = self._busy_ns - self._window_counts[1]
+        self._window_counts, self._last_diag = (self.processed, self._busy_ns), now
+        peak = self._model_peak
+        status = DiagnosticStatus(name=f"{self.get_name()}: model", hardware_id=self.get_fully_qualified_name())
+        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
+        status.message = (f"cushion {self._p(cp.PRESET)}; {self.processed} samples, "
+                          f"{sum(self.rejected.values())} rejected")
+        values = {
+            "cushion": self._p(cp.PRESET),
+            "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
+            **self._estimate_values(),
+            "samples_processed": str(self.processed),
+            "samples_rejected": str(sum(self.rejected.values())),
+            "gap_restarts": str(self.integrator.restarts),
+            "input_rate_hz": f"{processed / elapsed:.1f}",
+            "processing_time_us_per_sample": f"{busy / max(processed, 1) / 1000:.2f}",
+        }
+        values.update({f"rejected_{reason}": str(n) for reason, n in sorted(self.rejected.items())})
+        values.update({f"callback_errors_{where}": str(n) for where, n in sorted(self.callback_errors.items())})
+        if self.rejected.get("stamp_zero"):
+            values["hint"] = STAMP_ZERO_HINT
+        measured = getattr(self, "measured", None)
+        if self.measurement != "none":
+            peak = (measured or {}).get("peak")
+            deviation = (measured or {}).get("deviation_percent")
+            values.update(measured_f_res_hz=f"{peak[0]:.3f}" if peak else "n/a",
+                          measured_t_peak=f"{peak[1]:.4f}" if peak else "n/a",
+                          measured_deviation_percent=f"{deviation:.3f}" if deviation is not None else "n/a")
+            if measured and measured.get("note"):
+                values["measured_note"] = measured["note"]
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        array = DiagnosticArray(status=[status] + self._exposure_statuses())
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(array)
+
+
+def _fmt(value: float) -> str:
+    return f"{value:.4g}" if np.isfinite(value) else "n/a"
+
+
+def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTracker, cushion: str) -> DiagnosticStatus:
+    """The ``~/exposure/<segment>`` message: ISO 2631-1 figures as a diagnostic_msgs/DiagnosticStatus.
+
+    ``message`` is the comfort band (or "no samples yet"); ``level`` OK below the health guidance caution
+    zone, WARN inside or above it; ``values`` hold the figures as text with units in the keys.
+    """
+    status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=segment)
+    if not figures.get("samples"):
+        status.level, status.message = DiagnosticStatus.OK, "no samples yet"
+        return status
+    zone = figures["health_zone"]
+    status.level = _ZONE_LEVEL[zone["zone"]]
+    status.message = f"{figures['comfort']}; health guidance: {zone['zone']}"
+    values = {
+        "weighting": tracker.weighting, "cushion": cushion, "samples": str(figures["samples"]),
+        "duration_s": f"{figures['duration_s']:.1f}", "sample_rate_hz": f"{tracker.fs_hz:.1f}",
+        "running_a_w_1s [m/s^2]": _fmt(figures["running_a_w"]), "a_w [m/s^2]": _fmt(figures["a_w"]),
+        "mtvv [m/s^2]": _fmt(figures["mtvv"]), "vdv [m/s^1.75]": _fmt(figures["vdv"]),
+        "crest_factor": _fmt(figures["crest_factor"]), "comfort": figures["comfort"],
+        "health_zone": zone["zone"], "health_zone_rms_rule": zone["rms_rule"],
+        "health_zone_vdv_rule": zone["vdv_rule"], "daily_vdv [m/s^1.75]": _fmt(zone["daily_vdv"]),
+        "a8 [m/s^2]": _fmt(zone["a8"]),
+        "weighting_method": ("exact FIR of the analog response (figures lag 2 s)" if tracker.method == "exact"
+                             else "second-order sections"),
+        "weighting_max_error_percent": _fmt(100 * tracker.weighting_error),
+        "rate_changes": str(tracker.rate_changes),
+    }
+    for other, fig in figures["per_cushion"].items():
+        values[f"a_w [m/s^2] {other}"] = _fmt(fig["a_w"])
+        values[f"vdv [m/s^1.75] {other}"] = _fmt(fig["vdv"])
+        values[f"duration_s {other}"] = f"{fig['duration_s']:.6f}"
+    status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+    return status
+
+
+def triaxial_status(node: str, name: str, live, daily_hours: float) -> DiagnosticStatus:
+    """``~/exposure/measured_<input|seat>``: a measured channel's ISO 2631-1 figures on three axes (seat surface:
+    Wd, Wd, Wk; x fore-aft, y lateral, z vertical after the gravity alignment), its totals and the health
+    assessment on the dominant axis; ``level`` WARN in or above the caution zone."""
+    what = "the excitation (frame IMU)" if name == "input" else "the measured seat pad"
+    status = DiagnosticStatus(name=f"{node}: exposure {name.replace('_', ' ')} (3 axes)",
+                              hardware_id=f"{node}/{name}")
+    fig = live.figures(daily_hours)
+    if fig is None:
+        status.level, status.message = DiagnosticStatus.OK, "no samples yet"
+        return status
+    health = fig.get("health")
+    status.level = _ZONE_LEVEL[health["zone"]] if health else DiagnosticStatus.OK
+    status.message = (f"{what}: a_v {fig['vector_sum']['a_v']:.3f} m/s^2, {fig['vector_sum']['comfort']}"
+                      + (f"; health guidance on axis {health['axis']}: {health['zone']}" if health else ""))
+    values = {"position": fig["position"], "duration_s": f"{fig['duration_s']:.1f}"}
+    for axis, a in fig["axes"].items():
+        values.update({f"a_w_{axis} [m/s^2]": _fmt(a["a_w"]), f"vdv_{axis} [m/s^1.75]": _fmt(a["vdv"]),
+                       f"mtvv_{axis} [m/s^2]": _fmt(a["mtvv"]), f"crest_factor_{axis}": _fmt(a["crest_factor"]),
+                       f"weighting_{axis}": a["weighting"]})
+    values.update({"a_v [m/s^2]": _fmt(fig["vector_sum"]["a_v"]), "vdv_total [m/s^1.75]": _fmt(fig["vector_sum"]["vdv"]),
+                   "comfort": fig["vector_sum"]["comfort"]})
+    if health:
+        values.update({"health_axis": health["axis"], "health_k_a_w [m/s^2]": _fmt(health["k_a_w"]),
+                       "health_k_vdv [m/s^1.75]": _fmt(health["k_vdv"]), "health_zone": health["zone"],
+                       "health_comparable_axes": ",".join(health["comparable"]) or "none"})
+        both = fig.get("vector_sum_health")
+        if both:
+            values.update({"health_vector_sum_a_v [m/s^2]": _fmt(both["a_v"]), "health_vector_sum_zone": both["zone"]})
+    status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+    return status
+

@@ -1,0 +1,229 @@
+"""The vibration node's input: the excitation and the measured seat as raw CDR, read at fixed offsets, stamped,
+checked and counted (a rejected sample never touches the state), and integrated sample by sample or in blocks."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import AccelStamped, PointStamped
+from rclpy.qos import (QoSProfile, ReliabilityPolicy, qos_profile_sensor_data)
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from ..core import calibration as cal
+from ..core.errors import InputError
+from ..core.gravity import TrackingGravity, forward_vector, horizontal
+from ..core.triaxial import LiveTriaxial
+from ..core.stepper import NS_PER_S
+from ..bags import cdr
+from .node_parameters import GRAVITY
+
+MSGTYPES = {"imu": "sensor_msgs/msg/Imu", "accel": "geometry_msgs/msg/AccelStamped",
+            "displacement": "geometry_msgs/msg/PointStamped", "accel_array": "std_msgs/msg/Float64MultiArray"}
+MESSAGES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
+IMU_TYPE = MSGTYPES["imu"]
+#: accel_array input faster than real time: weight the exposure every this many samples, not only at 1 Hz.
+EXPOSURE_FLUSH_SAMPLES = 20_000
+STAMP_ZERO_HINT = ("header.stamp is 0: publish stamped messages, e.g. `header: auto`, or set "
+                   "`input.stamp_source: receipt`")
+
+
+class InputMixin:
+    """Subscriptions and the per-sample hot path of :class:`~.vibration_node.VibrationNode`."""
+
+    def _setup_subscription(self) -> None:
+        self.triaxial = {}  # the measured channels on three axes, with imu input and input.axis gravity
+        if self._p("input.qos_reliability") == "reliable":
+            qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=ReliabilityPolicy.RELIABLE)
+        else:
+            qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=qos_profile_sensor_data.reliability,
+                             durability=qos_profile_sensor_data.durability)
+        if self.input_type == "accel_array":
+            self.subscription = self.create_subscription(Float64MultiArray, "excitation",
+                                                         self._guarded("excitation", self._on_array), qos)
+            return
+        # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.bags.cdr): a typed
+        # take of an Imu costs tens of microseconds, the read ~1 us.
+        self._msgtype = MSGTYPES[self.input_type]
+        axis = self._p("input.axis")
+        self._field = {"imu": GRAVITY if axis == GRAVITY else f"linear_acceleration.{axis}",
+                       "accel": "accel.linear.z", "displacement": "point.z"}[self.input_type]
+        self._trackers = {"": TrackingGravity(), "measured_seat_": TrackingGravity()}
+        self._forward = tuple(forward_vector(self._p("input.forward")))
+        self._axes: dict[str, tuple[float, float, float]] = {}
+        self._seat_last_ns = -1
+        if self.input_type == "imu" and axis == GRAVITY:
+            self.triaxial["input"] = LiveTriaxial("seat", self._p("input.max_gap_s"))
+            if self.measurement == "imu":
+                self.triaxial["measured_seat"] = LiveTriaxial("seat", self._p("input.max_gap_s"))
+        self.triaxial_pubs = {name: self.create_publisher(DiagnosticStatus, f"~/exposure/measured_{name.split('_')[-1]}",
+                                                          10) for name in self.triaxial}
+        self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
+        self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
+        self.subscription = self.create_subscription(MESSAGES[self.input_type], "excitation", self._on_raw, qos,
+                                                     raw=True)
+        if self.measurement != "none":
+            window = self._p("calibration.window_s")
+            self.frame_window, self.seat_window = cal.SampleWindow(window), cal.SampleWindow(window)
+            self._seat_type = MSGTYPES[self.measurement]
+            self._seat_field = "accel.linear.z" if self.measurement == "accel" else self._field
+            self.create_subscription(MESSAGES[self.measurement], "measured_seat",
+                                     self._guarded("measured_seat", self._on_measured_seat), qos, raw=True)
+
+    def _choose_estimate_channels(self) -> None:
+        """Frame/seat acceleration when both exist, else displacement (frame-displacement input)."""
+        if "frame" in self.ss.segments:
+            self._est = ("out", self.ss.output_index("acceleration", "frame"),
+                         self.ss.output_index("acceleration", "seat"))
+        elif self.kind == "acceleration":
+            self._est = ("input", None, self.ss.output_index("acceleration", "seat"))
+        else:
+            self._est = ("input", None, self.ss.output_index("displacement", "seat"))
+
+    def _reject(self, reason: str, detail: str) -> None:
+        self.rejected[reason] += 1
+        self.get_logger().warning(f"sample rejected ({reason}): {detail}; {sum(self.rejected.values())} so far",
+                                  throttle_duration_sec=5.0)
+
+    def _on_raw(self, data: bytes) -> None:
+        try:
+            self._take_sample(data)
+        except Exception as err:  # noqa: BLE001 - counted as rejected; the node goes on
+            self._reject("internal_error", f"{type(err).__name__}: {err}")
+
+    def _read_sample(self, data: bytes, msgtype: str, field: str, prefix: str = "") -> tuple[int, float] | None:
+        """(stamp [ns], value) of one raw single-sample message, or None after counting why it was rejected."""
+        if field == GRAVITY:
+            return self._read_gravity_aligned(data, prefix)
+        try:
+            t_ns, u = cdr.read_float(data, msgtype, field)
+            if msgtype == IMU_TYPE:
+                if cdr.read_float(data, msgtype, "linear_acceleration_covariance[0]")[1] == -1.0:
+                    self._reject(prefix + "no_linear_acceleration",
+                                 "Imu.linear_acceleration_covariance[0] is -1 (no data)")
+                    return None
+                u -= self._gravity
+        except cdr.CdrError as err:
+            self._reject(prefix + "bad_message", str(err))
+            return None
+        t_ns = self._sample_stamp(t_ns, prefix)
+        return None if t_ns is None else (t_ns, u)
+
+    def _sample_stamp(self, t_ns: int, prefix: str) -> int | None:
+        """The sample's time: its header stamp, or the node's clock (input.stamp_source receipt); None after
+        counting a zero stamp."""
+        if self._stamp_on_receipt:
+            return self.get_clock().now().nanoseconds
+        if t_ns == 0:
+            self._reject(prefix + "stamp_zero", STAMP_ZERO_HINT)
+            return None
+        return t_ns
+
+    def _read_gravity_aligned(self, data: bytes, prefix: str) -> tuple[int, float] | None:
+        """(stamp, vertical) of an Imu reading along its orientation's up, or a tracked gravity estimate."""
+        try:
+            t_ns, (ax, ay, az, qx, qy, qz, qw, q_cov, a_cov) = cdr.read_imu(data)
+        except cdr.CdrError as err:
+            self._reject(prefix + "bad_message", str(err))
+            return None
+        if a_cov == -1.0:
+            self._reject(prefix + "no_linear_acceleration", "Imu.linear_acceleration_covariance[0] is -1 (no data)")
+            return None
+        t_ns = self._sample_stamp(t_ns, prefix)
+        if t_ns is None:
+            return None
+        if not (math.isfinite(ax) and math.isfinite(ay) and math.isfinite(az)):  # before it reaches the estimate
+            self._reject(prefix + "non_finite", f"Imu linear_acceleration ({ax}, {ay}, {az}) at {t_ns} ns")
+            return None
+        norm2 = qx * qx + qy * qy + qz * qz + qw * qw
+        if q_cov != -1.0 and 0.81 < norm2 < 1.21:  # an orientation (REP 145): up is the third row of R(q)
+            ux, uy, uz = (2 * (qx * qz - qw * qy) / norm2, 2 * (qy * qz + qw * qx) / norm2,
+                          1 - 2 * (qx * qx + qy * qy) / norm2)
+            x, y = horizontal(ax, ay, az, ux, uy, uz, self._forward)
+            z = ax * ux + ay * uy + az * uz - self._gravity
+        else:
+            x, y, z = self._trackers[prefix].axes(t_ns, ax, ay, az, self._forward)
+        self._axes[prefix] = (x, y, z)  # pushed to the three-axis exposure once the sample is accepted
+        return t_ns, z
+
+    def _take_sample(self, data: bytes) -> None:
+        start = self._last_sample_ns = time.perf_counter_ns()
+        sample = self._read_sample(data, self._msgtype, self._field)
+        if sample is None:
+            return
+        t_ns, u = sample
+        try:
+            out = self.integrator.step(t_ns, u)
+        except InputError as err:
+            self._reject("non_finite" if "finite" in str(err) else "stamp_not_increasing", str(err))
+            return
+        if self.triaxial:
+            self.triaxial["input"].push(t_ns, *self._axes[""])
+        if self.frame_window is not None:
+            self.frame_window.push(t_ns, u)
+        sec, nanosec = divmod(t_ns, NS_PER_S)
+        for segment, encoder in self.accel_encoders.items():
+            row = self._rows.get(segment)
+            self.accel_pubs[segment].publish(encoder.encode(sec, nanosec, u if row is None else float(out[row])))
+        if self.integrator.restarts != self._window_restarts:  # a gap: the window no longer is one record
+            self._window_restarts = self.integrator.restarts
+            self.window.reset()
+        source, ref, resp = self._est
+        self.window.push(t_ns, out[ref] if source == "out" else u, out[resp])
+        r0, r1, r2 = self._exposure_rows
+        self.exposure.push(t_ns, (out[r0], out[r1], out[r2]))
+        self.processed += 1
+        self._busy_ns += time.perf_counter_ns() - start
+
+    def _on_array(self, msg: Float64MultiArray) -> None:
+        start = self._last_sample_ns = time.perf_counter_ns()
+        data = np.asarray(msg.data, dtype=float)
+        if data.size == 0:
+            self._reject("bad_shape", "empty Float64MultiArray")
+            return
+        if msg.layout.dim and msg.layout.dim[0].size not in (0, data.size):
+            self._reject("bad_shape", f"layout says {msg.layout.dim[0].size} samples, data holds {data.size}")
+            return
+        dt_ns = int(round(NS_PER_S / self._p("input.sample_rate_hz")))
+        last = self.integrator.last_stamp_ns
+        t0 = last + dt_ns if last is not None else self.get_clock().now().nanoseconds
+        try:
+            out = self.integrator.step_block(t0, dt_ns, data)
+        except InputError as err:
+            self._reject("non_finite", str(err))
+            return
+        rows = [self._rows[s] for s in self.ss.segments]
+        acc = out[:, rows].T  # (segments, samples)
+        reply = Float64MultiArray()
+        reply.layout.dim = [MultiArrayDimension(label="segment:" + ",".join(self.ss.segments),
+                                                size=len(rows), stride=acc.size),
+                            MultiArrayDimension(label="sample", size=data.size, stride=data.size)]
+        reply.data = acc.ravel().tolist()
+        self.array_pub.publish(reply)
+        if self.integrator.restarts != self._window_restarts:
+            self._window_restarts = self.integrator.restarts
+            self.window.reset()
+        source, ref, resp = self._est
+        stamps = t0 + dt_ns * np.arange(data.size, dtype=np.int64)
+        self.window.push_block(stamps, out[:, ref] if source == "out" else data, out[:, resp])
+        self.exposure.push_block(stamps, out[:, list(self._exposure_rows)])
+        if self.exposure.buffered >= EXPOSURE_FLUSH_SAMPLES:  # faster than real time: bound the 1 Hz stall
+            self._flush_exposure()
+        self.processed += data.size
+        self._busy_ns += time.perf_counter_ns() - start
+
+    def _on_measured_seat(self, data: bytes) -> None:
+        sample = self._read_sample(data, self._seat_type, self._seat_field, "measured_seat_")
+        if sample is None:
+            return
+        t_ns, value = sample
+        if not np.isfinite(value):
+            self._reject("measured_seat_non_finite", f"seat sample at {t_ns} ns is {value}")
+            return
+        self.seat_window.push(t_ns, value)
+        if "measured_seat" in self.triaxial and t_ns > self._seat_last_ns:
+            self._seat_last_ns = t_ns
+            self.triaxial["measured_seat"].push(t_ns, *self._axes["measured_seat_"])
