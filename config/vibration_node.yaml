@@ -8,7 +8,8 @@
     input:
       type: imu              # imu | accel | displacement | accel_array
       point: ground          # ground (tire contact) | frame (z3 prescribed)
-      axis: z
+      axis: z                # a sensor axis, or gravity: the reading along gravity (tilted mounts, ramps; 3 axes)
+      forward: x             # with axis gravity: the sensor axis closest to the chair's forward direction
       remove_gravity: true
       gravity: 9.80665
       sample_rate_hz: 1000.0 # accel_array only
@@ -18,7 +19,7 @@
     output:
       qos_depth: 100         # reliable outputs: samples kept for a slow subscriber or a repair (README)
     exposure:
-      weighting: wk          # ISO 2631-1 weighting (wk vertical seated, wd horizontal, wb)
+      weighting: wk          # ISO 2631-1 weighting of the model's figures (wk vertical seated, wd, wc, wb)
       daily_hours: 8.0       # daily exposure for the Annex B health guidance zone (8 h: the standard's reference)
       reset_on_switch: false # keep accumulating across cushion switches (figures are also kept per cushion)
     transmissibility:

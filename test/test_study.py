@@ -231,6 +231,7 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
         _stop(proc)
     log = (tmp_path / "run.log").read_text()
     assert "--resume" in log
+    assert "Traceback" not in log and "KeyboardInterrupt" not in log, log  # the workers stay quiet
     partial = _rows(out)
     cases = (36 + 7) * 2 * 8  # grid and presets x occupants x rides, then one optimum per occupant x 8 rides
     assert 10 <= len(partial) < cases + 16

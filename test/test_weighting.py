@@ -42,7 +42,7 @@ def test_exact_application_of_a_sine():
 
 
 def test_unknown_weighting_is_named():
-    with pytest.raises(ValueError, match="unknown weighting 'wz'; valid: wk, wd, wb"):
+    with pytest.raises(ValueError, match="unknown weighting 'wz'; valid: wk, wd, wc, wb"):
         weighting.factor("wz", [1.0])
 
 

@@ -14,7 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter  # noqa: E402
+from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, StrMethodFormatter  # noqa: E402
 
 from .offline.design_map import column, deflection_limit, surface  # noqa: E402
 
@@ -137,6 +137,7 @@ def rides_figure(table, set_name: str, occupant: str, path: Path, caption: str) 
     fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.8), dpi=110)
     left.barh(order[::-1], [wins[n] for n in order[::-1]], color="tab:blue")
     left.set_xlabel(f"rides where the cushion has the lowest seat VDV (of {len(set(rides))})")
+    left.xaxis.set_major_locator(MaxNLocator(integer=True))  # a count of rides
     right.boxplot([vdv[names == n] for n in order[::-1]], vert=False, tick_labels=order[::-1])
     right.set_xlabel(UNITS["seat_vdv"])
     for ax in (left, right):
