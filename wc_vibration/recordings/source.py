@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import re
 from collections import Counter
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -316,11 +316,7 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
         readings, orientation = (columns, None) if orientation is None else (columns[:, :-4], columns[:, -4:])
         notes.append(f"resampled to {1e9 / round(1e9 / target):.6g} Hz (piecewise cubic; each piece between gaps "
                      "on its own grid)")
-        markers = [(t, name) for t, name in markers]
-    try:
-        rate_hz = 1e9 / float(np.median(np.diff(stamps)))
-    except ValueError:
-        rate_hz = c.rate_hz
+    rate_hz = 1e9 / float(np.median(np.diff(stamps)))
     warnings.extend(checks.rate(rate_hz, source))
     if c.gaps:
         warnings.append(f"{source}: {len(c.gaps)} gap(s) in the clock (first at sample {c.gaps[0][0]}, "
@@ -356,8 +352,3 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
         checks.constant(values[:, None], [names[0]], source, [True])
     return Record(stamps, values, +rejected, list(markers), axes, source, notes, warnings, tilt,
                   "accel" if kind in ("accel", "text") else kind, str(spec.path))
-
-
-def with_options(spec: Spec, **changes) -> Spec:
-    """``spec`` with some options changed (the CLI's and the study file's shared defaults)."""
-    return replace(spec, **{k: v for k, v in changes.items() if v is not None})
