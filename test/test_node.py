@@ -528,3 +528,28 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
     assert float(v["vdv_total [m/s^1.75]"]) == pytest.approx(offline["vector_sum"]["vdv"], rel=0.01)
     assert v["health_axis"] == offline["health"]["axis"] == "x"  # 1.4 x Wd(1.5 Hz) x 0.9 beats Wk(5 Hz) x 1
     assert v["health_zone"] == offline["health"]["zone"] and "health guidance on axis x" in message
+
+
+def test_two_chairs_on_one_graph_publish_statuses_that_do_not_collide(rclpy_context):
+    """`-r __ns:=/chair1` and `/chair2`: every status on /diagnostics is named by the node's fully qualified
+    name and has a hardware_id of its own, so an aggregator keeps the chairs apart."""
+    seen: dict[str, set] = {}
+
+    def collect(array: DiagnosticArray) -> None:
+        for status in array.status:
+            seen.setdefault(status.name, set()).add(status.hardware_id)
+
+    args = ("-p", "input.type:=accel")
+    with node_process(*args, "-r", "__ns:=/chair1") as one, node_process(*args, "-r", "__ns:=/chair2") as two:
+        node = rclpy.create_node("probe_two_chairs")
+        node.create_subscription(DiagnosticArray, "/diagnostics", collect, 50)
+        try:
+            wanted = {f"/{chair}/wc_vibration: {what}" for chair in ("chair1", "chair2")
+                      for what in ("model", "exposure seat", "exposure lower_torso", "exposure head_neck")}
+            assert spin_until(node, lambda: wanted <= set(seen), 30, one), sorted(seen)
+            assert two.poll() is None
+        finally:
+            node.destroy_node()
+    hardware = [hw for name in wanted for hw in seen[name]]
+    assert len(hardware) == len(set(hardware)) == len(wanted)  # one id each, none shared between the chairs
+    assert "/chair1/wc_vibration/seat" in hardware and "/chair2/wc_vibration/seat" in hardware

@@ -390,3 +390,58 @@ def test_a_split_bag_whose_metadata_covers_only_its_last_file_replays_every_stor
         stop(proc)
     assert proc.returncode == 0, out
     assert "storage files hold" in out and "fewer messages" not in out
+
+
+@pytest.fixture(scope="module")
+def talker_like(tmp_path_factory):
+    """A short bag as a recorder leaves it: /chatter with 10 strings, /parameter_events with none, and a topic
+    stored without a leading slash (another tool's spelling)."""
+    path = tmp_path_factory.mktemp("talker") / "talker"
+    writer = bags.BagWriter(path, "mcap")
+    writer.add("/chatter", "std_msgs/msg/String")
+    writer.add("/parameter_events", "rcl_interfaces/msg/ParameterEvent")
+    writer.add("AAA", "std_msgs/msg/String")
+    t0 = 1_700_000_000_000_000_000
+    for topic in ("/chatter", "AAA"):
+        times = [t0 + k * 50_000_000 for k in range(10)]
+        writer.write(topic, times, [writer.serialize(String(data=f"hello {k}"), "std_msgs/msg/String")
+                                    for k in range(10)])
+    writer.close()
+    return path
+
+
+def test_topic_names_match_with_or_without_the_leading_slash(talker_like):
+    for given, stored in (("AAA", "AAA"), ("/AAA", "AAA"), ("chatter", "/chatter"), ("/chatter", "/chatter")):
+        source = replay.BagSource(replay.Options(bag=str(talker_like), topics=[given]))
+        try:
+            assert list(source.plans) == [stored]
+        finally:
+            source.close()
+    with pytest.raises(replay.ReplayError, match="no topic 'BBB'; the bag has: /chatter"):
+        replay.BagSource(replay.Options(bag=str(talker_like), topics=["BBB"]))
+
+
+def test_a_short_replay_ends_cleanly_every_time_and_waits_only_for_topics_with_messages(rclpy_context, talker_like):
+    """Twenty replays of a short bag with a subscriber listening: exit 0 and no traceback each time (the
+    diagnostics timer once published after its publisher was destroyed); --wait-for-subscribers does not
+    wait for /parameter_events, which has no messages."""
+    node = rclpy.create_node("replay_probe_talker")
+    got = []
+    node.create_subscription(String, "/chatter", lambda m: got.append(m.data), RELIABLE)
+    node.create_subscription(String, "AAA", lambda m: None, RELIABLE)
+    try:
+        for run in range(20):
+            start = time.monotonic()
+            proc = _run([talker_like, "--wait-for-subscribers", "10"])
+            try:
+                assert spin_until(node, lambda: proc.poll() is not None, 60), "replay did not end"
+                out = proc.stdout.read()
+            finally:
+                stop(proc)
+            assert proc.returncode == 0 and "Traceback" not in out and "InvalidHandle" not in out, (run, out)
+            assert "no subscriber" not in out, out
+            if run == 0:
+                assert time.monotonic() - start < 9.0  # it did not sit out the 10 s for /parameter_events
+    finally:
+        node.destroy_node()
+    assert len(got) >= 10

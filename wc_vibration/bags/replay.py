@@ -15,7 +15,7 @@ import queue
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .io import BagError, _open, _reason, storage_span
@@ -266,9 +266,19 @@ class BagSource:
                     entry["qos"] += list(getattr(conn.ext, "offered_qos_profiles", []) or [])
                     entry["count"] += int(conn.msgcount or 0)
             have = ", ".join(f"{t} ({found[t]['msgtype']})" for t in sorted(found)) or "none"
-            for topic in options.topics + options.exclude_topics + list(options.remap):
-                if topic not in found:
-                    raise ReplayError(f"{self.path}: no topic {topic!r}; the bag has: {have}")
+
+            def stored(topic: str) -> str:
+                """The bag's own spelling of ``topic``: as given, or with / without the leading slash (rosbag2
+                stores names as recorded; a bag written by another tool may lack the slash)."""
+                for name in (topic, "/" + topic.lstrip("/"), topic.lstrip("/")):
+                    if name in found:
+                        return name
+                raise ReplayError(f"{self.path}: no topic {topic!r}; the bag has: {have}")
+
+            options = replace(options, topics=[stored(t) for t in options.topics],
+                              exclude_topics=[stored(t) for t in options.exclude_topics],
+                              remap={stored(k): v for k, v in options.remap.items()})
+            self.options = options
             selected = [t for t in sorted(found) if (not options.topics or t in options.topics)
                         and t not in options.exclude_topics]
             if not selected:

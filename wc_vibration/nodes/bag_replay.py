@@ -204,12 +204,13 @@ class BagReplay(Node):
 
     def _wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.options.wait_for_subscribers
+        # a topic without messages in the bag (a recorder's /parameter_events) publishes nothing: no one to wait for
+        waited = {t: p for t, p in self.publishers_.items() if self.source.plans[t].count > 0}
         while time.monotonic() < deadline and rclpy.ok(context=self.context):
-            if all(p.get_subscription_count() > 0 for p in self.publishers_.values()):
+            if all(p.get_subscription_count() > 0 for p in waited.values()):
                 return
             time.sleep(0.02)
-        missing = [self.source.plans[t].out_topic for t, p in self.publishers_.items()
-                   if p.get_subscription_count() == 0]
+        missing = [self.source.plans[t].out_topic for t, p in waited.items() if p.get_subscription_count() == 0]
         if missing:
             self.get_logger().warning(f"no subscriber after {self.options.wait_for_subscribers:g} s on: "
                                       + ", ".join(missing) + "; playing anyway")
@@ -326,13 +327,18 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
         print(f"{NAME}: error: {err}", file=sys.stderr)
         return EXIT_ERROR
     finally:
+        # Timers first, then the executor and its thread, and only then the node: a diagnostics timer that
+        # fired while the node was being destroyed published on a destroyed publisher (InvalidHandle).
+        if node is not None:
+            for timer in list(node.timers):
+                timer.cancel()
         if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
+            executor.shutdown(timeout_sec=5.0)
+        if spinner is not None:
+            spinner.join(timeout=5.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        if spinner is not None:
-            spinner.join(timeout=2.0)
         source.close()
 
 

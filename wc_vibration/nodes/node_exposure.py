@@ -29,7 +29,7 @@ class ExposureMixin:
         hours = self._p("exposure.daily_hours")
         statuses = []
         for segment in EXPOSURE_SEGMENTS:
-            status = exposure_status(self.get_name(), segment, self.exposure.figures(segment, hours), self.exposure,
+            status = exposure_status(self.get_fully_qualified_name(), segment, self.exposure.figures(segment, hours), self.exposure,
                                      self._cushion_label())
             self.exposure_pubs[segment].publish(status)
             statuses.append(status)
@@ -70,7 +70,8 @@ class ExposureMixin:
         busy = self._busy_ns - self._window_counts[1]
         self._window_counts, self._last_diag = (self.processed, self._busy_ns), now
         peak = self._model_peak
-        status = DiagnosticStatus(name=f"{self.get_name()}: model", hardware_id=self.get_fully_qualified_name())
+        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: model",
+                                  hardware_id=self.get_fully_qualified_name())
         status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
         status.message = (f"cushion {self._p(cp.PRESET)}; {self.processed} samples, "
                           f"{sum(self.rejected.values())} rejected")
@@ -110,10 +111,13 @@ def _fmt(value: float) -> str:
 def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTracker, cushion: str) -> DiagnosticStatus:
     """The ``~/exposure/<segment>`` message: ISO 2631-1 figures as a diagnostic_msgs/DiagnosticStatus.
 
+    ``name`` is the node's fully qualified name: two chairs on one graph (``/chair1/wc_vibration``,
+    ``/chair2/wc_vibration``) publish statuses a diagnostic aggregator keeps apart, by name and hardware_id.
+
     ``message`` is the comfort band (or "no samples yet"); ``level`` OK below the health guidance caution
     zone, WARN inside or above it; ``values`` hold the figures as text with units in the keys.
     """
-    status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=segment)
+    status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=f"{name}/{segment}")
     if not figures.get("samples"):
         status.level, status.message = DiagnosticStatus.OK, "no samples yet"
         return status
