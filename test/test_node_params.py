@@ -254,3 +254,32 @@ def test_unstamped_samples_are_refused_with_the_fix_or_stamped_on_receipt(rclpy_
     assert "header: auto" in values["hint"] and "input.stamp_source: receipt" in values["hint"]
     received, values = run("-p", "input.stamp_source:=receipt")
     assert received == 50 and "rejected_stamp_zero" not in values
+
+
+def test_setting_values_to_what_they_are_is_a_no_op(rclpy_context):
+    """`ros2 param dump` then `ros2 param load` of the unchanged file sets every parameter again: no model
+    rebuild, and the preset stays a preset (it became 'custom' before)."""
+    default = cushions.get(cushions.default_preset())
+    with node_process("-p", "input.type:=accel") as proc:
+        node = rclpy.create_node("probe_param_noop")
+        set_one = node.create_client(SetParameters, "/wc_vibration/set_parameters")
+        get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
+        try:
+            assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
+            dumped = [ParameterMsg(name=name, value=value_msg(kind, value)) for name, kind, value in (
+                ("cushion.damping", ParameterType.PARAMETER_DOUBLE, default.damping),
+                ("cushion.mass", ParameterType.PARAMETER_DOUBLE, default.mass),
+                ("cushion.preset", ParameterType.PARAMETER_STRING, default.name),
+                ("cushion.stiffness", ParameterType.PARAMETER_DOUBLE, default.stiffness),
+                ("model.k5", ParameterType.PARAMETER_DOUBLE, MODEL["stiffness"]["k5"]))]  # the order a dump has
+            for _ in range(3):  # three loads
+                future = set_one.call_async(SetParameters.Request(parameters=dumped))
+                assert spin_until(node, future.done, 10, proc)
+                assert all(r.successful for r in future.result().results), future.result().results
+            future = get.call_async(GetParameters.Request(names=["cushion.preset", "cushion.stiffness"]))
+            assert spin_until(node, future.done, 10, proc)
+            preset, stiffness = future.result().values
+            assert preset.string_value == default.name and stiffness.double_value == default.stiffness
+            assert "model switched" not in output(proc)
+        finally:
+            node.destroy_node()

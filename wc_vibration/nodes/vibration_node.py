@@ -216,7 +216,9 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             parameters = as_declared_types(parameters, self._doubles)
             if not self._ready:
                 return parameters
-            changes = {p.name: p.value for p in parameters}
+            # a value set to what it is already changes nothing: no rebuild, no 'custom' (ros2 param load of a
+            # file just dumped sets every parameter again)
+            changes = {p.name: p.value for p in parameters if p.name not in cp.OWNED or p.value != self._p(p.name)}
             expanded = cp.expand_changes(changes, self.catalog)
             extra = [Parameter(name, value=value) for name, value in expanded.items() if name not in changes]
             return parameters + extra
@@ -232,8 +234,8 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             for p in parameters:
                 if p.name == "calibration.fit":
                     lc.fit_names(p.value)  # CalibrationError lists the valid names
-            changes = {p.name: p.value for p in parameters if p.name in cp.OWNED}
-            if not changes:
+            changes = {p.name: p.value for p in parameters if p.name in cp.OWNED and p.value != self._p(p.name)}
+            if not changes:  # nothing owned changes (or only to the values it has): no new model
                 return SetParametersResult(successful=True)
             # Everything the switch needs (state space, poles, peak, curve) is built and checked here, so
             # that the post-set callback only assigns.
