@@ -27,6 +27,8 @@ def _study_best(table) -> list[str]:
 
 def cmd_study(args: argparse.Namespace) -> int:
     import os
+    import signal
+    import threading
 
     from ..offline import results, study, study_file
     from ..offline.analysis import Progress
@@ -44,15 +46,28 @@ def cmd_study(args: argparse.Namespace) -> int:
 
     print(f"study {spec.name}: {study_file.describe(spec)}")
     workers = (os.cpu_count() or 1) if args.workers is None else args.workers
-    if workers == 0 and not args.scheduler:
-        print("running serially in this process (--workers 0)")
-        summary = study.run(spec, store, study.run_serial, progress)
-    else:
-        with study.dask_client(args.scheduler, workers) as client:
-            n = study.check_workers(client, spec)
-            where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "a local Dask cluster on 127.0.0.1"
-            print(f"running on {n} worker(s) of {where}")
-            summary = study.run(spec, store, lambda tasks: study.run_on(client, tasks), progress)
+    stop = threading.Event()
+
+    def on_sigint(signum, frame) -> None:  # Ctrl-C: raise in the main thread, and leave a flag the run checks
+        stop.set()
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        if workers == 0 and not args.scheduler:
+            print("running serially in this process (--workers 0)")
+            summary = study.run(spec, store, study.run_serial, progress, stop)
+        else:
+            with study.dask_client(args.scheduler, workers) as client:
+                n = study.check_workers(client, spec)
+                where = (f"the Dask cluster at {args.scheduler}" if args.scheduler
+                         else "a local Dask cluster on 127.0.0.1")
+                print(f"running on {n} worker(s) of {where}")
+                summary = study.run(spec, store, lambda tasks: study.run_on(client, tasks), progress, stop)
+                if summary.interrupted:
+                    study.quiet_dask()  # the cluster closes with tasks in flight: no lost-data tracebacks
+    finally:
+        signal.signal(signal.SIGINT, previous)
     print(f"{summary.total} cases: {summary.written} run now, {summary.skipped} already in {args.out}, "
           f"{summary.failed} failed; {summary.seconds:.1f} s")
     if summary.interrupted:

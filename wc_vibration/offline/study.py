@@ -196,6 +196,16 @@ def _worker_check(paths: list[str]) -> dict[str, Any]:
     return {"version": version, "missing": [p for p in paths if not os.path.exists(p)]}
 
 
+def quiet_dask() -> None:
+    """Silence every dask.distributed logger of this process (the local cluster's scheduler and nannies): closing
+    a cluster with tasks in flight, after a Ctrl-C, logs lost-data tracebacks that say nothing to a user."""
+    import logging
+
+    for name in list(logging.root.manager.loggerDict):
+        if name.split(".")[0] in ("distributed", "dask"):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
 @contextmanager
 def dask_client(scheduler: str | None, workers: int) -> Iterator:
     """A client of the cluster at ``scheduler``, or of a local cluster of ``workers`` processes on 127.0.0.1.
@@ -288,12 +298,13 @@ def optimum_cases(study: Study, table) -> list[tuple[Source, Occupant, cushions.
 
 
 def run(study: Study, store, execute: Callable[[Sequence[Task]], Iterator[list[dict]]],
-        progress: Callable[[int, int, int], None] | None = None) -> Summary:
+        progress: Callable[[int, int, int], None] | None = None, stop=None) -> Summary:
     """Run every case of ``study`` not yet in ``store`` (a :class:`~.results.ResultStore`) through ``execute``.
 
     Rows are written as tasks finish. A grid study runs in two phases: the grid (and named cushions), then the
     refined optimum of each (excitation set, occupant) on that set's excitations. Ctrl-C ends the run with
-    ``interrupted`` set; what was written stays.
+    ``interrupted`` set; what was written stays. ``stop`` (a ``threading.Event``) is the same request made
+    another way, checked after every finished task: a Ctrl-C that some library swallowed still stops the run.
     """
     summary = Summary()
     start = time.perf_counter()
@@ -308,6 +319,8 @@ def run(study: Study, store, execute: Callable[[Sequence[Task]], Iterator[list[d
                 continue
             finished = 0
             for rows in execute(plan(study, pending)):
+                if stop is not None and stop.is_set():
+                    raise KeyboardInterrupt
                 store.write(rows)
                 finished += len(rows)
                 summary.written += len(rows)
@@ -318,6 +331,8 @@ def run(study: Study, store, execute: Callable[[Sequence[Task]], Iterator[list[d
                 if progress:
                     progress(finished, len(pending), summary.failed)
             done = store.done()
+            if stop is not None and stop.is_set():
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         summary.interrupted = True
     summary.seconds = time.perf_counter() - start
