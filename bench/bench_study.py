@@ -57,13 +57,16 @@ def rate_and_overhead(folder: Path, grid_n: int) -> list[tuple[str, str, str]]:
     spec = study_file.Study(**{**spec.__dict__, "grid": None})  # phase 1 only: the same cases in every run
     cases = study.all_cases(spec)
 
-    def bare_loop() -> float:  # read once per source, then every case of it
+    def bare_loop() -> float:  # read once per source, then every case of it; one BLAS thread, as every task
+        from threadpoolctl import threadpool_limits
+
         start = time.perf_counter()
-        for source in spec.sources:
-            exc = comparison.course_excitation(source.course)
-            for src, occ, cushion in cases:
-                if src is source:
-                    comparison.figures(exc, cushion, "ground", "accel", spec.hours, overrides=occ.overrides())
+        with threadpool_limits(limits=1, user_api="blas"):
+            for source in spec.sources:
+                exc = comparison.course_excitation(source.course)
+                for src, occ, cushion in cases:
+                    if src is source:
+                        comparison.figures(exc, cushion, "ground", "accel", spec.hours, overrides=occ.overrides())
         return time.perf_counter() - start
 
     bares, serials = [], []
@@ -76,6 +79,8 @@ def rate_and_overhead(folder: Path, grid_n: int) -> list[tuple[str, str, str]]:
     with study.dask_client(None, 2) as client:
         client.wait_for_workers(2)
         startup = time.perf_counter() - start
+        # the workers' first tasks import and warm what the serial runs had warm already: one untimed run first
+        warm, _ = _timed_run(spec, folder / "warm.parquet", lambda tasks: study.run_on(client, tasks))
         local, n_local = _timed_run(spec, folder / "local.parquet", lambda tasks: study.run_on(client, tasks))
     tasks = study.plan(spec, cases)
     return [
@@ -84,8 +89,8 @@ def rate_and_overhead(folder: Path, grid_n: int) -> list[tuple[str, str, str]]:
         ("bare in-process loop (best of 2)", f"{bare:.1f} s = {len(cases) / bare:.1f} cases/s", ""),
         ("study serially (--workers 0; best of 2, interleaved)", f"{serial:.1f} s = {n / serial:.1f} cases/s; overhead "
          f"{100 * (serial / bare - 1):+.1f} %", "<= 10 %"),
-        ("study on a local cluster, 2 workers", f"{local:.1f} s = {n_local / local:.1f} cases/s = "
-         f"{serial / local:.2f}x serial (cluster start-up {startup:.1f} s more)", ">= 1.7x"),
+        ("study on a local cluster, 2 warm workers", f"{local:.1f} s = {n_local / local:.1f} cases/s = "
+         f"{serial / local:.2f}x serial (start-up {startup:.1f} s, first run {warm:.1f} s)", ">= 1.7x"),
     ]
 
 

@@ -25,13 +25,12 @@ from ..core.errors import WcVibrationError
 from ..core.occupants import Occupant
 from .study_file import TEXT_METRICS, Source, Study, grid_cushion
 
-#: Measured on this 2-core machine (bench/bench_study.py, docs/benchmarks.md): one case costs about 0.4 us per
-#: sample on a 60 s course and 0.2 us on a 10-minute ride (integrating three outputs of the once-weighted
-#: excitation, and their figures); generating a course 0.2 us and reading a bag topic about 0.5 us per
-#: sample. A task should carry about TARGET_TASK_S of work (the scheduler's cost, 1.6 ms a task, is then
-#: 0.3 %; tasks of a second balanced 2 workers worse, 1.64x against 1.99x) and its reading at most
-#: READ_SHARE of it.
-CASE_S_PER_SAMPLE = 0.4e-6
+#: Measured on this 2-core machine (bench/bench_study.py, docs/benchmarks.md): one case costs about 0.18 us per
+#: sample on a 60 s course with BLAS on one thread (0.4 us before, on two); generating a course 0.2 us and
+#: reading a bag topic about 0.5 us per sample. A task should carry about TARGET_TASK_S of work (the
+#: scheduler's cost, 1.6 ms a task, is then 0.3 %; tasks of a second balanced 2 workers worse, 1.64x against
+#: 1.99x) and its reading at most READ_SHARE of it.
+CASE_S_PER_SAMPLE = 0.18e-6
 READ_S_PER_SAMPLE = {"course": 0.2e-6, "bag": 0.5e-6, "file": 0.5e-6}
 TARGET_TASK_S = 0.5
 READ_SHARE = 0.1
@@ -214,6 +213,7 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
     """
     import logging
 
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -232,9 +232,15 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
     # terminal reaches the whole process group, and only this process is to act on it (stop the run, keep what
     # is written, close the cluster) instead of every worker printing its traceback.
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Dask starts its workers with MALLOC_TRIM_THRESHOLD_ set, which turns off glibc's adaptive mmap threshold:
+    # every large numpy array of a case is then a fresh mmap whose pages fault on first touch, and a worker ran
+    # these cases at half the speed of this process (bench_study). One BLAS thread, as Dask sets it, stays.
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}
     try:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None, silence_logs=logging.ERROR)
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None, silence_logs=logging.ERROR)
     finally:
         signal.signal(signal.SIGINT, previous)
     try:
