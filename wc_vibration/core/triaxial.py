@@ -85,20 +85,25 @@ def assess(weighted: np.ndarray, fs_hz: float, position: str = "seat", daily_hou
     zone, comparable, ...}, with ``vector_sum_health`` when two or more axes are comparable.
     """
     f = factors(position)
-    per_axis, k_a, k_v = {}, [], []
+    per_axis = {}
     for j, axis in enumerate(AXES):
         m = ex.metrics(np.ascontiguousarray(weighted[:, j]), fs_hz, f[axis].weighting)
         per_axis[axis] = {"weighting": f[axis].weighting, "k_health": f[axis].k_health,
                           "k_comfort": f[axis].k_comfort, "a_w": m.a_w, "vdv": m.vdv, "mtvv": m.mtvv,
                           "crest_factor": m.crest_factor, "peak": m.peak}
-        k_a.append(f[axis].k_comfort * m.a_w)
-        k_v.append(f[axis].k_comfort * m.vdv)
-    duration = weighted.shape[0] / fs_hz
+    return totals(per_axis, weighted.shape[0] / fs_hz, position, daily_hours)
+
+
+def totals(per_axis: dict, duration_s: float, position: str, daily_hours: float | None) -> dict:
+    """The assessment of per-axis figures ``per_axis`` {x|y|z: {k_comfort, k_health, a_w, vdv, ...}}: the vector
+    sum (comfort factors) and, at a position with health factors and given ``daily_hours``, the health."""
+    k_a = [per_axis[a]["k_comfort"] * per_axis[a]["a_w"] for a in AXES]
+    k_v = [per_axis[a]["k_comfort"] * per_axis[a]["vdv"] for a in AXES]
     a_v = math.sqrt(sum(v * v for v in k_a))
-    out = {"position": position, "duration_s": duration, "axes": per_axis,
+    out = {"position": position, "duration_s": duration_s, "axes": per_axis,
            "vector_sum": {"a_v": a_v, "vdv": sum(v ** 4 for v in k_v) ** 0.25, "comfort": ex.comfort_band(a_v)}}
-    if daily_hours is not None and all(f[a].k_health is not None for a in AXES):
-        out.update(health(per_axis, duration, daily_hours))
+    if daily_hours is not None and duration_s and all(per_axis[a]["k_health"] is not None for a in AXES):
+        out.update(health(per_axis, duration_s, daily_hours))
     return out
 
 
@@ -189,12 +194,4 @@ class LiveTriaxial:
                                   "a_w": fig["a_w"], "vdv": fig["vdv"], "mtvv": fig["mtvv"],
                                   "crest_factor": fig["crest_factor"]}
                 duration = fig["duration_s"] if duration is None else min(duration, fig["duration_s"])
-        per_axis = {a: per_axis[a] for a in AXES}
-        k_a = [per_axis[a]["k_comfort"] * per_axis[a]["a_w"] for a in AXES]
-        k_v = [per_axis[a]["k_comfort"] * per_axis[a]["vdv"] for a in AXES]
-        a_v = math.sqrt(sum(v * v for v in k_a))
-        out = {"position": self.position, "duration_s": duration, "axes": per_axis,
-               "vector_sum": {"a_v": a_v, "vdv": sum(v ** 4 for v in k_v) ** 0.25, "comfort": ex.comfort_band(a_v)}}
-        if daily_hours is not None and all(self.factors[a].k_health is not None for a in AXES) and duration:
-            out.update(health(per_axis, duration, daily_hours))
-        return out
+        return totals({a: per_axis[a] for a in AXES}, duration, self.position, daily_hours)
