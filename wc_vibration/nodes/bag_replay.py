@@ -302,14 +302,16 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
     sys.setswitchinterval(0.0005)
     rclpy.init(args=list(ros_args) if ros_args else [NAME])
     node = executor = spinner = None
+    done = threading.Event()
     try:
         node = BagReplay(source, options)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
 
-        def spin() -> None:
+        def spin() -> None:  # callback by callback until asked to stop: none is left half-run at the end
             try:
-                executor.spin()
+                while not done.is_set() and rclpy.ok(context=node.context):
+                    executor.spin_once(timeout_sec=0.05)
             except (ExternalShutdownException, KeyboardInterrupt):
                 pass
 
@@ -327,15 +329,14 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
         print(f"{NAME}: error: {err}", file=sys.stderr)
         return EXIT_ERROR
     finally:
-        # Timers first, then the executor and its thread, and only then the node: a diagnostics timer that
-        # fired while the node was being destroyed published on a destroyed publisher (InvalidHandle).
-        if node is not None:
-            for timer in list(node.timers):
-                timer.cancel()
-        if executor is not None:
-            executor.shutdown(timeout_sec=5.0)
+        # The executor thread ends first (it finishes the callback it is in and takes no other), then the
+        # executor, and only then the node: a diagnostics timer that fired while the node was being destroyed
+        # published on a destroyed publisher (InvalidHandle); cancelling timers from here raced the thread.
+        done.set()
         if spinner is not None:
-            spinner.join(timeout=5.0)
+            spinner.join(timeout=10.0)
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
