@@ -287,8 +287,8 @@ def test_refused_values_leave_the_model_unchanged(rclpy_context):
                 ([Parameter("cushion.damping", value=-5.0)], "range"),
                 ([Parameter("cushion.stiffness", value=5e8)], "range"),
                 ([Parameter("model.k75", value=0.0)], "range"),
-                ([Parameter("cushion.preset", value="comfort_mate_foam"), Parameter("cushion.damping", value=100.0)],
-                 "conflicts with cushion.damping"),
+                ([Parameter("cushion.library", value="/nonexistent/lib.yaml")],
+                 "cushion library /nonexistent/lib.yaml: not found"),
             ]
             for parameters, reason in cases:
                 future = client.set_parameters_atomically(parameters)

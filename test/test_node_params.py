@@ -75,15 +75,27 @@ def random_parameter(rng: np.random.Generator) -> tuple[str, int, object]:
 
 
 def apply_accepted(state: dict, changes: dict) -> None:
-    """The documented rule: a named preset brings its three values; a cushion value makes it 'custom'."""
+    """The documented rule (docs/node.md): a named preset brings its three values and wins over values given
+    with it; a value that differs from the one in use makes the preset 'custom'."""
     preset = changes.get("cushion.preset")
-    given = [n for n in FIELDS if n in changes]
+    differs = preset is None and any(n in changes and changes[n] != state[n] for n in FIELDS)
     state.update(changes)
-    if preset is not None and preset != "custom" and not given:
+    if preset is not None and preset != "custom":
         c = cushions.get(preset)
         state.update({n: getattr(c, k) for n, k in FIELDS.items()})
-    elif given and preset is None:
+    elif differs:
         state["cushion.preset"] = "custom"
+
+
+def request_groups(batch: list, atomic: bool) -> list[list[int]]:
+    """Indices of the parameters set together: the whole of an atomic request; else one by one, except the
+    cushion parameters of a request naming more than one of them, set together at the first one's place."""
+    if atomic:
+        return [list(range(len(batch)))]
+    cushion = [i for i, p in enumerate(batch) if p[0] in ("cushion.library", "cushion.preset", *FIELDS)]
+    if len(cushion) < 2:
+        return [[i] for i in range(len(batch))]
+    return [cushion if i == cushion[0] else [i] for i in range(len(batch)) if i not in cushion[1:]]
 
 
 def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(rclpy_context):
@@ -121,8 +133,11 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
                     unanswered += 1
                     continue
                 results = [future.result().result] if atomic else future.result().results
-                groups = [batch] if atomic else [[p] for p in batch]
-                for result, group in zip(results, groups):
+                for indices in request_groups(batch, atomic):
+                    result = results[0 if atomic else indices[0]]
+                    group = [batch[i] for i in indices]
+                    if not atomic:  # a group's parameters share its result
+                        assert all(results[i].successful == result.successful for i in indices), (group, results)
                     if result.successful:
                         accepted += 1
                         changes = {n: (float(v) if t == ParameterType.PARAMETER_INTEGER else v)
@@ -271,15 +286,81 @@ def test_setting_values_to_what_they_are_is_a_no_op(rclpy_context):
                 ("cushion.mass", ParameterType.PARAMETER_DOUBLE, default.mass),
                 ("cushion.preset", ParameterType.PARAMETER_STRING, default.name),
                 ("cushion.stiffness", ParameterType.PARAMETER_DOUBLE, default.stiffness),
+                ("input.type", ParameterType.PARAMETER_STRING, "accel"),  # read-only, as it is
                 ("model.k5", ParameterType.PARAMETER_DOUBLE, MODEL["stiffness"]["k5"]))]  # the order a dump has
             for _ in range(3):  # three loads
                 future = set_one.call_async(SetParameters.Request(parameters=dumped))
                 assert spin_until(node, future.done, 10, proc)
                 assert all(r.successful for r in future.result().results), future.result().results
+            # a read-only parameter given another value is refused, as rclpy refuses it
+            future = set_one.call_async(SetParameters.Request(parameters=[ParameterMsg(
+                name="input.type", value=value_msg(ParameterType.PARAMETER_STRING, "imu"))]))
+            assert spin_until(node, future.done, 10, proc)
+            (result,) = future.result().results
+            assert not result.successful and "read-only" in result.reason
             future = get.call_async(GetParameters.Request(names=["cushion.preset", "cushion.stiffness"]))
             assert spin_until(node, future.done, 10, proc)
             preset, stiffness = future.result().values
             assert preset.string_value == default.name and stiffness.double_value == default.stiffness
             assert "model switched" not in output(proc)
+        finally:
+            node.destroy_node()
+
+
+def _set_request(node, client, proc, parameters: list[tuple[str, int, object]]):
+    future = client.call_async(SetParameters.Request(
+        parameters=[ParameterMsg(name=n, value=value_msg(kind, v)) for n, kind, v in parameters]))
+    assert spin_until(node, future.done, 10, proc)
+    return future.result().results
+
+
+def test_a_preset_wins_over_the_values_given_with_it_at_start_up_and_at_run_time(tmp_path, rclpy_context):
+    """A `ros2 param dump` edited to another preset (its old cushion values left in) gets that preset, from a
+    --params-file at start-up and from `ros2 param load` at run time, and both say that the preset won. A
+    cushion library loaded while the node runs makes its cushions presets; one that drops the cushion in use is
+    refused with the reason."""
+    roho, foam = cushions.get("roho_high_profile"), cushions.get("comfort_mate_foam")
+    D, S = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING
+
+    def dump(preset: str, values: cushions.Cushion) -> list[tuple[str, int, object]]:  # a dump's order
+        return [("cushion.damping", D, values.damping), ("cushion.mass", D, values.mass),
+                ("cushion.preset", S, preset), ("cushion.stiffness", D, values.stiffness)]
+
+    params_file = tmp_path / "edited_dump.yaml"
+    params_file.write_text("/wc_vibration:\n  ros__parameters:\n    cushion:\n" + "".join(
+        f"      {name.split('.')[1]}: {value!r}\n" for name, _, value in dump("comfort_mate_foam", roho)))
+    library = tmp_path / "calibrated.yaml"
+    pad = cushions.Cushion("calibrated_pad", "fitted a minute ago", 1300.0, 70000.0, 1.2)
+    cushions.save_to_library(library, pad)
+    names = ["cushion.preset", "cushion.damping", "cushion.stiffness", "cushion.mass"]
+    with node_process("-p", "input.type:=accel", "--params-file", str(params_file)) as proc:
+        node = rclpy.create_node("probe_param_files")
+        set_one = node.create_client(SetParameters, "/wc_vibration/set_parameters")
+        get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
+
+        def values() -> list:
+            future = get.call_async(GetParameters.Request(names=names))
+            assert spin_until(node, future.done, 10, proc)
+            return [v.string_value or v.double_value for v in future.result().values]
+
+        try:
+            assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
+            assert values() == ["comfort_mate_foam", foam.damping, foam.stiffness, foam.mass]
+            assert "'comfort_mate_foam' wins: its cushion values replace cushion.damping 834.0, " \
+                   "cushion.stiffness 94220.0 given with it" in output(proc)
+            # the same edit at run time, the other way round: a dump of the foam edited to roho_high_profile
+            results = _set_request(node, set_one, proc, dump("roho_high_profile", foam))
+            assert all(r.successful for r in results), results
+            assert "'roho_high_profile' wins" in results[0].reason and results[2].reason == ""
+            assert values() == ["roho_high_profile", roho.damping, roho.stiffness, roho.mass]
+            assert output(proc).count("model switched") == 1
+            # a library while the node runs: its cushion becomes a preset, and the model switches to it
+            results = _set_request(node, set_one, proc, [("cushion.library", S, str(library)),
+                                                         ("cushion.preset", S, "calibrated_pad")])
+            assert all(r.successful for r in results), results
+            assert values() == ["calibrated_pad", 1300.0, 70000.0, 1.2]
+            (result,) = _set_request(node, set_one, proc, [("cushion.library", S, "")])
+            assert not result.successful and "the cushion in use, 'calibrated_pad', is not a preset" in result.reason
+            assert values()[0] == "calibrated_pad" and proc.poll() is None
         finally:
             node.destroy_node()

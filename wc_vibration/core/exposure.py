@@ -406,6 +406,19 @@ class ExposureTracker:
         if end and self.fs_hz is not None:
             self._end_record()
 
+    def end_record(self) -> None:
+        """End the record after the last sample pushed whatever stamp comes next (the model was reset): the
+        buffered samples are weighted and the weighting drained; the figures go on."""
+        self.flush(end=True)
+        self._last_stamp = None
+        self._switches = [(-1, self.cushion)]
+
+    def new_record(self) -> None:
+        """Start over on another timeline (a clock that jumped back, a bag replayed after live data):
+        :meth:`end_record`, then every figure is forgotten."""
+        self.end_record()
+        self.reset()
+
     def _end_record(self) -> None:
         """Weigh what the filters still hold, then restart them (the next sample starts a new record)."""
         if not self.filters:

@@ -172,6 +172,16 @@ class LiveTriaxial:
             tracker.flush()
             tracker.reset()
 
+    def end_record(self) -> None:
+        """See :meth:`~wc_vibration.core.exposure.ExposureTracker.end_record`."""
+        for tracker in self.trackers.values():
+            tracker.end_record()
+
+    def new_record(self) -> None:
+        """See :meth:`~wc_vibration.core.exposure.ExposureTracker.new_record`."""
+        for tracker in self.trackers.values():
+            tracker.new_record()
+
     @property
     def held(self) -> int:
         return max(t.held for t in self.trackers.values())

@@ -20,35 +20,84 @@ from ..core.statespace import StateSpace, checked_statespace
 
 CUSTOM = "custom"
 PRESET = "cushion.preset"
+LIBRARY = "cushion.library"
 CUSHION_FIELDS = {"cushion.damping": "c4", "cushion.stiffness": "k4", "cushion.mass": "m4"}
 _FIELD_KEYS = {"cushion.damping": "damping", "cushion.stiffness": "stiffness", "cushion.mass": "mass"}
 MODEL_SYMBOLS = tuple(s for s in MASS_SYMBOLS + DAMPING_SYMBOLS + STIFFNESS_SYMBOLS if s not in CUSHION_SYMBOLS)
 MODEL_PARAMS = {f"model.{s}": s for s in MODEL_SYMBOLS}
 OWNED = {PRESET, *CUSHION_FIELDS, *MODEL_PARAMS}
+#: The parameters one request sets together (see :func:`resolve`), whichever service it came by.
+CUSHION_GROUP = (LIBRARY, PRESET, *CUSHION_FIELDS)
 
 
-def expand_changes(changes: Mapping[str, Any], table: Mapping[str, cushions.Cushion] | None = None) -> dict[str, Any]:
-    """What a request really sets: a named preset brings its three values; a value makes it ``custom``.
+def library_paths(value: Any) -> list[str]:
+    """The files of a ``cushion.library`` value: a path, a list of paths, or empty (none).
+
+    Raises
+    ------
+    ConfigError
+        If the value is neither text nor a list of text.
+    """
+    paths = [value] if isinstance(value, str) else list(value) if isinstance(value, (list, tuple)) else None
+    if paths is None or not all(isinstance(p, str) for p in paths):
+        raise ConfigError(f"{LIBRARY} {value!r} must be a path or a list of paths")
+    return [p for p in paths if p]
+
+
+def resolve(given: Mapping[str, Any], current: Mapping[str, Any],
+            table: Mapping[str, cushions.Cushion] | None = None) -> tuple[dict[str, Any], list[str]]:
+    """What one request, or a params file at start-up, sets of the cushion: the node's one rule for both.
+
+    - A named preset sets its three values. Values given with it that differ from the preset's are ignored:
+      **the preset wins** (an edited ``ros2 param dump`` that changes only the preset name gets that preset),
+      and the ignored values are returned so the node can say so.
+    - ``custom`` takes the values given (the others stay).
+    - Values without a preset: if one differs from the value in use, the preset becomes ``custom``; values
+      equal to those in use change nothing (a file just dumped, loaded again).
 
     Parameters
     ----------
-    changes
-        ``{parameter name: new value}`` of one request (names the node does not own pass through).
+    given
+        ``{parameter name: value}`` of the request (other names pass through unchanged).
+    current
+        The values in use (``cushion.preset`` and the three cushion values).
     table
         The cushions by name (:func:`~wc_vibration.core.cushions.catalog`; default the presets).
+
+    Returns
+    -------
+    dict, list of str
+        What the request sets, and ``"name value"`` for each value the preset overrode.
     """
-    out = dict(changes)
-    preset = changes.get(PRESET)
-    given = [name for name in CUSHION_FIELDS if name in changes]
-    if preset is not None and preset != CUSTOM and not given:
+    out = dict(given)
+    preset = given.get(PRESET)
+    ignored: list[str] = []
+    if isinstance(preset, str) and preset != CUSTOM:
         try:
-            cushion = cushions.get(str(preset), table)
+            cushion = cushions.get(preset, table)
         except ConfigError:
-            return out  # refused with the list of names by validate()
-        out.update({name: getattr(cushion, key) for name, key in _FIELD_KEYS.items()})
-    elif given and preset is None:
+            return out, ignored  # refused with the list of names by validate()
+        for name, key in _FIELD_KEYS.items():
+            value = getattr(cushion, key)
+            if name in given and not _same(given[name], value):
+                ignored.append(f"{name} {given[name]!r}")
+            out[name] = value
+    elif preset is None and any(name in given and not _same(given[name], current[name]) for name in CUSHION_FIELDS):
         out[PRESET] = CUSTOM
-    return out
+    return out, ignored
+
+
+def _same(a: Any, b: Any) -> bool:
+    try:
+        return float(a) == float(b)
+    except (TypeError, ValueError):
+        return False
+
+
+def preset_note(preset: str, ignored: list[str]) -> str:
+    """The line that says the preset won over values given with it."""
+    return (f"{PRESET} {preset!r} wins: its cushion values replace {', '.join(ignored)} given with it "
+            f"(set {PRESET}: {CUSTOM} to use values of your own)")
 
 
 def validate(current: Mapping[str, Any], changes: Mapping[str, Any],

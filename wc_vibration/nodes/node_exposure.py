@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections import Counter
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -14,6 +15,9 @@ from .node_inputs import STAMP_ZERO_HINT
 
 #: Segments whose ISO 2631-1 exposure the node reports (seat surface, pelvis, head).
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
+#: The input is stale after this many expected intervals without a message, and at least STALE_MIN_S [s].
+STALE_INTERVALS = 5
+STALE_MIN_S = 0.5
 _ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
                "above caution zone": DiagnosticStatus.WARN}
 
@@ -49,19 +53,12 @@ class ExposureMixin:
             lag_s = live.held / live.fs_hz if live.fs_hz else 0.0
             live.flush(end=live.held > 0 and idle_s >= lag_s)
 
-    def _reset_exposure(self, _request, response):
-        try:
-            self.exposure.flush()
-            self.exposure.reset()
-            for live in self.triaxial.values():
-                live.reset()
-        except Exception as err:  # noqa: BLE001 - answered, counted; the node goes on
-            self.callback_failed("reset_exposure", err)
-            response.success, response.message = False, f"reset failed: {err}"
-            return response
-        response.success, response.message = True, "exposure figures reset"
-        self.get_logger().info("exposure figures reset")
-        return response
+    def _reset_exposure(self) -> None:
+        """``~/reset_exposure``: every exposure figure restarts (the model runs on)."""
+        self.exposure.flush()
+        self.exposure.reset()
+        for live in self.triaxial.values():
+            live.reset()
 
     def _publish_diagnostics(self) -> None:
         now = time.monotonic()
@@ -70,24 +67,42 @@ class ExposureMixin:
         busy = self._busy_ns - self._window_counts[1]
         self._window_counts, self._last_diag = (self.processed, self._busy_ns), now
         peak = self._model_peak
+        window_s = self._p("diagnostics.window_s")
+        recent = self._recent_rejections(now, window_s)
         status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: model",
                                   hardware_id=self.get_fully_qualified_name())
-        status.level = DiagnosticStatus.WARN if self.rejected else DiagnosticStatus.OK
-        status.message = (f"cushion {self._p(cp.PRESET)}; {self.processed} samples, "
-                          f"{sum(self.rejected.values())} rejected")
+        problems = []
+        if recent:
+            problems.append(f"{sum(recent.values())} rejected in the last {window_s:g} s "
+                            f"({', '.join(f'{reason} {n}' for reason, n in sorted(recent.items()))})")
+        if self._last_jump is not None and now - self._last_jump[0] <= window_s:
+            problems.append(f"time jumped back ({self._last_jump[1]}): model and exposure restarted")
+        stale = self._stale(expected_s := self._expected_interval_s())
+        if stale is not None:
+            problems.append(f"input stale: no sample for {stale:.1f} s (expected every {1000 * expected_s:.3g} ms)")
+        elif self.processed == 0 and not self.rejected:
+            problems.append("waiting for input")
+        status.level = DiagnosticStatus.WARN if problems and problems != ["waiting for input"] else DiagnosticStatus.OK
+        status.message = "; ".join([f"cushion {self._p(cp.PRESET)}; {self.processed} samples"] + problems)
         values = {
             "cushion": self._p(cp.PRESET),
             "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
             **self._estimate_values(),
             "samples_processed": str(self.processed),
             "samples_rejected": str(sum(self.rejected.values())),
+            "samples_rejected_recent": str(sum(recent.values())),
+            "recent_window_s": f"{window_s:g}",
             "gap_restarts": str(self.integrator.restarts),
+            "time_jumps": str(self.time_jumps),
+            "last_time_jump": self._last_jump[1] if self._last_jump else "none",
+            "input_idle_s": (f"{(time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S:.2f}"
+                             if self.processed or self.rejected else "n/a"),
             "input_rate_hz": f"{processed / elapsed:.1f}",
             "processing_time_us_per_sample": f"{busy / max(processed, 1) / 1000:.2f}",
         }
         values.update({f"rejected_{reason}": str(n) for reason, n in sorted(self.rejected.items())})
         values.update({f"callback_errors_{where}": str(n) for where, n in sorted(self.callback_errors.items())})
-        if self.rejected.get("stamp_zero"):
+        if recent.get("stamp_zero"):
             values["hint"] = STAMP_ZERO_HINT
         measured = getattr(self, "measured", None)
         if self.measurement != "none":
@@ -102,6 +117,31 @@ class ExposureMixin:
         array = DiagnosticArray(status=[status] + self._exposure_statuses())
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
+
+
+    def _recent_rejections(self, now: float, window_s: float) -> Counter:
+        """Samples rejected (by reason) within about the last ``window_s`` of the steady clock: the counts now
+        less those of the newest diagnostics tick at least ``window_s`` ago (or of the start)."""
+        history = self._rejection_history
+        history.append((now, Counter(self.rejected)))
+        while len(history) > 1 and history[1][0] <= now - window_s:
+            history.popleft()
+        return self.rejected - history[0][1]
+
+    def _expected_interval_s(self) -> float | None:
+        """The interval between input messages the stream has shown [s]: one sample at the measured rate, or one
+        block for accel_array; None before the rate is known."""
+        if self.input_type == "accel_array":
+            return self._block_s
+        return 1.0 / self.exposure.fs_hz if self.exposure.fs_hz else None
+
+    def _stale(self, expected_s: float | None) -> float | None:
+        """How long the input has been silent [s] when that is longer than :data:`STALE_INTERVALS` expected
+        intervals (and :data:`STALE_MIN_S`); None while it is not stale or before any input."""
+        if expected_s is None or not (self.processed or self.rejected):
+            return None
+        idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
+        return idle_s if idle_s > max(STALE_INTERVALS * expected_s, STALE_MIN_S) else None
 
 
 def _fmt(value: float) -> str:

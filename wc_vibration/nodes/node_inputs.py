@@ -155,6 +155,9 @@ class InputMixin:
         if sample is None:
             return
         t_ns, u = sample
+        last = self.integrator.last_stamp_ns
+        if last is not None and t_ns < last - self.integrator.max_gap_ns:
+            self._new_record(last, t_ns)
         try:
             out = self.integrator.step(t_ns, u)
         except InputError as err:
@@ -178,6 +181,44 @@ class InputMixin:
         self.processed += 1
         self._busy_ns += time.perf_counter_ns() - start
 
+    def _new_record(self, last_ns: int, t_ns: int) -> None:
+        """A stamp earlier than the last one by more than ``input.max_gap_s``: another timeline (a bag replayed
+        after live data, a looped replay, a restarted /clock). Like a tf buffer on a time jump, the node starts
+        over: the model from rest, the exposure and transmissibility records anew; logged once, and reported
+        in /diagnostics for ``diagnostics.window_s``."""
+        self.exposure.flush(end=True)
+        before = self.exposure.figures("seat")
+        summary = (f"; the previous record: {before['duration_s']:.1f} s, seat a_w {before['a_w']:.4g} m/s^2"
+                   if before.get("samples") else "")
+        self.time_jumps += 1
+        self._last_jump = (time.monotonic(), f"stamp {t_ns / NS_PER_S:.3f} s after {last_ns / NS_PER_S:.3f} s "
+                           f"({(t_ns - last_ns) / NS_PER_S:+.3f} s)")
+        self._restart_state()
+        self.exposure.new_record()
+        for live in self.triaxial.values():
+            live.new_record()
+        self.get_logger().warning(f"time jumped back: {self._last_jump[1]}; model state, exposure and "
+                                  f"transmissibility records restarted{summary}")
+
+    def _restart_state(self) -> None:
+        """The model from rest and an empty transmissibility window; the next sample is taken whatever its
+        stamp."""
+        self.integrator.reset()
+        self.window.reset()
+        self._estimate_peak = None
+        self._seat_last_ns = -1
+        for window in (self.frame_window, self.seat_window):
+            if window is not None:
+                window.clear()
+
+    def _reset_model(self) -> None:
+        """``~/reset``: the model state from rest; the exposure record ends there, its figures go on
+        (``~/reset_exposure`` restarts those)."""
+        self._restart_state()
+        self.exposure.end_record()
+        for live in self.triaxial.values():
+            live.end_record()
+
     def _on_array(self, msg: Float64MultiArray) -> None:
         start = self._last_sample_ns = time.perf_counter_ns()
         data = np.asarray(msg.data, dtype=float)
@@ -188,6 +229,7 @@ class InputMixin:
             self._reject("bad_shape", f"layout says {msg.layout.dim[0].size} samples, data holds {data.size}")
             return
         dt_ns = int(round(NS_PER_S / self._p("input.sample_rate_hz")))
+        self._block_s = data.size * dt_ns / NS_PER_S
         last = self.integrator.last_stamp_ns
         t0 = last + dt_ns if last is not None else self.get_clock().now().nanoseconds
         try:

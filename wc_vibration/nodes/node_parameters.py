@@ -79,6 +79,8 @@ PARAMETERS: tuple[Param, ...] = (
     Param("transmissibility.period_s", 1.0, "estimate publication period", "s", 0.05, 60.0, read_only=True),
     Param("transmissibility.fmax_hz", 20.0, "highest frequency of both transmissibility topics", "Hz", 1.0, 500.0,
           read_only=True),
+    Param("diagnostics.window_s", 10.0, "the model status reports rejected samples and time jumps of the last this "
+          "many seconds (totals since start are kept as values)", "s", 1.0, 3600.0),
     Param("exposure.weighting", "wk", "ISO 2631-1 frequency weighting of the model's exposure figures",
           choices=tuple(wt.WEIGHTINGS), read_only=True),
     Param("exposure.daily_hours", 8.0, "daily exposure duration for the ISO 2631-1 Annex B health guidance zone",

@@ -11,11 +11,12 @@ from __future__ import annotations
 import gc
 import sys
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
@@ -25,6 +26,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
+from rclpy.qos_overriding_options import InvalidQosOverridesError, QoSOverridingOptions
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -42,6 +44,7 @@ from . import node_parameters
 from .node_calibration import CalibrationMixin
 from .node_exposure import EXPOSURE_SEGMENTS, ExposureMixin
 from .node_inputs import InputMixin
+from .parameter_requests import GroupingParameterService
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 read_only: bool = False) -> ParameterDescriptor:
@@ -78,21 +81,30 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
     and live calibration (:mod:`.node_calibration`) in their own modules."""
 
     def __init__(self, **kwargs: Any) -> None:
+        kwargs["start_parameter_services"] = False  # GroupingParameterService below instead
         super().__init__("wc_vibration", **kwargs)
+        self._own_topics = True  # from here on, topics take the standard QoS overrides (create_publisher)
         self._ready = False
         self._pending: cp.Candidate | None = None  # the checked model of the request being set
+        self._pending_catalog: dict[str, cushions.Cushion] | None = None  # a new cushion.library's cushions
+        self._notes: dict[str, str] = {}  # {parameter: reason} of the values the preset overrode (take_note)
         self._doubles: set[str] = set()
         self.rejected: Counter[str] = Counter()
         self.callback_errors: Counter[str] = Counter()
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
+        self._parameter_service = GroupingParameterService(self)
         self._declare_parameters()
 
         self.processed = 0
         self._busy_ns = 0
         self._window_counts = (0, 0)  # processed, busy_ns at the last diagnostics tick
         self._last_diag = time.monotonic()
+        self._rejection_history: deque[tuple[float, Counter[str]]] = deque([(self._last_diag, Counter())])
+        self.time_jumps = 0
+        self._last_jump: tuple[float, str] | None = None  # (steady time, what jumped)
+        self._block_s: float | None = None  # duration of the last accel_array block [s]
         self._estimate_peak: EstimatedPeak | None = None
 
         model = self._build_model()
@@ -109,15 +121,35 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self._setup_publishers()
         self._setup_subscription()
         self._setup_calibration()
-        self.create_service(Trigger, "~/reset_exposure", self._reset_exposure)
+        self._trigger("reset_exposure", self._reset_exposure, "exposure figures reset")
+        self._trigger("reset", self._reset_model,
+                      "model state reset: the next sample starts from rest, whatever its stamp")
         self._publish_model_transmissibility(model)
-        self.create_timer(1.0, self._guarded("diagnostics", self._publish_diagnostics))
-        self.create_timer(self._p("transmissibility.period_s"), self._guarded("estimate", self._publish_estimate))
+        # Diagnostics and the estimate run on the steady clock: with use_sim_time, /clock stops when a replay
+        # ends, and timers on it would never flush and publish the record's last figures.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._guarded("diagnostics", self._publish_diagnostics), clock=steady)
+        self.create_timer(self._p("transmissibility.period_s"), self._guarded("estimate", self._publish_estimate),
+                          clock=steady)
         self._ready = True
         peak = self._model_peak
         self.get_logger().info(
             f"{self.input_type} input at {self.point} on '{self.subscription.topic_name}'; cushion "
             f"{self._p(cp.PRESET)}: f_res {peak.f_res_hz:.2f} Hz, T_peak {peak.t_peak:.3f}")
+
+    def _trigger(self, name: str, action: Callable[[], None], done: str) -> None:
+        """A std_srvs/Trigger service ``~/<name>`` that runs ``action``; answered and logged either way."""
+        def handle(_request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+            try:
+                action()
+            except Exception as err:  # noqa: BLE001 - answered, counted; the node goes on
+                self.callback_failed(name, err)
+                response.success, response.message = False, f"{name} failed: {err}"
+                return response
+            response.success, response.message = True, done
+            self.get_logger().info(done)
+            return response
+        self.create_service(Trigger, f"~/{name}", handle)
 
     def _p(self, name: str) -> Any:
         return self.get_parameter(name).value
@@ -134,10 +166,10 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         model = load_yaml("model.yaml")
         bounds = bounds_from_config()
         library = ParameterDescriptor(description="user cushion library file(s) (the form of config/cushions.yaml; "
-                                      "a path or a list of paths): their cushions are cushion.preset names too",
-                                      read_only=True, dynamic_typing=True)
-        self.declare_parameter("cushion.library", "", library)
-        self.catalog = cushions.catalog(self._library_paths())
+                                      "a path or a list of paths): their cushions are cushion.preset names too; "
+                                      "setting it at run time reads the files again", dynamic_typing=True)
+        self.declare_parameter(cp.LIBRARY, "", library)
+        self.catalog = cushions.catalog(cp.library_paths(self._p(cp.LIBRARY)))
         default = cushions.get(cushions.default_preset())
         self.declare_parameter(cp.PRESET, default.name, _descriptor(
             f"cushion preset ({', '.join(self.catalog)}) or 'custom'; a preset sets the three "
@@ -175,26 +207,29 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
                 "excitation must be the measured frame acceleration")
         lc.fit_names(self._p("calibration.fit"))
 
-    def _library_paths(self) -> list[str]:
-        value = self._p("cushion.library")
-        paths = [value] if isinstance(value, str) else list(value or [])
-        if not all(isinstance(p, str) for p in paths):
-            raise WcVibrationError(f"cushion.library {value!r} must be a path or a list of paths")
-        return [p for p in paths if p]
-
     def _owned_values(self) -> dict[str, Any]:
         return {name: self._p(name) for name in cp.OWNED}
 
     def _build_model(self) -> cp.Candidate:
+        """The start-up model, by the rule a request at run time follows (cushion_params.resolve)."""
         values = self._owned_values()
+        overrides = getattr(self, "_parameter_overrides", None) or {}  # what -p and params files gave
+        given = {name: values[name] for name in cp.CUSHION_FIELDS if name in overrides}
+        resolved, ignored = cp.resolve({cp.PRESET: values[cp.PRESET], **given}, values, self.catalog)
         if values[cp.PRESET] != cp.CUSTOM:
-            preset = cushions.get(values[cp.PRESET], self.catalog)
-            for name, key in (("cushion.damping", "damping"), ("cushion.stiffness", "stiffness"),
-                              ("cushion.mass", "mass")):
-                if values[name] != getattr(preset, key):
-                    self.set_parameters([Parameter(name, value=float(getattr(preset, key)))])
+            cushions.get(values[cp.PRESET], self.catalog)  # an unknown name: the error lists the valid ones
+            for name in cp.CUSHION_FIELDS:
+                if values[name] != resolved[name]:
+                    self.set_parameters([Parameter(name, value=float(resolved[name]))])
+            if ignored:
+                self.get_logger().warning(cp.preset_note(values[cp.PRESET], ignored))
             values = self._owned_values()
         return cp.build_candidate(values, {}, self.point, self.kind, self._model_grid(), self.catalog)
+
+    def take_note(self) -> dict[str, str]:
+        """``{parameter name: reason}`` for the values the last request's preset overrode, then forgotten."""
+        notes, self._notes = self._notes, {}
+        return notes
 
     # Every parameter callback refuses or logs instead of raising: rclpy does not catch what a post-set
     # callback raises, and whatever escapes a callback would end the executor and the node with it.
@@ -216,12 +251,26 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             parameters = as_declared_types(parameters, self._doubles)
             if not self._ready:
                 return parameters
-            # a value set to what it is already changes nothing: no rebuild, no 'custom' (ros2 param load of a
-            # file just dumped sets every parameter again)
-            changes = {p.name: p.value for p in parameters if p.name not in cp.OWNED or p.value != self._p(p.name)}
-            expanded = cp.expand_changes(changes, self.catalog)
-            extra = [Parameter(name, value=value) for name, value in expanded.items() if name not in changes]
-            return parameters + extra
+            self._notes = {}
+            requested = {p.name: p for p in parameters}  # the last of a name wins, as rclpy sets them in order
+            table = self.catalog
+            if cp.LIBRARY in requested:
+                try:
+                    table = cushions.catalog(cp.library_paths(requested[cp.LIBRARY].value))
+                except WcVibrationError:
+                    return parameters  # refused with the reason by _on_set
+                if cp.PRESET not in requested:  # the cushion in use, as the files now define it
+                    requested[cp.PRESET] = Parameter(cp.PRESET, value=self._p(cp.PRESET))
+            given = {name: p.value for name, p in requested.items() if name in cp.CUSHION_GROUP}
+            resolved, ignored = cp.resolve(given, self._owned_values(), table)
+            for name, value in resolved.items():
+                if name not in given or given[name] is not value:
+                    requested[name] = Parameter(name, value=float(value) if name in cp.CUSHION_FIELDS else value)
+            if ignored:
+                note = cp.preset_note(given[cp.PRESET], ignored)
+                self._notes = {name.split()[0]: note for name in ignored}
+                self.get_logger().warning(note)
+            return list(requested.values())
         except Exception as err:  # noqa: BLE001 - the request goes on unexpanded and is judged by _on_set
             self.callback_failed("pre_set", err)
             return parameters
@@ -229,21 +278,34 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
     def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
         if not self._ready:  # declaration: ranges are checked by the descriptors, the model by _build_model
             return SetParametersResult(successful=True)
-        self._pending = None
+        self._pending = self._pending_catalog = None
         try:
+            table = self.catalog
             for p in parameters:
                 if p.name == "calibration.fit":
                     lc.fit_names(p.value)  # CalibrationError lists the valid names
+                if p.name == cp.LIBRARY:
+                    table = cushions.catalog(cp.library_paths(p.value))
+                    self._pending_catalog = table
             changes = {p.name: p.value for p in parameters if p.name in cp.OWNED and p.value != self._p(p.name)}
+            preset = next((p.value for p in parameters if p.name == cp.PRESET), self._p(cp.PRESET))
+            if self._pending_catalog is not None and preset != cp.CUSTOM and preset not in table:
+                raise WcVibrationError(
+                    f"{cp.LIBRARY}: the cushion in use, {preset!r}, is not a preset nor in the new files; set "
+                    f"{cp.PRESET} with it (valid: {', '.join(table)})")
             if not changes:  # nothing owned changes (or only to the values it has): no new model
                 return SetParametersResult(successful=True)
             # Everything the switch needs (state space, poles, peak, curve) is built and checked here, so
             # that the post-set callback only assigns.
             self._pending = cp.build_candidate(self._owned_values(), changes, self.point, self.kind,
-                                               self._model_grid(), self.catalog)
+                                               self._model_grid(), table)
         except WcVibrationError as err:
+            self._pending = self._pending_catalog = None
+            self._notes = {}
             return SetParametersResult(successful=False, reason=str(err))
         except Exception as err:  # noqa: BLE001 - an unexpected failure refuses the request
+            self._pending = self._pending_catalog = None
+            self._notes = {}
             self.callback_failed("on_set", err)
             return SetParametersResult(successful=False, reason=f"refused: {type(err).__name__}: {err}")
         return SetParametersResult(successful=True)
@@ -257,6 +319,12 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             self.callback_failed("post_set", err)
 
     def _apply(self, parameters: list[Parameter]) -> None:
+        if self._pending_catalog is not None:
+            changed = self._pending_catalog != self.catalog
+            self.catalog, self._pending_catalog = self._pending_catalog, None
+            if changed:
+                self.get_logger().info(f"cushion library read: {len(self.catalog)} cushions "
+                                       f"({', '.join(self.catalog)})")
         if self._pending is not None:
             model, self._pending = self._pending, None
             self.params, self.ss, self._model_peak = model.params, model.ss, model.peak
@@ -278,6 +346,28 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             return preset
         return (f"custom(c4={self._p('cushion.damping'):g},k4={self._p('cushion.stiffness'):g},"
                 f"m4={self._p('cushion.mass'):g})")
+
+    # Every topic of the node but /diagnostics takes the standard QoS overrides (history, depth, reliability:
+    # ``qos_overrides./excitation.subscription.reliability:=reliable``); they win over the node's own
+    # input.qos_* and output.qos_depth, which only set the defaults.
+    # (rclpy's own topics, /parameter_events and /rosout, are made before, by Node.__init__, and keep theirs.)
+    def create_publisher(self, msg_type, topic: str, qos_profile, **kwargs):  # noqa: D102 - rclpy's, see above
+        if topic != "/diagnostics" and getattr(self, "_own_topics", False):
+            kwargs.setdefault("qos_overriding_options", QoSOverridingOptions.with_default_policies())
+        return self._with_overrides(super().create_publisher, topic, msg_type, topic, qos_profile, **kwargs)
+
+    def create_subscription(self, msg_type, topic: str, callback, qos_profile, **kwargs):  # noqa: D102
+        if getattr(self, "_own_topics", False):
+            kwargs.setdefault("qos_overriding_options", QoSOverridingOptions.with_default_policies())
+        return self._with_overrides(super().create_subscription, topic, msg_type, topic, callback, qos_profile,
+                                    **kwargs)
+
+    @staticmethod
+    def _with_overrides(create: Callable[..., Any], topic: str, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return create(*args, **kwargs)
+        except (InvalidQosOverridesError, RuntimeError, TypeError, ValueError) as err:
+            raise WcVibrationError(f"qos_overrides of {topic!r}: {err}") from None
 
     def _setup_publishers(self) -> None:
         depth = self._p("output.qos_depth")
