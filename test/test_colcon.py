@@ -133,4 +133,11 @@ def test_launch_file_is_installed_and_names_installed_things(workspace):
     assert (workspace / "install" / "wc_vibration" / "lib" / "wc_vibration" / "vibration_node").is_file()
     arguments = {n.args[0].value for n in ast.walk(tree) if isinstance(n, ast.Call)
                  and getattr(n.func, "id", "") == "DeclareLaunchArgument"}
-    assert arguments == {"excitation", "input_type", "input_point", "cushion", "params_file"}
+    assert arguments == {"namespace", "use_sim_time", "excitation", "input_type", "input_point", "cushion",
+                         "params_file"}
+    # the arguments it passes on as parameters name parameters the node declares
+    mapping = next(n.value for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                   and getattr(n.targets[0], "id", "") == "PARAMETERS")
+    from wc_vibration.nodes import cushion_params, node_parameters
+    declared = {p.name for p in node_parameters.PARAMETERS} | cushion_params.OWNED
+    assert {v.value for v in mapping.values} <= declared
