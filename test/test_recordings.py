@@ -73,6 +73,21 @@ def test_fast_and_line_by_line_paths_agree(tmp_path):
     assert np.array_equal(a.stamps_ns, b.stamps_ns) and np.array_equal(a.values, b.values)
 
 
+def test_a_time_column_of_whole_numbers_that_later_has_decimals_is_still_read_fast(tmp_path):
+    """The layout's whole-number hint (int64 time, no inference) is checked by the parser: a later cell with
+    decimals makes it parse again with inference, and both paths still agree."""
+    ms = np.arange(3000, dtype=float)
+    ms[2500:] += 0.25  # a logger that starts writing fractions of a millisecond
+    z = G + broadband(ms / 1000.0)
+    path = write(tmp_path / "mixed.csv", "Timestamp (ms),az", [f"{a:g},{b:.9f}" for a, b in zip(ms, z)])
+    lay = text.layout(path)
+    assert 0 in lay.integer_columns
+    fast = text._read_fast(lay, 0, [1])
+    slow = text._read_slow(lay, 0, [1])
+    assert fast is not None and fast[0].dtype == np.float64
+    assert np.array_equal(fast[0], slow[0]) and np.array_equal(fast[1], slow[1])
+
+
 def test_meter_export_with_preamble_unit_row_and_whitespace(tmp_path):
     t = np.arange(1200) / 400.0
     z = broadband(t)
@@ -161,6 +176,37 @@ def test_a_jittered_clock_resampled_gives_the_uniform_records_figures():
     truth = broadband((grid_t - EPOCH_NS) * 1e-9)
     w = wt.apply_exact("wk", grid_v[:, 0] - truth, 1e9 / np.diff(grid_t)[0])
     assert np.sqrt(np.mean(w ** 2)) < 0.01 * a_w
+
+
+def test_the_chunked_interpolation_is_the_cubic_hermite_spline_of_three_point_slopes():
+    """clocks._hermite works in passes of HERMITE_CHUNK grid points: across many passes (and their edges) it is
+    scipy's CubicHermiteSpline with the slopes of the parabola through each sample and its neighbours
+    (numpy.gradient, second order inside, one-sided at the ends)."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    rng = np.random.default_rng(11)
+    n = 5 * clocks.HERMITE_CHUNK + 123
+    t = np.cumsum(1.0 + rng.uniform(-0.2, 0.2, n)) * 5e6  # ns, a +-20 % clock at 200 Hz
+    y = np.asfortranarray(rng.normal(size=(n, 3)))
+    grid = t[0] + np.arange(int((t[-1] - t[0]) // 5e6) + 1) * 5e6
+    got = clocks._hermite(t, y, grid)
+    for j in range(3):
+        reference = CubicHermiteSpline(t, y[:, j], np.gradient(y[:, j], t, edge_order=1))(grid)
+        np.testing.assert_allclose(got[:, j], reference, rtol=1e-9, atol=1e-9)
+
+
+def test_the_chunked_rotation_is_the_rotation_less_the_expanded_gravity_estimate():
+    """gravity._rotate works in passes of CHUNK_ROWS rows: over many passes and a tail past the last whole
+    block, it equals the plain product less the block estimates expanded by gravity._expand."""
+    rng = np.random.default_rng(12)
+    block = 100
+    n = 7 * grav.CHUNK_ROWS + 4321  # not a whole number of blocks
+    a = np.asfortranarray(rng.normal(size=(n, 3)) + [0.5, -0.3, 9.8])
+    frame = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    coarse = rng.normal(size=(n // block, 3))
+    expected = a @ frame.T - grav._expand(coarse, block, n)
+    np.testing.assert_allclose(grav._rotate(a, frame, coarse, block), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(grav._rotate(a, frame), a @ frame.T, rtol=0, atol=1e-12)
 
 
 def test_a_gap_splits_the_record_and_is_never_interpolated_across():

@@ -102,39 +102,52 @@ def _expand(coarse: np.ndarray, block: int, n: int) -> np.ndarray:
     return out
 
 
-def _rotate(a: np.ndarray, frame: np.ndarray, coarse: np.ndarray | None = None, block: int = 1) -> np.ndarray:
-    """``a`` (N, 3) in the axes of ``frame`` (3 axes, 3 components), column-major (N, 3), less the expanded
-    block estimates ``coarse`` (M, 3) of the result when given; column by column with one scratch column
-    (numpy's matmul of an (N, 3) by a (3, 3) is several times slower here, threads gain nothing)."""
-    out = np.empty((a.shape[0], 3), order="F")
-    scratch = np.empty(a.shape[0])
-    for j in range(3):
-        np.multiply(a[:, 0], frame[j, 0], out=out[:, j])
-        for k in (1, 2):
-            np.multiply(a[:, k], frame[j, k], out=scratch)
-            out[:, j] += scratch
-    if coarse is not None:
-        _subtract_expanded(out, coarse, block)
-    return out
+#: Rows per pass of :func:`_rotate`: each pass's columns stay in the cache, so a record is read once and written
+#: once instead of once per multiply and add (measured on an hour at 1 kHz: 0.10 s -> 0.03 s).
+CHUNK_ROWS = 16_384
 
 
-def _subtract_expanded(target: np.ndarray, coarse: np.ndarray, block: int) -> None:
-    """``target`` (N, k) -= :func:`_expand` of ``coarse`` (M, k), in place, without an (N, k) temporary."""
-    n, m = target.shape[0], coarse.shape[0]
+def _slopes(coarse: np.ndarray, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-block central-difference slopes (M, k) of the block estimates ``coarse`` (M, k) and the offsets of a
+    block's samples from its centre (block,): see :func:`_expand`."""
+    m = coarse.shape[0]
     padded = np.vstack([2 * coarse[:1] - coarse[1:2], coarse, 2 * coarse[-1:] - coarse[-2:-1]]) if m > 1 else \
         np.vstack([coarse] * 3)
-    slope = (padded[2:] - padded[:-2]) / (2.0 * block)
-    offsets = np.arange(block, dtype=np.float64) - (block - 1) / 2.0
-    whole = min(m * block, n)
-    term = np.empty((m, block))
-    for j in range(coarse.shape[1]):
-        view = target[:whole, j].reshape(m, block)
-        view -= coarse[:, j][:, None]
-        np.multiply(slope[:, j][:, None], offsets[None, :], out=term)
-        view -= term
-    if whole < n:
+    return (padded[2:] - padded[:-2]) / (2.0 * block), np.arange(block, dtype=np.float64) - (block - 1) / 2.0
+
+
+def _rotate(a: np.ndarray, frame: np.ndarray, coarse: np.ndarray | None = None, block: int = 1,
+            out: np.ndarray | None = None) -> np.ndarray:
+    """``a`` (N, 3) in the axes of ``frame`` (3 axes, 3 components), column-major (N, 3), less the expanded
+    block estimates ``coarse`` (M, 3) of the result when given (:func:`_expand`); into ``out`` when given
+    (``a`` itself may be it: a fresh (N, 3) costs more in page faults than the products). Done in passes of
+    :data:`CHUNK_ROWS` rows, every step of a pass on cache-resident columns (numpy's matmul of the whole (N, 3)
+    by the (3, 3) is several times slower here; per pass it is the fastest way; threads gain nothing)."""
+    n = a.shape[0]
+    out = np.empty((n, 3), order="F") if out is None else out
+    whole = 0
+    if coarse is not None:
+        slope, offsets = _slopes(coarse, block)
+        whole = min(coarse.shape[0] * block, n)
+    step = max(CHUNK_ROWS // block, 1) * block  # whole blocks per pass
+    term = np.empty((step // block, block))
+    components = np.asfortranarray(frame.T)
+    for lo in range(0, n, step):
+        hi = min(lo + step, n)
+        np.matmul(a[lo:hi], components, out=out[lo:hi])  # (rows, 3) by (3, 3): one BLAS call per pass
+        blocks = (min(hi, whole) - lo) // block if lo < whole else 0
+        b0 = lo // block
+        for j in range(3 if blocks else 0):
+            view = out[lo:lo + blocks * block, j].reshape(blocks, block)
+            view -= coarse[b0:b0 + blocks, j][:, None]
+            t = term[:blocks]
+            np.multiply(slope[b0:b0 + blocks, j][:, None], offsets[None, :], out=t)
+            view -= t
+    if coarse is not None and whole < n:  # past the last whole block: the last block's line, extended
+        m = coarse.shape[0]
         tail = np.arange(whole, n, dtype=np.float64) - (m - 0.5) * block + 0.5
-        target[whole:] -= coarse[-1] + slope[-1] * tail[:, None]
+        out[whole:] -= coarse[-1] + slope[-1] * tail[:, None]
+    return out
 
 
 def up_from_quaternions(q: np.ndarray) -> np.ndarray:
@@ -160,7 +173,7 @@ def basis(up: np.ndarray, forward: str = "x") -> tuple[np.ndarray, np.ndarray, n
 
 
 def align(readings: np.ndarray, rate_hz: float, forward: str = "x", up: np.ndarray | None = None,
-          scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+          scale: float = 1.0, overwrite: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Basicentric axes without gravity from tri-axial readings.
 
     Parameters
@@ -175,6 +188,9 @@ def align(readings: np.ndarray, rate_hz: float, forward: str = "x", up: np.ndarr
         Known up directions (from an IMU's orientation); default: estimated from the readings.
     scale : float
         Factor from the readings' unit to m/s^2 (9.80665 for g), applied with the rotation.
+    overwrite : bool
+        The readings may be overwritten by the result (a column-major float64 array the caller no longer
+        needs): the alignment then allocates no (N, 3) of its own.
 
     Returns
     -------
@@ -201,7 +217,8 @@ def align(readings: np.ndarray, rate_hz: float, forward: str = "x", up: np.ndarr
     if spread <= FIXED_MOUNT_DEG:  # one frame for the whole record: one matrix product
         frame = scale * np.stack(basis(mean_up[None, :], forward), axis=1)[0]  # (3 axes, 3 components)
         if up is None and smooth is not None:  # the low pass is linear: rotate the block estimates instead
-            return _rotate(a, frame, coarse @ frame.T, block), u
+            reuse = overwrite and a is readings and a.flags.f_contiguous
+            return _rotate(a, frame, coarse @ frame.T, block, out=a if reuse else None), u
         rotated = _rotate(a, frame)
         rotated -= low_pass(rotated, rate_hz)
         return rotated, u

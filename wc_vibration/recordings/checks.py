@@ -46,11 +46,18 @@ def rate(rate_hz: float, where: str, weighting: str = "wk") -> list[str]:
     return []
 
 
+#: Rows :func:`constant` looks at first (a minute at 1 kHz).
+PROBE_ROWS = 65_536
+
+
 def constant(values: np.ndarray, names: list[str], where: str, required: list[bool]) -> list[str]:
     """Warnings for constant channels ``values`` (N, k); RecordError for a constant one that is ``required``."""
     notes = []
     for j, name in enumerate(names):
         column = values[:, j]
+        head = column[:PROBE_ROWS]  # a channel that varies in its first rows varies: no pass over the rest
+        if float(head.max()) - float(head.min()) >= CONSTANT_STD:
+            continue
         if float(column.max()) - float(column.min()) < CONSTANT_STD:
             what = "all zero" if not np.any(values[:, j]) else f"constant ({values[0, j]:.6g})"
             if required[j]:

@@ -93,17 +93,22 @@ def time_unit(raw: np.ndarray, declared: str | None, where: str) -> tuple[str, s
                       f"({PLAUSIBLE_RATE_HZ[0]:g}-{PLAUSIBLE_RATE_HZ[1]:g} Hz)")
 
 
-def to_ns(raw: np.ndarray, unit: str) -> np.ndarray:
-    """Numeric times ``raw`` (N,) in ``unit`` as int64 ns (integers multiplied exactly, floats rounded)."""
+def to_ns(raw: np.ndarray, unit: str, overwrite: bool = False) -> np.ndarray:
+    """Numeric times ``raw`` (N,) in ``unit`` as int64 ns (integers multiplied exactly, floats rounded);
+    ``overwrite``: an int64 ``raw`` the caller no longer needs may hold the result."""
     if raw.dtype.kind in "iu":
         factor = round(SCALE_S[unit] * 1e9)
-        return raw.astype(np.int64) * np.int64(factor)
+        into = raw if overwrite and raw.dtype == np.int64 and raw.flags.writeable else None
+        return np.multiply(raw, np.int64(factor), dtype=np.int64, out=into)
     return np.round(raw.astype(np.float64) * (SCALE_S[unit] * 1e9)).astype(np.int64)
 
 
-def clock(stamps_ns: np.ndarray) -> Clock:
-    """The :class:`Clock` of increasing stamps (N >= 2,) [ns]."""
-    d = np.diff(stamps_ns)
+def clock(stamps_ns: np.ndarray, intervals: np.ndarray | None = None) -> Clock:
+    """The :class:`Clock` of increasing stamps (N >= 2,) [ns]; ``intervals``: their ``np.diff`` when the caller
+    has it already."""
+    d = np.diff(stamps_ns) if intervals is None else intervals
+    if d.size and d.min() == d.max():  # a logger's exact clock: every interval the same, no median to sort for
+        return Clock(1e9 / float(d[0]), 0.0, 0.0, ())
     median = float(np.median(d))
     gap = d > GAP_FACTOR * median
     gaps = tuple((int(i) + 1, float(d[i]) * 1e-9) for i in np.flatnonzero(gap))
@@ -122,30 +127,47 @@ def needs_resampling(c: Clock) -> bool:
     return c.jitter > RESAMPLE_ABOVE or c.worst > UNIFORM_TOLERANCE
 
 
+#: Grid points per pass of :func:`_hermite` (each pass's arrays stay in the cache).
+HERMITE_CHUNK = 16_384
+
+
 def _hermite(t: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
     """Piecewise-cubic Hermite interpolation of ``y`` (N, k) at ``t`` (N,) onto ``grid`` (M,), slopes from the
-    parabola through each sample and its neighbours (one-sided at the ends); column by column, in Horner form."""
-    h = np.diff(t)
-    i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, t.size - 2)
-    s = (grid - t[i]) / h[i]
+    parabola through each sample and its neighbours (one-sided at the ends); column by column, in Horner form.
+
+    Done in passes of :data:`HERMITE_CHUNK` grid points, each on the samples it needs (and one more on each
+    side for the slopes), so every step works on cache-resident arrays; the result is the same as in one pass.
+    """
+    n = t.size
+    starts = np.arange(0, grid.size, HERMITE_CHUNK)
+    ends = np.minimum(starts + HERMITE_CHUNK, grid.size)
+    # the interval of each pass's first and last grid point; inside a pass, the search runs on its samples only
+    first, last = (np.clip(np.searchsorted(t, grid[k], side="right") - 1, 0, n - 2) for k in (starts, ends - 1))
     out = np.empty((grid.size, y.shape[1]), order="F")
-    hw = h[:-1] + h[1:]
-    for j in range(y.shape[1]):
-        step = np.diff(y[:, j])
-        secant = step / h
-        slope = np.empty(t.size)
-        slope[1:-1] = (secant[:-1] * h[1:] + secant[1:] * h[:-1]) / hw
-        slope[0], slope[-1] = secant[0], secant[-1]
-        m0, m1 = h * slope[:-1], h * slope[1:]  # slopes per interval, in units of the interval
-        c2 = 3 * step - 2 * m0 - m1
-        c3 = m0 + m1 - 2 * step
-        column = out[:, j]
-        np.multiply(c3[i], s, out=column)
-        column += c2[i]
-        column *= s
-        column += m0[i]
-        column *= s
-        column += y[:-1, j][i]
+    for g0, g1, i0, i1 in zip(starts.tolist(), ends.tolist(), first.tolist(), last.tolist()):
+        a0, a1 = max(i0 - 1, 0), min(i1 + 3, n)  # the samples used, and a neighbour on each side
+        tt = t[a0:a1]
+        h = np.diff(tt)
+        i = np.clip(np.searchsorted(tt, grid[g0:g1], side="right") + (a0 - 1), 0, n - 2) - a0
+        s = (grid[g0:g1] - tt[i]) / h[i]
+        hw = h[:-1] + h[1:]
+        for j in range(y.shape[1]):
+            yy = y[a0:a1, j]
+            step = np.diff(yy)
+            secant = step / h
+            slope = np.empty(tt.size)
+            slope[1:-1] = (secant[:-1] * h[1:] + secant[1:] * h[:-1]) / hw
+            slope[0], slope[-1] = secant[0], secant[-1]  # the record's ends; elsewhere a neighbour nobody uses
+            m0, m1 = h * slope[:-1], h * slope[1:]  # slopes per interval, in units of the interval
+            c2 = 3 * step - 2 * m0 - m1
+            c3 = m0 + m1 - 2 * step
+            column = out[g0:g1, j]
+            np.multiply(c3[i], s, out=column)
+            column += c2[i]
+            column *= s
+            column += m0[i]
+            column *= s
+            column += yy[:-1][i]
     return out
 
 
@@ -159,7 +181,8 @@ def resample(stamps_ns: np.ndarray, values: np.ndarray, rate_hz: float) -> tuple
 
     dt_ns = int(round(1e9 / rate_hz))  # whole nanoseconds: every interval equal, the integrator's fast path
     out_t, out_y = [], []
-    for part in pieces(stamps_ns):
+    parts = pieces(stamps_ns)
+    for part in parts:
         t_ns, y = stamps_ns[part], values[part]
         if t_ns.size < 4:
             continue
@@ -174,4 +197,6 @@ def resample(stamps_ns: np.ndarray, values: np.ndarray, rate_hz: float) -> tuple
         out_y.append(_hermite(t, y, grid.astype(np.float64)))
     if not out_t:
         raise RecordError("no piece of the record between gaps has 4 samples to resample")
+    if len(out_t) == 1:
+        return out_t[0], out_y[0]
     return np.concatenate(out_t), np.concatenate(out_y)

@@ -234,8 +234,8 @@ def _from_text(spec: Spec, lay: text.Layout) -> Record:
     where = f"{lay.path}"
     if raw_t.size < 4:
         raise RecordError(f"{where}: {raw_t.size} data rows; a record needs at least 4")
-    bad = ~np.isfinite(raw_v)
-    if np.any(bad):
+    bad = None if np.isfinite(raw_v.sum()) else ~np.isfinite(raw_v)  # one pass; an overflow is checked cell by cell
+    if bad is not None and np.any(bad):
         row, col = (int(v) for v in np.argwhere(bad)[0])
         raise RecordError(f"{where}: line {text.data_line(lay, row)}, column {lay.names[cols[col]]!r}: the value "
                           "is not finite")
@@ -254,9 +254,9 @@ def _from_text(spec: Spec, lay: text.Layout) -> Record:
             how = None
         unit, found = clocks.time_unit(raw_t, declared, f"{where}: column {tname!r}")
         notes.append(f"time: {tname} in {unit} ({how or found})")
-        stamps = clocks.to_ns(raw_t, unit)
+        stamps = clocks.to_ns(raw_t, unit, overwrite=True)  # the parsed column is this record's own
     d = np.diff(stamps)
-    if np.any(d <= 0):
+    if d.min() <= 0:
         row = int(np.flatnonzero(d <= 0)[0]) + 1
         raise RecordError(f"{where}: line {text.data_line(lay, row)}, column {tname!r}: the time "
                           f"{'repeats' if d[row - 1] == 0 else 'goes backwards'} (rows must be in time order)")
@@ -278,7 +278,7 @@ def _from_text(spec: Spec, lay: text.Layout) -> Record:
             means = dict(zip(others, extra.mean(axis=0)))
         warnings.extend(checks.single_channel_gravity(float(np.mean(readings[:, 0])), means, names[0], where))
     return _finish(spec, source, stamps, readings, names, Counter(), [], None, notes, warnings, kind="text",
-                   scale=scale if len(cols) == 3 else 1.0)
+                   scale=scale if len(cols) == 3 else 1.0, intervals=d)
 
 
 # -- bags ------------------------------------------------------------------------------------------------
@@ -299,11 +299,13 @@ def _from_readings(spec: Spec, r: Readings) -> Record:
 # -- common ----------------------------------------------------------------------------------------------
 def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, names: list[str], rejected: Counter,
             markers: list, orientation: np.ndarray | None, notes: list[str], warnings: list[str],
-            gravity: bool | None = None, kind: str = "accel", scale: float = 1.0) -> Record:
-    """Clock, resampling, gravity and checks: the steps every source shares."""
+            gravity: bool | None = None, kind: str = "accel", scale: float = 1.0,
+            intervals: np.ndarray | None = None) -> Record:
+    """Clock, resampling, gravity and checks: the steps every source shares (``intervals``: ``np.diff(stamps)``
+    when the source has computed it)."""
     if stamps.size < 4:
         raise RecordError(f"{source}: {stamps.size} samples; a record needs at least 4")
-    c = clocks.clock(stamps)
+    c = clocks.clock(stamps, intervals)
     notes.append(f"clock: {c.describe()}")
     target = None
     if spec.resample == "auto" and clocks.needs_resampling(c):
@@ -316,7 +318,7 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
         readings, orientation = (columns, None) if orientation is None else (columns[:, :-4], columns[:, -4:])
         notes.append(f"resampled to {1e9 / round(1e9 / target):.6g} Hz (piecewise cubic; each piece between gaps "
                      "on its own grid)")
-    rate_hz = 1e9 / float(np.median(np.diff(stamps)))
+    rate_hz = c.rate_hz if target is None else 1e9 / float(np.median(np.diff(stamps)))
     warnings.extend(checks.rate(rate_hz, source))
     if c.gaps:
         warnings.append(f"{source}: {len(c.gaps)} gap(s) in the clock (first at sample {c.gaps[0][0]}, "
@@ -332,7 +334,8 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
         if gravity:  # a sensor's readings: a dead axis is worth a word (an AccelStamped often carries z alone)
             warnings.extend(checks.constant(readings, names, source, [False, False, False]))
             up = None if orientation is None else grav.up_from_quaternions(orientation)
-            axes, up = grav.align(readings, rate_hz, spec.forward, up, scale)
+            axes, up = grav.align(readings, rate_hz, spec.forward, up, scale,
+                                  overwrite=kind == "text")  # a text file's readings are this record's own
             tilt = grav.tilt_deg(up)
             u = np.mean(up, axis=0)
             u /= np.linalg.norm(u)

@@ -79,6 +79,8 @@ class Layout:
     encoding: str
     first_data_line: int
     _lines: list[str] | None = field(repr=False, default=None)
+    #: columns whose cells in the first data rows are all whole numbers (a hint for the parser; checked by it)
+    integer_columns: frozenset[int] = frozenset()
 
     @property
     def lines(self) -> list[str]:
@@ -167,6 +169,11 @@ def _read(path: Path, size: int | None) -> bytes:
     return raw
 
 
+#: Data rows :func:`layout` looks at for whole-number columns, and what a whole number looks like there.
+INTEGER_SAMPLE_ROWS = 200
+_INTEGER = re.compile(r"\s*[+-]?\d{1,19}\s*$")
+
+
 def layout(path: str | Path) -> Layout:
     """Read the preamble and header of a text table (not its data).
 
@@ -230,7 +237,9 @@ def layout(path: str | Path) -> Layout:
             j += 1
         if j >= len(lines):
             raise RecordError(f"{path}: line {header_at + 2}: a header and a unit row but no data rows")
-    return Layout(path, names, units, delimiter, comma, encoding, j + 1, None if cut else lines)
+    rows = [_cells(line, delimiter) for line in lines[j:j + INTEGER_SAMPLE_ROWS] if line.strip() and not _is_comment(line)]
+    whole = frozenset(k for k in range(len(names)) if rows and all(k < len(r) and _INTEGER.match(r[k]) for r in rows))
+    return Layout(path, names, units, delimiter, comma, encoding, j + 1, None if cut else lines, whole)
 
 
 def _iso_ns(cell: str) -> int:
@@ -271,17 +280,23 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
     names = [f"c{k}" for k in range(len(lay.names))]
     wanted = [names[time_col]] + [names[k] for k in value_cols]
     types = {names[k]: pa.float64() for k in value_cols}
-    try:
-        table = pc.read_csv(
-            lay.path,
-            read_options=pc.ReadOptions(skip_rows=lay.first_data_line - 1, column_names=names,
-                                        encoding="utf8" if lay.encoding == "utf-8" else "latin1"),
-            parse_options=pc.ParseOptions(delimiter=lay.delimiter, ignore_empty_lines=True),
-            convert_options=pc.ConvertOptions(include_columns=wanted, column_types=types,
-                                              decimal_point="," if lay.decimal_comma else ".",
-                                              strings_can_be_null=False, quoted_strings_can_be_null=False))
-    except (pa.ArrowInvalid, pa.ArrowNotImplementedError, UnicodeDecodeError):
-        return None
+    # A time column of whole numbers in the first rows is parsed as int64 without inference (10 % of the parse
+    # of an hour at 1 kHz); if a later cell is not one, the parse fails and runs again with inference.
+    hints = [{names[time_col]: pa.int64()}] if time_col in lay.integer_columns else []
+    for hint in hints + [{}]:
+        try:
+            table = pc.read_csv(
+                lay.path,
+                read_options=pc.ReadOptions(skip_rows=lay.first_data_line - 1, column_names=names,
+                                            encoding="utf8" if lay.encoding == "utf-8" else "latin1"),
+                parse_options=pc.ParseOptions(delimiter=lay.delimiter, ignore_empty_lines=True),
+                convert_options=pc.ConvertOptions(include_columns=wanted, column_types={**types, **hint},
+                                                  decimal_point="," if lay.decimal_comma else ".",
+                                                  strings_can_be_null=False, quoted_strings_can_be_null=False))
+            break
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError, UnicodeDecodeError):
+            if not hint:
+                return None
     n = table.num_rows
     values = np.empty((n, len(value_cols)), order="F")  # each channel one contiguous run
     for j, name in enumerate(wanted[1:]):
@@ -301,9 +316,9 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
         t = times.cast(pa.timestamp("ns")).to_numpy().astype("datetime64[ns]").astype(np.int64)
         return t, values, True
     if pa.types.is_integer(kind):
-        return times.to_numpy().astype(np.int64), values, False
+        return times.to_numpy().astype(np.int64, copy=False), values, False
     if pa.types.is_floating(kind):
-        return times.to_numpy().astype(np.float64), values, False
+        return times.to_numpy().astype(np.float64, copy=False), values, False
     return None  # strings: date-times pyarrow does not know, or bad cells; the slow path says which
 
 
