@@ -56,7 +56,8 @@ class CalibrationMixin:
         self._worker = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
                                            initializer=lc.worker_init)
         self._worker.submit(lc.warm_up)
-        self.create_timer(self._p("transmissibility.period_s"), self._guarded("measured", self._start_measurement))
+        self.create_timer(self._p("transmissibility.period_s"), self._guarded("measured", self._start_measurement),
+                          clock=self.steady)
         # A group of its own: while the service's coroutine awaits the fit it holds its callback group, and in
         # the node's default (mutually exclusive) group that would stop every sample callback meanwhile.
         self.create_service(Trigger, "~/calibrate", self._calibrate_service,

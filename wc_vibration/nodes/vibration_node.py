@@ -84,6 +84,9 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         kwargs["start_parameter_services"] = False  # GroupingParameterService below instead
         super().__init__("wc_vibration", **kwargs)
         self._own_topics = True  # from here on, topics take the standard QoS overrides (create_publisher)
+        # Diagnostics, the estimate and the measured transmissibility run on the steady clock: with use_sim_time,
+        # /clock stops when a replay ends, and timers on it would never flush and publish the last figures.
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._ready = False
         self._pending: cp.Candidate | None = None  # the checked model of the request being set
         self._pending_catalog: dict[str, cushions.Cushion] | None = None  # a new cushion.library's cushions
@@ -125,12 +128,9 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self._trigger("reset", self._reset_model,
                       "model state reset: the next sample starts from rest, whatever its stamp")
         self._publish_model_transmissibility(model)
-        # Diagnostics and the estimate run on the steady clock: with use_sim_time, /clock stops when a replay
-        # ends, and timers on it would never flush and publish the record's last figures.
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(1.0, self._guarded("diagnostics", self._publish_diagnostics), clock=steady)
+        self.create_timer(1.0, self._guarded("diagnostics", self._publish_diagnostics), clock=self.steady)
         self.create_timer(self._p("transmissibility.period_s"), self._guarded("estimate", self._publish_estimate),
-                          clock=steady)
+                          clock=self.steady)
         self._ready = True
         peak = self._model_peak
         self.get_logger().info(
