@@ -89,7 +89,8 @@ def test_sim_time_that_ends_and_a_clock_that_jumps_back(rclpy_context):
 
             # One unstamped sample: reported as a recent rejection, not for the rest of the run.
             graph.pub.publish(make_msg("accel", 0, 0.0))
-            graph.status_where(proc, lambda level, m, v: "1 rejected in the last 2 s (stamp_zero 1)" in m)
+            _, _, values = graph.status_where(proc, lambda level, m, v: "1 rejected in the last 2 s (stamp_zero 1)" in m)
+            assert values["rejected_per_s_recent"] == "0.5" and values["hint"].startswith("header.stamp is 0")
             _, message, values = graph.status_where(proc, lambda level, m, v: v["samples_rejected_recent"] == "0")
             assert values["samples_rejected"] == "1" and "rejected" not in message
 

@@ -91,6 +91,7 @@ class ExposureMixin:
             "samples_processed": str(self.processed),
             "samples_rejected": str(sum(self.rejected.values())),
             "samples_rejected_recent": str(sum(recent.values())),
+            "rejected_per_s_recent": f"{sum(recent.values()) / window_s:.3g}",
             "recent_window_s": f"{window_s:g}",
             "gap_restarts": str(self.integrator.restarts),
             "time_jumps": str(self.time_jumps),
