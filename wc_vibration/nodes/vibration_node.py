@@ -266,10 +266,9 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             for name, value in resolved.items():
                 if name not in given or given[name] is not value:
                     requested[name] = Parameter(name, value=float(value) if name in cp.CUSHION_FIELDS else value)
-            if ignored:
+            if ignored:  # logged once the request is accepted (_apply), and answered by the service (take_note)
                 note = cp.preset_note(given[cp.PRESET], ignored)
                 self._notes = {name.split()[0]: note for name in ignored}
-                self.get_logger().warning(note)
             return list(requested.values())
         except Exception as err:  # noqa: BLE001 - the request goes on unexpanded and is judged by _on_set
             self.callback_failed("pre_set", err)
@@ -319,6 +318,8 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             self.callback_failed("post_set", err)
 
     def _apply(self, parameters: list[Parameter]) -> None:
+        for note in dict.fromkeys(self._notes.values()):
+            self.get_logger().warning(note)
         if self._pending_catalog is not None:
             changed = self._pending_catalog != self.catalog
             self.catalog, self._pending_catalog = self._pending_catalog, None
