@@ -199,17 +199,17 @@ def test_a_tilted_imu_with_input_axis_gravity_gives_the_vertical(rclpy_context, 
         probe = Probe("imu")
         try:
             probe.connect(proc)
-            probe.stream(proc, u, make=tilted)
+            probe.stream(proc, u, make=tilted, complete=False)  # amplitudes: over what arrived
             frame, seat = probe.series("frame"), probe.series("seat")
+            t_frame, t_seat = probe.times("frame", DT_NS), probe.times("seat", DT_NS)
         finally:
             probe.destroy()
-    settled = t >= 4.0
-    frame_amp = amplitudes(frame[settled], t[settled], [f])
-    seat_amp = amplitudes(seat[settled], t[settled], [f])
+    frame_amp = amplitudes(frame[t_frame >= 4.0], t_frame[t_frame >= 4.0], [f])
+    seat_amp = amplitudes(seat[t_seat >= 4.0], t_seat[t_seat >= 4.0], [f])
     expected = seat_transmissibility(cushions.get(cushion).parameters(), np.array([f]))
     assert frame_amp[0] == pytest.approx(1.0, rel=0.01)  # the vertical motion, whole
     np.testing.assert_allclose(seat_amp / frame_amp, expected, rtol=0.01)
-    assert abs(np.mean(seat[settled])) < 0.02  # no offset (the z axis alone: -0.59 m/s^2)
+    assert abs(np.mean(seat[t_seat >= 4.0])) < 0.02  # no offset (the z axis alone: -0.59 m/s^2)
 
 
 def test_runtime_cushion_switch_keeps_state(rclpy_context):
