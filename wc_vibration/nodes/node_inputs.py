@@ -186,7 +186,7 @@ class InputMixin:
         after live data, a looped replay, a restarted /clock). Like a tf buffer on a time jump, the node starts
         over: the model from rest, the exposure and transmissibility records anew; logged once, and reported
         in /diagnostics for ``diagnostics.window_s``."""
-        self.exposure.flush(end=True)
+        self.exposure.end_record()  # the old timeline's last samples counted, its stamps forgotten
         before = self.exposure.figures("seat")
         summary = (f"; the previous record: {before['duration_s']:.1f} s, seat a_w {before['a_w']:.4g} m/s^2"
                    if before.get("samples") else "")
@@ -194,7 +194,7 @@ class InputMixin:
         self._last_jump = (time.monotonic(), f"stamp {t_ns / NS_PER_S:.3f} s after {last_ns / NS_PER_S:.3f} s "
                            f"({(t_ns - last_ns) / NS_PER_S:+.3f} s)")
         self._restart_state()
-        self.exposure.new_record()
+        self.exposure.reset()
         for live in self.triaxial.values():
             live.new_record()
         self.get_logger().warning(f"time jumped back: {self._last_jump[1]}; model state, exposure and "

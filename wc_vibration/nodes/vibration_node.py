@@ -91,6 +91,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self._pending: cp.Candidate | None = None  # the checked model of the request being set
         self._pending_catalog: dict[str, cushions.Cushion] | None = None  # a new cushion.library's cushions
         self._notes: dict[str, str] = {}  # {parameter: reason} of the values the preset overrode (take_note)
+        self._request_catalog: tuple[Any, dict[str, cushions.Cushion]] | None = None  # (cushion.library, its cushions)
         self._doubles: set[str] = set()
         self.rejected: Counter[str] = Counter()
         self.callback_errors: Counter[str] = Counter()
@@ -252,13 +253,16 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             if not self._ready:
                 return parameters
             self._notes = {}
+            self._request_catalog = None
             requested = {p.name: p for p in parameters}  # the last of a name wins, as rclpy sets them in order
             table = self.catalog
             if cp.LIBRARY in requested:
+                value = requested[cp.LIBRARY].value
                 try:
-                    table = cushions.catalog(cp.library_paths(requested[cp.LIBRARY].value))
+                    table = cushions.catalog(cp.library_paths(value))
                 except WcVibrationError:
                     return parameters  # refused with the reason by _on_set
+                self._request_catalog = (value, table)  # read once per request: _on_set takes it from here
                 if cp.PRESET not in requested:  # the cushion in use, as the files now define it
                     requested[cp.PRESET] = Parameter(cp.PRESET, value=self._p(cp.PRESET))
             given = {name: p.value for name, p in requested.items() if name in cp.CUSHION_GROUP}
@@ -284,7 +288,9 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
                 if p.name == "calibration.fit":
                     lc.fit_names(p.value)  # CalibrationError lists the valid names
                 if p.name == cp.LIBRARY:
-                    table = cushions.catalog(cp.library_paths(p.value))
+                    read = self._request_catalog
+                    table = read[1] if read is not None and read[0] == p.value else \
+                        cushions.catalog(cp.library_paths(p.value))  # a file pre_set could not read: the reason
                     self._pending_catalog = table
             changes = {p.name: p.value for p in parameters if p.name in cp.OWNED and p.value != self._p(p.name)}
             preset = next((p.value for p in parameters if p.name == cp.PRESET), self._p(cp.PRESET))
