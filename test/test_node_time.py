@@ -81,7 +81,7 @@ def test_sim_time_that_ends_and_a_clock_that_jumps_back(rclpy_context):
 
             # 4 s of sim time, then /clock stops: the record's last figures still come out (2 s after its end).
             graph.record(proc, 1000.0, 4.0)
-            assert spin_until(graph.node, lambda: graph.exposure and float(graph.exposure[-1]["duration_s"]) >= 4.0,
+            assert spin_until(graph.node, lambda: graph.exposure and float(graph.exposure[-1].get("duration_s", 0)) >= 4.0,
                               15, proc), graph.exposure[-1:]
             assert graph.exposure[-1]["samples"] == "801"  # every sample weighted, the 2 s tail too
             level, message, _ = graph.status_where(proc, lambda level, message, v: "input stale" in message)
@@ -100,7 +100,7 @@ def test_sim_time_that_ends_and_a_clock_that_jumps_back(rclpy_context):
             assert graph.seat[first_jump] == 10_000_000_000  # the first sample after the jump is integrated
             level, message, values = graph.status_where(proc, lambda level, m, v: v["time_jumps"] == "1")
             assert "(-994.000 s)" in values["last_time_jump"]
-            assert spin_until(graph.node, lambda: graph.exposure and graph.exposure[-1]["samples"] == "401", 15, proc)
+            assert spin_until(graph.node, lambda: graph.exposure and graph.exposure[-1].get("samples") == "401", 15, proc)
             assert float(graph.exposure[-1]["duration_s"]) == 2.0
             assert output(proc).count("time jumped back") == 1
 

@@ -15,7 +15,8 @@ from .node_inputs import STAMP_ZERO_HINT
 
 #: Segments whose ISO 2631-1 exposure the node reports (seat surface, pelvis, head).
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
-#: The input is stale after this many expected intervals without a message, and at least STALE_MIN_S [s].
+#: The input is stale after this many expected intervals without a message, and at least STALE_MIN_S [s]
+#: (measured on the steady clock, from the last message that arrived, accepted or not).
 STALE_INTERVALS = 5
 STALE_MIN_S = 0.5
 _ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
@@ -77,13 +78,14 @@ class ExposureMixin:
                             f"({', '.join(f'{reason} {n}' for reason, n in sorted(recent.items()))})")
         if self._last_jump is not None and now - self._last_jump[0] <= window_s:
             problems.append(f"time jumped back ({self._last_jump[1]}): model and exposure restarted")
-        stale = self._stale(expected_s := self._expected_interval_s())
-        if stale is not None:
-            problems.append(f"input stale: no sample for {stale:.1f} s (expected every {1000 * expected_s:.3g} ms)")
-        elif self.processed == 0 and not self.rejected:
-            problems.append("waiting for input")
-        status.level = DiagnosticStatus.WARN if problems and problems != ["waiting for input"] else DiagnosticStatus.OK
-        status.message = "; ".join([f"cushion {self._p(cp.PRESET)}; {self.processed} samples"] + problems)
+        seen = self.processed or self.rejected
+        idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
+        expected_s = self._expected_interval_s()
+        if seen and expected_s is not None and idle_s > max(STALE_INTERVALS * expected_s, STALE_MIN_S):
+            problems.append(f"input stale: no sample for {idle_s:.1f} s (expected every {1000 * expected_s:.3g} ms)")
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK  # before any input: OK
+        status.message = "; ".join([f"cushion {self._p(cp.PRESET)}; {self.processed} samples"] + problems
+                                   + ([] if seen else ["waiting for input"]))
         values = {
             "cushion": self._p(cp.PRESET),
             "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
@@ -96,8 +98,7 @@ class ExposureMixin:
             "gap_restarts": str(self.integrator.restarts),
             "time_jumps": str(self.time_jumps),
             "last_time_jump": self._last_jump[1] if self._last_jump else "none",
-            "input_idle_s": (f"{(time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S:.2f}"
-                             if self.processed or self.rejected else "n/a"),
+            "input_idle_s": f"{idle_s:.2f}" if seen else "n/a",
             "input_rate_hz": f"{processed / elapsed:.1f}",
             "processing_time_us_per_sample": f"{busy / max(processed, 1) / 1000:.2f}",
         }
@@ -119,7 +120,6 @@ class ExposureMixin:
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
 
-
     def _recent_rejections(self, now: float, window_s: float) -> Counter:
         """Samples rejected (by reason) within about the last ``window_s`` of the steady clock: the counts now
         less those of the newest diagnostics tick at least ``window_s`` ago (or of the start)."""
@@ -135,14 +135,6 @@ class ExposureMixin:
         if self.input_type == "accel_array":
             return self._block_s
         return 1.0 / self.exposure.fs_hz if self.exposure.fs_hz else None
-
-    def _stale(self, expected_s: float | None) -> float | None:
-        """How long the input has been silent [s] when that is longer than :data:`STALE_INTERVALS` expected
-        intervals (and :data:`STALE_MIN_S`); None while it is not stale or before any input."""
-        if expected_s is None or not (self.processed or self.rejected):
-            return None
-        idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
-        return idle_s if idle_s > max(STALE_INTERVALS * expected_s, STALE_MIN_S) else None
 
 
 def _fmt(value: float) -> str:
