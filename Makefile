@@ -29,6 +29,7 @@ test: $(STAMP)
 
 # Benchmarks print tables of ratios and figures measured side by side in one run (about 17 minutes).
 bench: $(STAMP)
+	$(PY) bench/bench_startup.py
 	$(PY) bench/bench_node.py
 	$(PY) bench/bench_bags.py
 	$(PY) bench/bench_calibration.py

@@ -28,9 +28,10 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "wc-vibration = wc_vibration.cli:console_main",
-            "vibration_node = wc_vibration.nodes.vibration_node:main",
-            "bag_replay = wc_vibration.nodes.bag_replay:main",
+            # through wc_vibration.console: Ctrl-C is one line from the first import on
+            "wc-vibration = wc_vibration.console:wc_vibration",
+            "vibration_node = wc_vibration.console:vibration_node",
+            "bag_replay = wc_vibration.console:bag_replay",
         ],
     },
 )

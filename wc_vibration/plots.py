@@ -15,6 +15,18 @@ import numpy as np  # noqa: E402
 RESONANCE_BAND_HZ = (3.0, 4.0)
 
 
+def save_figure(fig, path: str | os.PathLike[str], **options) -> None:
+    """Write ``fig`` to ``path`` whole or not at all (:func:`~wc_vibration.bags.io.atomic_file`: Ctrl-C or an
+    error while drawing leaves no half-written picture), then close it."""
+    from .bags.io import atomic_file
+
+    try:
+        with atomic_file(path) as target:
+            fig.savefig(target, format=os.path.splitext(os.fspath(path))[1].lstrip(".") or None, **options)
+    finally:
+        plt.close(fig)
+
+
 def plot_transmissibility(
     curves: Sequence[tuple[str, np.ndarray, np.ndarray]], path: str | os.PathLike[str], title: str | None = None
 ) -> None:
@@ -46,8 +58,7 @@ def plot_transmissibility(
     ax.grid(True, linewidth=0.4)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_analysis(path, cushion, segments: Sequence[str], exc, accel: np.ndarray, summary: dict) -> None:
@@ -85,8 +96,7 @@ def plot_analysis(path, cushion, segments: Sequence[str], exc, accel: np.ndarray
     bx.legend()
     bx.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def comparison_figure(rows: Sequence[dict], caption: str):
@@ -168,8 +178,7 @@ def plot_comparison(rows: Sequence[dict], path, caption: str) -> None:
     ``rows`` are the ranked dicts of :func:`wc_vibration.offline.comparison.compare`.
     """
     fig = comparison_figure(rows, caption)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_replay(path, t: np.ndarray, seat: np.ndarray, head: np.ndarray, switch_s: float,
@@ -189,8 +198,7 @@ def plot_replay(path, t: np.ndarray, seat: np.ndarray, head: np.ndarray, switch_
     ax.set_title("vibration_node live outputs during bag_replay of the course")
     ax.legend(loc="lower left")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 
 
 def plot_calibration(path: str | os.PathLike[str], measured_f: np.ndarray, measured_t: np.ndarray,
@@ -231,8 +239,7 @@ def plot_calibration(path: str | os.PathLike[str], measured_f: np.ndarray, measu
         cx.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("frequency [Hz]")
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float, title: str) -> None:
@@ -328,6 +335,5 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
     hx.legend(fontsize=7, loc="upper right")
     fig.suptitle(f"ISO 2631-1 on three axes: {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
                  f"{three['vector_sum']['comfort']}", fontsize=10)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path, dpi=110)
 

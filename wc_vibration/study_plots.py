@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, StrMethodFormatter  # noqa: E402
 
 from .offline.design_map import column, deflection_limit, surface  # noqa: E402
+from .plots import save_figure  # noqa: E402
 
 UNITS = {"seat_vdv": "seat VDV [m/s^1.75]", "seat_a_w": "seat a_w [m/s^2]", "t_peak": "T_peak [-]",
          "f_res_hz": "f_res [Hz]", "head_a_w": "head a_w [m/s^2]", "seat_mtvv": "seat MTVV [m/s^2]"}
@@ -32,8 +33,7 @@ def _finish(fig, title: str, caption: str, path: Path, bottom: float = 0.05) -> 
     fig.suptitle(title)
     fig.tight_layout(rect=(0, bottom, 1, 1))
     fig.text(0.01, 0.005, caption, fontsize=7, ha="left", va="bottom", wrap=True)
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(fig, path)
     return True
 
 

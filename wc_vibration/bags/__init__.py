@@ -2,8 +2,8 @@
 fixed-offset CDR codec (:mod:`.cdr`), course recording (:mod:`.recording`) and the replay source and clock
 (:mod:`.replay`)."""
 
-from .io import (BagError, BagWriter, TopicData, atomic_path, check_topics, opened, qos_profile, read_topics, storage_plugin,
+from .io import (BagError, BagWriter, TopicData, atomic_file, atomic_path, check_topics, opened, qos_profile, read_topics, storage_plugin,
                  storage_span, topics, typestore)
 
-__all__ = ["BagError", "BagWriter", "TopicData", "atomic_path", "check_topics", "opened", "qos_profile", "read_topics",
+__all__ = ["BagError", "BagWriter", "TopicData", "atomic_file", "atomic_path", "check_topics", "opened", "qos_profile", "read_topics",
            "storage_plugin", "storage_span", "topics", "typestore"]

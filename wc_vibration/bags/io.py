@@ -205,6 +205,26 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
         shutil.rmtree(scratch, ignore_errors=True)
 
 
+@contextmanager
+def atomic_file(target: str | Path) -> Iterator[Path]:
+    """The path to write ``target`` through: a hidden sibling renamed onto it when the block completes (an
+    existing file is replaced; an interrupted or failed write leaves the old file or nothing).
+
+    A target that is a link or not a regular file (``/dev/stdout``, a pipe) is written directly: renaming onto
+    it would replace the link, not write through it.
+    """
+    target = Path(target)
+    if target.is_symlink() or (target.exists() and not target.is_file()):
+        yield target
+        return
+    partial = target.parent / f".{target.name}.partial-{os.getpid()}{target.suffix}"
+    try:
+        yield partial
+        os.replace(partial, target)
+    finally:
+        partial.unlink(missing_ok=True)
+
+
 def storage_plugin(name: str):
     """rosbags StoragePlugin for ``mcap`` / ``sqlite3``."""
     from rosbags.rosbag2 import StoragePlugin

@@ -2,20 +2,22 @@
 (:mod:`.model`, :mod:`.rides`, :mod:`.calibrate`, :mod:`.study`, :mod:`.replay`) over shared helpers
 (:mod:`.common`, and :mod:`.sources` for the record source options every offline command takes).
 
-Every error a user can cause ends in one readable line on stderr and exit code 2.
+Every error a user can cause ends in one readable line on stderr and exit code 2; Ctrl-C at any moment, one
+line and exit 130. Start-up imports only what argparse needs (numpy, PyYAML): every command imports its own
+libraries when it runs (``make bench``: bench_startup.py).
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from ..console import EXIT_INTERRUPTED, interrupted_line
 from ..core.errors import WcVibrationError
 from . import calibrate, model, replay, rides, sources, study
 from .common import EXIT_USAGE, PROG, Parser
-
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command ended by Ctrl-C
 
 FAMILIES = (model, rides, calibrate, study, replay)
 
@@ -30,13 +32,18 @@ def build_parser() -> Parser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "command", None) == "transmissibility" and args.cushion is None:
-        if args.damping is None and args.stiffness is None and args.mass is None:
-            args.cushion = "all"
+    """Run the command line; returns the exit code.
+
+    Ctrl-C raises KeyboardInterrupt from here on, so that what a command writes under a temporary name is
+    removed on the way out (``bags.atomic_path``) before the one line is printed.
+    """
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if getattr(args, "command", None) == "transmissibility" and args.cushion is None:
+            if args.damping is None and args.stiffness is None and args.mass is None:
+                args.cushion = "all"
         code = int(args.func(args))
     except WcVibrationError as err:
         sources.flush(False)  # a failed command says one line
@@ -44,7 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     except KeyboardInterrupt:
         sources.flush(False)
-        print(f"{PROG}: interrupted (nothing half-written is left behind)", file=sys.stderr)
+        sys.stderr.write(interrupted_line(PROG))
         return EXIT_INTERRUPTED
     except BrokenPipeError:
         raise  # console_main exits quietly
@@ -57,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def console_main() -> NoReturn:
-    """Entry point of the ``wc-vibration`` console script.
+    """Run ``wc-vibration`` (the console script enters through :func:`wc_vibration.console.wc_vibration`).
 
     A reader that stops early (``wc-vibration ... | head``) closes the pipe: exit quietly, as Unix tools do
     (status 141 = 128 + SIGPIPE), instead of printing "Broken pipe".

@@ -9,12 +9,13 @@ import json
 import numpy as np
 
 from ..core import cushions
-from ..core.frequency import find_peak, poles, seat_transmissibility, undamped_modes
 from .common import (CliError, catalog, check_band, library_option, nonnegative_float, positive_float, print_table,
                      selected_models)
 
 
 def cmd_transmissibility(args: argparse.Namespace) -> int:
+    from ..core.frequency import find_peak, seat_transmissibility
+
     check_band(args.fmin, args.fmax, args.df)
     models = selected_models(args)
     freqs = np.linspace(args.fmin, args.fmax, int(round((args.fmax - args.fmin) / args.df)) + 1)
@@ -29,7 +30,9 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
         })
         curves.append((label, freqs, seat_transmissibility(params, freqs)))
     if args.csv:
-        with open(args.csv, "w", newline="", encoding="utf-8") as stream:
+        from ..bags.io import atomic_file
+
+        with atomic_file(args.csv) as target, open(target, "w", newline="", encoding="utf-8") as stream:
             writer = csv.writer(stream)
             writer.writerow(["frequency_hz"] + [row["cushion"] for row in rows])
             for i, f in enumerate(freqs):
@@ -51,6 +54,8 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
+    from ..core.frequency import poles, undamped_modes
+
     if args.cushion == "all":
         raise CliError("modes are of one cushion: name it with --cushion (or give --damping and --stiffness)")
     if args.cushion is None and args.damping is None and args.stiffness is None and args.mass is None:

@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
-from ..recordings import Record, Spec, parse_columns, read_many
-from ..recordings.source import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS
+from ..recordings.record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS
 from .common import CliError
+
+if TYPE_CHECKING:
+    from ..recordings import Record, Spec
 
 
 def add_source_options(parser: argparse.ArgumentParser, roles: tuple[str, ...] = ("",), *, input_type: bool = True,
@@ -46,6 +49,8 @@ def add_source_options(parser: argparse.ArgumentParser, roles: tuple[str, ...] =
 
 def spec(args: argparse.Namespace, path: str, role: str = "") -> Spec:
     """The :class:`~wc_vibration.recordings.Spec` of ``path`` for ``role`` from the parsed options."""
+    from ..recordings import Spec, parse_columns
+
     topic = getattr(args, f"{role}_topic" if role else "topic", None)
     columns = getattr(args, f"{role}_columns" if role else "columns", None)
     flag = f"--{role}-" if role else "--"
@@ -63,6 +68,8 @@ PENDING: list[str] = []
 
 def records(args: argparse.Namespace, path: str, roles: tuple[str, ...] = ("",)) -> list[Record]:
     """The records of ``path`` for ``roles`` (one pass per file); their warnings are kept for :func:`flush`."""
+    from ..recordings import read_many
+
     out = read_many([spec(args, path, role) for role in roles])
     for record in out:
         PENDING.extend(line for line in record.warnings if line not in PENDING)

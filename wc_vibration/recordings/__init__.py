@@ -4,10 +4,24 @@ loggers, vibration meters and phones, read into one :class:`Record` that every o
 :mod:`.source` (what a source goes through, what is refused), :mod:`.text` (text tables), :mod:`.clocks`
 (time units, jitter, resampling), :mod:`.bag` (topic readings), :mod:`.checks` (plausibility), :mod:`.export`
 (a course ride written as an instrument would) and :mod:`.record` (the record itself).
+
+The names below are imported when first used (PEP 562), so that ``import wc_vibration.recordings.record`` (the
+command line's start-up) does not pay for the readers and scipy.
 """
 
-from .record import Record, RecordError, pieces, sample_rate
-from .source import Spec, is_bag_path, parse_columns, read, read_many, topic
+from __future__ import annotations
 
-__all__ = ["Record", "RecordError", "Spec", "is_bag_path", "parse_columns", "pieces", "read", "read_many",
-           "sample_rate", "topic"]
+import importlib
+from typing import Any
+
+_HOMES = {"Record": "record", "RecordError": "record", "pieces": "record", "sample_rate": "record",
+          "Spec": "source", "is_bag_path": "source", "parse_columns": "source", "read": "source",
+          "read_many": "source", "topic": "source"}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOMES:
+        return getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -23,6 +23,11 @@ UNIFORM_TOLERANCE = 0.05
 #: An interval this many times the median is a gap: the record is split there, never interpolated across.
 GAP_FACTOR = 5.0
 AXES = ("x", "y", "z")
+#: What a source's options may say (``Spec``; the command line's choices): the time column's unit, the
+#: acceleration columns' unit, and the sensor axis closest to the chair's forward direction.
+TIME_UNITS = ("auto", "s", "ms", "us", "ns")
+ACCEL_UNITS = ("auto", "m/s2", "g", "mg")
+FORWARD_AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
 class RecordError(InputError):

@@ -33,16 +33,13 @@ import numpy as np
 from ..core import gravity as grav
 from . import checks, clocks, text
 from .bag import INPUTS, Readings, read_topics
-from .record import AXES, Record, RecordError
+from .record import ACCEL_UNITS, AXES, FORWARD_AXES, TIME_UNITS, Record, RecordError
 
 ACCEL_SCALE = {"m/s2": 1.0, "g": checks.G, "mg": 1e-3 * checks.G}
 TIME_NAMES = re.compile(r"^(t|time|times|timestamp|time ?stamp|zeit|date|datetime|date ?time|seconds_elapsed|"
                         r"elapsed|elapsed time|sec|seconds|clock)$", re.I)
 _AXIS_NAME = re.compile(r"^(?P<prefix>.*?)[ _\-]?(?P<axis>[xyz])$", re.I)
 RESAMPLE_CHOICES = ("auto", "off")
-TIME_UNITS = ("auto", "s", "ms", "us", "ns")
-ACCEL_UNITS = ("auto", "m/s2", "g", "mg")
-FORWARD_AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,76 @@
+"""Ctrl-C at any moment of any ``wc-vibration`` command: one line on stderr, exit 130, nothing half-written.
+
+Each command is started in its own process group and sent SIGINT (as a terminal's Ctrl-C reaches the whole
+foreground group) 0.2 s after it starts, while it imports what it needs, and 0.8 s after, while it computes or
+writes; every command here takes over 1 s on 2 idle cores (``modes`` about 1 s: it is interrupted at 0.2 s
+only), so the interrupt always lands inside it.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from wc_vibration.bags import recording
+from wc_vibration.core import profiles
+
+EXE = Path(sys.executable).with_name("wc-vibration")
+SHORT = {"course": {"seed": 3, "rate_hz": 500.0}, "segments": [
+    {"name": "concrete", "surface": "B", "length_m": 6},
+    {"name": "sill", "obstacle": "threshold", "length_m": 2},
+    {"name": "asphalt", "surface": "C", "length_m": 4}]}
+
+
+@pytest.fixture(scope="module")
+def ride(tmp_path_factory) -> Path:
+    """A 12 s course bag (ground, frame and seat-pad topics) to run the commands on."""
+    bag = tmp_path_factory.mktemp("ride") / "ride"
+    recording.write_profile_bag(profiles.generate(profiles.parse_course(SHORT, "short")), bag, "mcap", "")
+    return bag
+
+
+def _commands(ride: Path, out: Path) -> dict[str, list[str]]:
+    """Every command that writes something, writing into ``out`` (which starts empty)."""
+    return {
+        "transmissibility": ["transmissibility", "--cushion", "all", "--df", "0.001", "--csv", str(out / "t.csv"),
+                             "--plot", str(out / "t.png")],
+        "modes": ["modes", "--cushion", "roho_high_profile", "--json"],
+        "weighting": ["weighting", "--rate", "4000"],
+        "profile": ["profile", "--out", str(out / "bag"), "--export", "logger", str(out / "logger.csv")],
+        "analyze": ["analyze", str(ride), "--topic", "/wrc/frame_imu", "--out", str(out / "analysis")],
+        "exposure": ["exposure", str(ride), "--topic", "/wrc/seat_imu", "--plot", str(out / "exposure.png")],
+        "compare": ["compare", "--plot", str(out / "compare.png")],
+        "calibrate": ["calibrate", str(ride), "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu",
+                      "--save", "mine", "--cushion-library", str(out / "lib.yaml"), "--plot", str(out / "cal.png")],
+        "study": ["study", str(Path(__file__).resolve().parents[1] / "config" / "study.yaml"), "--out",
+                  str(out / "study.parquet"), "--workers", "0"],
+    }
+
+
+LONG = ["transmissibility", "weighting", "profile", "analyze", "exposure", "compare", "calibrate", "study"]
+
+
+@pytest.mark.parametrize("name, delay_s", [("modes", 0.2)] + [(name, d) for name in LONG for d in (0.2, 0.8)])
+def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, delay_s):
+    out = tmp_path / "out"
+    out.mkdir()
+    proc = subprocess.Popen([str(EXE), *_commands(ride, out)[name]], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        time.sleep(delay_s)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert proc.returncode == 130, err
+    assert len(lines) == 1 and lines[0].startswith("wc-vibration: interrupted"), err
+    assert sorted(p.name for p in out.iterdir()) == [], "left behind"

@@ -1,0 +1,61 @@
+"""The console scripts' entry points: Ctrl-C is one line and exit 130 from the first import on.
+
+Each entry point installs a SIGINT handler before it imports its command (numpy, rclpy, ...): a Ctrl-C while
+Python is still importing leaves at once with one line, since nothing has been opened or written yet. The
+command itself then runs under Python's own handler (KeyboardInterrupt), so that what it writes under a
+temporary name is removed on the way out before its own one line (``wc_vibration.cli.main``, the nodes'
+``main``).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+from typing import NoReturn
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command ended by Ctrl-C
+
+
+def interrupted_line(prog: str) -> str:
+    """The one line a command interrupted by Ctrl-C prints."""
+    return f"{prog}: interrupted (nothing half-written is left behind)\n"
+
+
+def _starting(prog: str) -> None:
+    def leave(signum, frame) -> None:  # noqa: ARG001 - a signal handler's signature
+        os.write(2, interrupted_line(prog).encode())
+        os._exit(EXIT_INTERRUPTED)
+
+    signal.signal(signal.SIGINT, leave)
+
+
+def _started() -> None:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def wc_vibration() -> NoReturn:
+    """``wc-vibration``."""
+    _starting("wc-vibration")
+    from .cli import console_main
+
+    _started()
+    console_main()
+
+
+def vibration_node() -> None:
+    """``vibration_node`` (``ros2 run wc_vibration vibration_node``)."""
+    _starting("vibration_node")
+    from .nodes.vibration_node import main
+
+    _started()
+    sys.exit(main())
+
+
+def bag_replay() -> None:
+    """``bag_replay`` (``ros2 run wc_vibration bag_replay``)."""
+    _starting("bag_replay")
+    from .nodes.bag_replay import main
+
+    _started()
+    sys.exit(main())
