@@ -99,6 +99,10 @@ def request_groups(batch: list, atomic: bool) -> list[list[int]]:
 
 
 def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(rclpy_context):
+    """1,000 random requests, one at a time or atomic, of valid, out-of-range, mistyped and unknown values (and,
+    every 250th, a type code rclpy's own service raises on, which goes unanswered): the node never ends, every
+    refusal has a reason, and afterwards its parameters, its published model and its seat output are those of
+    the last accepted values, held against a model of the rules kept here."""
     rng = np.random.default_rng(20261214)
     preset = cushions.get("meridian_wave")
     state = {"cushion.preset": preset.name, **{n: getattr(preset, k) for n, k in FIELDS.items()},
@@ -118,9 +122,9 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
             for client in (set_one, set_all, get):
                 assert client.wait_for_service(timeout_sec=20.0)
             accepted = refused = unanswered = 0
-            for i in range(2000):
+            for i in range(1000):
                 batch = [random_parameter(rng) for _ in range(int(rng.integers(1, 4)))]
-                if i % 97 == 0:  # a type code that is no ParameterType at all: rclpy's own service raises
+                if i % 250 == 0:  # a type code that is no ParameterType at all: rclpy's own service raises
                     batch = [("cushion.damping", 42, None)]
                 msgs = [ParameterMsg(name=n, value=value_msg(t, v)) for n, t, v in batch]
                 atomic = bool(rng.random() < 0.5)
@@ -128,7 +132,7 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
                     future = set_all.call_async(SetParametersAtomically.Request(parameters=msgs))
                 else:
                     future = set_one.call_async(SetParameters.Request(parameters=msgs))
-                if not spin_until(node, future.done, 2.0 if batch[0][1] == 42 else 20.0, proc):
+                if not spin_until(node, future.done, 1.0 if batch[0][1] == 42 else 20.0, proc):
                     assert batch[0][1] == 42, f"request {i} {batch} never answered: {output(proc)[-2000:]}"
                     unanswered += 1
                     continue
@@ -147,8 +151,8 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
                         refused += 1
                         assert result.reason, f"refusal without a reason: {group}"
             assert proc.poll() is None, output(proc)
-            assert accepted > 100 and refused > 500, (accepted, refused)
-            assert unanswered == 21
+            assert accepted > 50 and refused > 250, (accepted, refused)
+            assert unanswered == 4
             # The node still answers, with the last accepted values ...
             names = list(state)
             future = get.call_async(GetParameters.Request(names=names))

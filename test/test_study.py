@@ -78,7 +78,19 @@ def _hand_scaled_overrides(body_mass_kg: float) -> dict[str, float]:
     return {k: table[k] * s for k in body}
 
 
+def _close(a: object, b: object) -> bool:
+    """Equal, or floats equal to 1e-12 relative: for figures computed once by a study (one BLAS thread, as it
+    fixes for itself) and once by ``compare`` in this process (BLAS on every core). The same sums taken in
+    another order differ in their last bits on some CPUs' kernels (Haswell: 2e-16 of an MTVV); anything
+    larger is a real difference."""
+    if isinstance(a, float) and isinstance(b, float) and not (math.isnan(a) or math.isnan(b)):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-300)
+    return _same(a, b)
+
+
 def test_small_study_gives_one_row_per_case_equal_to_compare(tmp_path, rides):
+    """Each case of a study is the figure ``compare`` gives for that ride, cushion and occupant (to 1e-12:
+    :func:`_close`); a heavier occupant sits at a lower resonance; the study file travels in the Parquet."""
     spec = _small_study(tmp_path, rides)
     run = _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0")
     assert run.returncode == 0, run.stderr
@@ -94,7 +106,7 @@ def test_small_study_gives_one_row_per_case_equal_to_compare(tmp_path, rides):
             for occ, want in (("paper", expected[name]), ("heavy", heavy)):
                 got = next(r for r in rows if r["path"] == str(bag) and r["occupant"] == occ and r["cushion"] == name)
                 for metric in study_file.METRICS:
-                    assert _same(got[metric], want[metric]), (bag.name, occ, name, metric)
+                    assert _close(got[metric], want[metric]), (bag.name, occ, name, metric)
                 assert got["samples"] == exc.values.size
     heavy_rows = [r for r in rows if r["occupant"] == "heavy"]
     assert all(r["seated_mass_kg"] == pytest.approx(75.0) for r in heavy_rows)
@@ -154,12 +166,33 @@ def _listening(pids: list[int]) -> list[str]:
     return out
 
 
-def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_path, rides):
-    """A study of bags and the shipped example (a grid, its refined optimum per occupant): every column of every
-    row, and so every case id, is the same serially, on a local cluster and on a separately started one."""
+def _other_kernel() -> str | None:
+    """An OpenBLAS kernel other than the one this CPU gets (OPENBLAS_CORETYPE), that this CPU can run."""
+    import numpy as np  # noqa: F401 - loads OpenBLAS, so that threadpoolctl sees it
+    from threadpoolctl import threadpool_info
+
+    native = {i["architecture"] for i in threadpool_info() if i.get("internal_api") == "openblas"}
+    flags = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
+    for kernel, needs in (("Haswell", " avx2"), ("Sandybridge", " avx"), ("Nehalem", " sse4_2")):
+        if kernel not in native and needs in flags:
+            return kernel
+    return None
+
+
+@pytest.mark.parametrize("kernel", ["native", "other"])
+def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_path, rides, kernel, monkeypatch):
+    """A study of bags and a grid study (grid, presets and the refined optimum per occupant): every column of
+    every row, and so every case id, is the same serially, on a local cluster and on a separately started one,
+    with this CPU's BLAS kernel and with another (OPENBLAS_CORETYPE, inherited by the CLI, the scheduler and
+    the workers): the study fixes what decides its numbers (one BLAS thread per case) on every path."""
+    if kernel == "other":
+        other = _other_kernel()
+        if other is None:
+            pytest.skip("no other OpenBLAS kernel this CPU can run (x86-64 with AVX2, AVX or SSE4.2)")
+        monkeypatch.setenv("OPENBLAS_CORETYPE", other)
     spec = _small_study(tmp_path, rides)
-    example = Path(__file__).resolve().parents[1] / "config" / "study.yaml"
-    for study_path, prefix in ((spec, ""), (example, "example_")):
+    grid = _course_study(tmp_path, seeds=1)
+    for study_path, prefix in ((spec, ""), (grid, "grid_")):
         serial = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}serial.parquet"), "--workers", "0")
         local = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}local.parquet"), "--workers", "2")
         assert serial.returncode == 0 and local.returncode == 0, serial.stderr + local.stderr
@@ -179,7 +212,7 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
             client.wait_for_workers(2, timeout=60)
         listening = _listening([scheduler.pid, worker.pid])
         assert listening and set(listening) == {"127.0.0.1"}, listening
-        for study_path, prefix in ((spec, ""), (example, "example_")):
+        for study_path, prefix in ((spec, ""), (grid, "grid_")):
             remote = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}remote.parquet"),
                           "--scheduler", address)
             assert remote.returncode == 0, remote.stderr
@@ -188,10 +221,10 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
         if worker is not None:
             _stop(worker)
         _stop(scheduler)
-    for prefix, cases in (("", 12), ("example_", 648)):
+    for prefix, cases in (("", 12), ("grid_", (36 + 7) * 2 + 2)):
         tables = [_rows(tmp_path / f"{prefix}{name}.parquet") for name in ("serial", "local", "remote")]
         assert len(tables[0]) == cases
-        assert sum(r["cushion"].startswith("optimum_") for r in tables[0]) == (6 if prefix else 0)
+        assert sum(r["cushion"].startswith("optimum_") for r in tables[0]) == (2 if prefix else 0)
         for other in tables[1:]:
             assert len(other) == len(tables[0])
             for a, b in zip(tables[0], other):
@@ -217,7 +250,9 @@ def _course_study(folder: Path, seeds: int = 3) -> Path:
 
 
 def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
-    spec = _course_study(tmp_path, seeds=8)  # long enough (~20 s) to be interrupted midway on any machine
+    """Ctrl-C in the middle of a study on a local cluster (exit 130, the workers quiet), then --resume: every
+    case exactly once, each row equal to a serial run's, the optimum within its occupant's deflection limit."""
+    spec = _course_study(tmp_path, seeds=4)  # 352 one-case tasks: ten parts come long before the end
     out = tmp_path / "r.parquet"
     proc = _start(CLI + ["study", str(spec), "--out", str(out), "--workers", "2"], tmp_path / "run.log")
     try:
@@ -233,8 +268,8 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     assert "--resume" in log
     assert "Traceback" not in log and "KeyboardInterrupt" not in log, log  # the workers stay quiet
     partial = _rows(out)
-    cases = (36 + 7) * 2 * 8  # grid and presets x occupants x rides, then one optimum per occupant x 8 rides
-    assert 10 <= len(partial) < cases + 16
+    cases = (36 + 7) * 2 * 4  # grid and presets x occupants x rides, then one optimum per occupant x 4 rides
+    assert 10 <= len(partial) < cases + 8
     again = _cli("study", str(spec), "--out", str(out), "--workers", "2")
     assert again.returncode == 2 and "--resume" in again.stderr
     resumed = _cli("study", str(spec), "--out", str(out), "--workers", "2", "--resume")
@@ -242,7 +277,7 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     assert f"{len(partial)} already in" in resumed.stdout
     rows = _rows(out)
     ids = [r["case_id"] for r in rows]
-    assert len(ids) == len(set(ids)) == cases + 16
+    assert len(ids) == len(set(ids)) == cases + 8
     serial = _cli("study", str(spec), "--out", str(tmp_path / "serial.parquet"), "--workers", "0")
     assert serial.returncode == 0, serial.stderr
     for a, b in zip(rows, _rows(tmp_path / "serial.parquet")):

@@ -30,8 +30,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     import signal
     import threading
 
-    from ..offline import results, study, study_file
-    from ..offline.analysis import Progress
+    from ..offline import results, study_file
 
     if args.scheduler and args.workers is not None:
         raise CliError("--scheduler uses the cluster's workers: give --scheduler or --workers, not both")
@@ -39,6 +38,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.force and args.resume:
         raise CliError("--force replaces the results, --resume goes on with them: give one")
     store = results.ResultStore(args.out, spec, args.resume, args.force)
+    from ..offline import study  # the computation's libraries (scipy, Dask) once the arguments hold
+    from ..offline.analysis import Progress
     bars: dict[int, Progress] = {}
 
     def progress(done: int, total: int, failed: int) -> None:

@@ -170,7 +170,8 @@ class BagReplay(Node):
         return played / span, played / 1e9
 
     def _publish_clock(self) -> None:
-        now = self.clock.now_ns()
+        # never past the end of what is played: the wall clock runs on while the last messages go out
+        now = min(self.clock.now_ns(), self.source.stop_ns)
         self.clock_pub.publish(Clock(clock=Time(sec=now // 1_000_000_000, nanosec=now % 1_000_000_000)))
 
     def _publish_diagnostics(self) -> None:

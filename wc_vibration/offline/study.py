@@ -283,7 +283,18 @@ class Summary:
 
 
 def optimum_cases(study: Study, table) -> list[tuple[Source, Occupant, cushions.Cushion]]:
-    """The refined optimum of each (excitation set, occupant) of a grid study, as cases on the set's rides."""
+    """The refined optimum of each (excitation set, occupant) of a grid study, as cases on the set's rides.
+
+    Refined on one BLAS thread, as every case is computed (:func:`run_task`): the optimum's digits then depend
+    only on the table, never on the process that refines it.
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _optimum_cases(study, table)
+
+
+def _optimum_cases(study: Study, table) -> list[tuple[Source, Occupant, cushions.Cushion]]:
     from .design_map import refine, surface
 
     if study.grid is None:

@@ -21,7 +21,7 @@ import yaml
 from ..core import cushions, occupants, profiles
 from ..core.errors import ConfigError, UnknownCushionError
 from ..core.occupants import Occupant
-from .analysis import INPUTS
+from ..recordings.bag import INPUTS
 
 #: Figures a study can report per case (``metrics``); the model's peak needs no excitation.
 METRICS: tuple[str, ...] = ("seat_a_w", "seat_vdv", "seat_mtvv", "seat_crest_factor", "head_a_w", "head_vdv",
