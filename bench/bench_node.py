@@ -216,7 +216,7 @@ def delivered_rate(node, target: str, rates: list[float], seconds: float) -> tup
         for _attempt in range(2):  # a single scheduling hiccup on a shared 2-core machine is not the limit
             relay = [sys.executable, __file__, "--role", "relay"]
             with (node_process(command=relay) if target == "relay"
-                  else node_process("-p", "input.type:=accel")) as proc:
+                  else node_process("-p", "input.type:=accel", "-p", "input.point:=ground")) as proc:
                 sink = Sink(topics)
                 try:
                     wait_matched(node, pub, 1)
@@ -244,7 +244,7 @@ def stream_1khz(node, seconds: float) -> dict:
 
     topics = [f"wc_vibration/accel/{s}" for s in SEGMENTS]
     pub = node.create_publisher(Imu, "excitation", _qos(False, 100))
-    with node_process() as proc:
+    with node_process("-p", "input.point:=ground") as proc:  # the whole model: every segment published
         sink = Sink(topics, latency_topic="wc_vibration/accel/seat")
         try:
             wait_matched(node, pub, 1)
@@ -274,7 +274,7 @@ def array_capacity(node, seconds: float, block: int = 1000) -> dict:
     received = []
     sub = node.create_subscription(Float64MultiArray, "wc_vibration/accel_array",
                                    lambda m: received.append(time.monotonic()), _qos(True, 50))
-    with node_process("-p", "input.type:=accel_array", "-p", "input.qos_reliability:=reliable",
+    with node_process("-p", "input.type:=accel_array", "-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable",
                       "-p", "input.qos_depth:=50", "-p", "input.sample_rate_hz:=5000.0") as proc:
         wait_matched(node, pub, 1)
         deadline = time.monotonic() + 20
@@ -317,7 +317,7 @@ def switch_latency(node, repeats: int = 10) -> dict:
                                      lambda m: seat_arrivals.append(time.monotonic()), _qos(True, 1000))]
     to_model, to_output = [], []
     make = accel_msg("accel")
-    with node_process("-p", "input.type:=accel") as proc:
+    with node_process("-p", "input.type:=accel", "-p", "input.point:=ground") as proc:
         client = AsyncParameterClient(node, "wc_vibration")
         if not client.wait_for_services(20.0):
             raise RuntimeError("vibration_node parameter services did not appear")

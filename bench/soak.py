@@ -115,7 +115,7 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="wc_soak_"))
     minutes: list[dict] = []
     switches = 0
-    with node_process() as proc:
+    with node_process("-p", "input.point:=ground") as proc:  # the whole 8-DOF model, every segment published
         sink = subprocess.Popen([sys.executable, __file__, "--role", "sink", "--out", str(tmp / "seat.npy")],
                                 stdout=subprocess.PIPE, text=True, start_new_session=True)
         try:

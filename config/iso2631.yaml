@@ -24,3 +24,10 @@ positions:
 # Two axes are "comparable" (the vector sum is reported beside the dominant axis for health) when the second
 # highest k * a_w is at least this fraction of the highest. The standard names no number: our choice.
 comparable_fraction: 0.66
+# Annex B (informative), health guidance caution zone, the reading this package uses: 0.45-0.90 m/s^2 by the
+# r.m.s. rule for 8 h a day, the round boundaries commonly quoted from Annex B's Figure B.1, scaled with eq. (B.1) (a_w1 T1^1/2 = a_w2 T2^1/2) to other daily durations; by the
+# VDV rule 8.5-17 m/s^1.75 (eq. B.2). Figure B.1's eq. (B.1) curves read at 8 h are also quoted as
+# 0.43-0.87 m/s^2: the two readings differ by about 4 %, so a figure that close to a boundary is on it.
+health_guidance:
+  rms_8h_m_s2: [0.45, 0.90]
+  vdv_m_s175: [8.5, 17.0]

@@ -7,7 +7,7 @@
       preset: roho_high_profile
     input:
       type: imu              # imu | accel | displacement | accel_array
-      point: ground          # ground (tire contact) | frame (z3 prescribed)
+      point: auto            # auto (frame for imu/accel/accel_array, ground for displacement) | ground | frame
       axis: z                # a sensor axis, or gravity: the reading along gravity (tilted mounts, ramps; 3 axes)
       forward: x             # with axis gravity: the sensor axis closest to the chair's forward direction
       remove_gravity: true

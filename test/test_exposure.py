@@ -88,7 +88,8 @@ def test_streaming_accumulator_equals_the_whole_record():
     assert got["crest_factor"] == pytest.approx(whole.crest_factor, rel=1e-12)
     weighted = wt.apply("wk", x, FS)
     assert got["running_a_w"] == pytest.approx(np.sqrt(np.mean(weighted[-1000:] ** 2)), rel=1e-9)
-    assert got["health_zone"]["zone"] in ("below caution zone", "caution zone", "above caution zone")
+    assert "health_zone" not in got and got["comfort"] is None  # 25 s: no assessment under the 60 s rule
+    assert "a record of 25.0 s is shorter than the 60 s" in got["note"]
     running.reset()
     assert running.figures() == {"samples": 0}
 

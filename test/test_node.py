@@ -26,7 +26,7 @@ FS = 500.0
 DT_NS = int(1e9 / FS)
 G = 9.80665
 RELIABLE = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
-NODE_ARGS = ("-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000", "-p", "output.qos_depth:=3000")
+NODE_ARGS = ("-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000", "-p", "output.qos_depth:=3000")
 TYPES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "accel_array": Float64MultiArray}
 
 
@@ -385,7 +385,7 @@ def test_transmissibility_estimate_converges(rclpy_context):
 
 def test_live_exposure_matches_the_offline_figures(rclpy_context):
     """~/exposure/seat against ISO 2631-1 figures computed here from the seat outputs the node published;
-    per-cushion figures across a switch, daily_hours, and ~/reset_exposure."""
+    per-cushion figures across a switch, no band or zone for a 6 s record (the 60 s rule), ~/reset_exposure."""
     from diagnostic_msgs.msg import DiagnosticStatus
     from std_srvs.srv import Trigger
 
@@ -419,11 +419,11 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
             seat = probe.series("seat")
             offline = exposure.metrics(weighting.apply_exact("wk", seat, FS)[:u.size - lag], FS, "wk", 8.0)
             for key, expected in (("a_w [m/s^2]", offline.a_w), ("vdv [m/s^1.75]", offline.vdv),
-                                  ("mtvv [m/s^2]", offline.mtvv), ("crest_factor", offline.crest_factor),
-                                  ("a8 [m/s^2]", offline.health_zone["a8"])):
+                                  ("mtvv [m/s^2]", offline.mtvv), ("crest_factor", offline.crest_factor)):
                 assert float(v[key]) == pytest.approx(expected, rel=2e-3), key
-            assert v["comfort"] == offline.comfort and v["health_zone"] == offline.health_zone["zone"]
-            assert latest["m"].message.startswith(offline.comfort)
+            assert offline.comfort is None and offline.health_zone is None  # 4 s of figures: under a minute
+            assert v["comfort"] == v["health_zone"] == v["a8 [m/s^2]"] == "n/a"
+            assert "shorter than the 60 s" in v["assessment_note"] and latest["m"].level == DiagnosticStatus.OK
             # per cushion: the two parts make up the whole (a_w^2 weighted by duration)
             a_old, a_new = float(v[f"a_w [m/s^2] {old}"]), float(v[f"a_w [m/s^2] {new}"])
             d_old, d_new = float(v[f"duration_s {old}"]), float(v[f"duration_s {new}"])
@@ -431,17 +431,63 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
             assert 2.0 < d_old < 3.5  # the request left at 3 s, between samples; topics and services are not ordered
             assert (a_old ** 2 * d_old + a_new ** 2 * d_new) / (d_old + d_new) == pytest.approx(offline.a_w ** 2,
                                                                                                   rel=5e-3)
-            # daily hours: a8 = a_w sqrt(T/8)
-            done = client.set_parameters([Parameter("exposure.daily_hours", value=2.0)])
-            assert spin_until(probe.node, done.done, 10) and done.result().results[0].successful
-            latest.clear()
-            assert spin_until(probe.node, lambda: "v" in latest, 5, proc)
-            assert float(latest["v"]["a8 [m/s^2]"]) == pytest.approx(offline.a_w * 0.5, rel=2e-3)
             future = reset.call_async(Trigger.Request())
             assert spin_until(probe.node, future.done, 10) and future.result().success
             latest.clear()
             assert spin_until(probe.node, lambda: "m" in latest, 5, proc)
             assert latest["m"].message == "no samples yet"
+        finally:
+            probe.destroy()
+
+
+def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_context):
+    """The 60 s rule live, as every command applies it (the span to within a sample): 59.9 s of a 100 Hz seat
+    get figures but no band or zone; 60.0 s get them, equal to the offline rule's, and daily_hours moves a8 as
+    a_w sqrt(T/8). The pelvis and the head, no supports of the body, never get a band, a zone or a WARN."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from wc_vibration.core import exposure
+
+    fs = 100.0
+    t = np.arange(6000) / fs
+    u = 3.0 * np.sin(2 * np.pi * 4.0 * t)
+    latest: dict = {}
+    with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", "cushion.preset:=roho_high_profile") as proc:
+        probe = Probe("accel", segments=("seat",))
+        client = AsyncParameterClient(probe.node, "wc_vibration")
+        for segment in ("seat", "lower_torso", "head_neck"):
+            probe.node.create_subscription(DiagnosticStatus, f"/wc_vibration/exposure/{segment}", lambda m, s=segment:
+                                           latest.update({s: (m, {kv.key: kv.value for kv in m.values})}), 10)
+
+        def samples(segment: str) -> str:
+            return latest.get(segment, (None, {}))[1].get("samples", "")
+
+        try:
+            assert client.wait_for_services(timeout_sec=20.0)
+            probe.connect(proc)
+            probe.stream(proc, u[:5990], dt_ns=10_000_000)
+            # idle for the exact weighting's 2 s: the record ends and every sample is counted
+            assert spin_until(probe.node, lambda: all(samples(s) == "5990" for s in latest) and len(latest) == 3,
+                              20, proc), latest
+            m, v = latest["seat"]
+            assert v["health_zone"] == "n/a" and "a record of 59.9 s is shorter" in v["assessment_note"]
+            assert not exposure.assessable(5990 / fs, fs) and exposure.assessable(5999 / fs, fs)
+            probe.stream(proc, u[5990:], t0_ns=1_000_000_000 + 5990 * 10_000_000, dt_ns=10_000_000)
+            assert spin_until(probe.node, lambda: all(samples(s) == "6000" for s in latest), 20, proc), latest
+            m, v = latest["seat"]
+            a_w, vdv = float(v["a_w [m/s^2]"]), float(v["vdv [m/s^1.75]"])
+            zone = exposure.health_zone(a_w, vdv, 60.0, 8.0)
+            assert v["health_zone"] == zone["zone"] == "above caution zone" and m.level == DiagnosticStatus.WARN
+            assert v["comfort"] == exposure.comfort_band(a_w) and v["assessment_note"] == "none"
+            for segment in ("lower_torso", "head_neck"):
+                m, v = latest[segment]
+                assert m.level == DiagnosticStatus.OK and v["health_zone"] == v["comfort"] == "n/a", segment
+                assert "supports" in v["assessment_note"] and float(v["a_w [m/s^2]"]) > 0
+            done = client.set_parameters([Parameter("exposure.daily_hours", value=2.0)])
+            assert spin_until(probe.node, done.done, 10) and done.result().results[0].successful
+            latest.clear()
+            assert spin_until(probe.node, lambda: "seat" in latest, 5, proc)
+            assert float(latest["seat"][1]["a8 [m/s^2]"]) == pytest.approx(a_w * 0.5, rel=1e-3)
         finally:
             probe.destroy()
 
@@ -481,7 +527,7 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
 
 def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_context):
     """A tilted IMU with its orientation, input.axis gravity: ~/exposure/measured_input reports x, y, z (Wd, Wd,
-    Wk), a_v, total VDV and the dominant axis as the offline three-axis assessment of the same samples."""
+    Wk), a_v and total VDV as the offline three-axis figures of the same samples; the seat base gets no zone."""
     from diagnostic_msgs.msg import DiagnosticStatus
     from scipy.spatial.transform import Rotation
 
@@ -519,15 +565,16 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
         finally:
             probe.destroy()
     axes, _ = gravity.align(sensor, FS, up=gravity.up_from_quaternions(np.tile([qx, qy, qz, qw], (t.size, 1))))
-    offline = triaxial.exposure(axes, FS, "seat", 8.0)
+    offline = triaxial.exposure(axes, FS, "seat", 8.0, at_support=False)
     for axis in "xyz":
         assert v[f"weighting_{axis}"] == offline["axes"][axis]["weighting"]
         for key, unit in (("a_w", "m/s^2"), ("vdv", "m/s^1.75"), ("mtvv", "m/s^2")):
             assert float(v[f"{key}_{axis} [{unit}]"]) == pytest.approx(offline["axes"][axis][key], rel=0.01), (key, axis)
     assert float(v["a_v [m/s^2]"]) == pytest.approx(offline["vector_sum"]["a_v"], rel=0.01)
     assert float(v["vdv_total [m/s^1.75]"]) == pytest.approx(offline["vector_sum"]["vdv"], rel=0.01)
-    assert v["health_axis"] == offline["health"]["axis"] == "x"  # 1.4 x Wd(1.5 Hz) x 0.9 beats Wk(5 Hz) x 1
-    assert v["health_zone"] == offline["health"]["zone"] and "health guidance on axis x" in message
+    # the frame IMU measures the seat base: weighted as the seat for SEAT %, no support of the body
+    assert "health" not in offline and "health_zone" not in v and "health guidance on axis" not in message
+    assert v["position"] == "seat base" and "supports" in v["assessment_note"] and "seat base" in message
 
 
 def test_two_chairs_on_one_graph_publish_statuses_that_do_not_collide(rclpy_context):

@@ -14,8 +14,8 @@ from wc_vibration.plots import comparison_figure
 def test_comparison_figure_has_one_quantity_per_axis_and_one_colour_per_cushion(tmp_path):
     path = tmp_path / "course.yaml"
     path.write_text(yaml.safe_dump({"course": {"name": "small", "seed": 4, "rate_hz": 200.0}, "segments": [
-        {"name": "concrete", "surface": "B", "length_m": 6}, {"name": "sill", "obstacle": "threshold", "length_m": 2}]}))
-    exc = comparison.course_excitation(profiles.load_course(path))
+        {"name": "concrete", "surface": "B", "length_m": 58}, {"name": "sill", "obstacle": "threshold", "length_m": 2}]}))
+    exc = comparison.course_excitation(profiles.load_course(path))  # a minute: the bands and the zone apply
     rows = comparison.compare(exc, ["meridian_wave", "comfort_mate_foam", "roho_low_profile"], daily_hours=4.0)
     fig = comparison_figure(rows, "course small; Wk; 4 h/day")
     bars, curves = fig.axes[:4], fig.axes[4]

@@ -319,7 +319,7 @@ def test_replay_into_the_node_equals_offline_analysis(rclpy_context, course, rel
     live = {s: {} for s in segments}
     subs = [probe.create_subscription(AccelStamped, f"/wc_vibration/accel/{s}", lambda m, s=s: live[s].__setitem__(
         m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.accel.linear.z), RELIABLE) for s in segments]
-    node_args = ["-p", "input.type:=accel", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000",
+    node_args = ["-p", "input.type:=accel", "-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000",
                  "-p", "output.qos_depth:=5000", "-p", f"cushion.preset:={cushion}", "-r", "excitation:=/wrc/ground_accel"]
     try:
         with node_process(*node_args) as node_proc:

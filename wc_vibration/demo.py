@@ -75,6 +75,7 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
     total = bags.topics(bag)[INPUT_TOPIC][1]
     bin_dir = Path(sys.executable).parent
     node_cmd = [str(bin_dir / "vibration_node"), "--ros-args", "-p", "input.type:=accel",
+                "-p", "input.point:=ground",  # the course's ground acceleration, not a sensor on the chair
                 "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000",
                 "-p", "output.qos_depth:=3000", "-p", f"cushion.preset:={first}", "-r", f"excitation:={INPUT_TOPIC}"]
     node_proc = subprocess.Popen(node_cmd, start_new_session=True)

@@ -123,8 +123,9 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     axes = []
     for i, (key, xlabel, title) in enumerate(panels):
         ax = fig.add_subplot(grid[0, i], sharey=axes[0] if axes else None)
-        values = [r[key] for r in rows]
-        top = 1.15 * max(values)
+        assessed = all(r[key] is not None for r in rows)
+        values = [r[key] if assessed else 0.0 for r in rows]
+        top = 1.15 * max(values) if assessed else 1.0
         if key == "seat_a_w":  # Annex C bands behind the bars (they overlap: shades add up), named on top
             top = 2.6 * max(values)
             starts, names = [], []
@@ -137,8 +138,13 @@ def comparison_figure(rows: Sequence[dict], caption: str):
             band_axis.set_xticks(starts, names, fontsize=6, rotation=40, ha="left", color="0.3")
             band_axis.tick_params(length=2, pad=1)
             for r, yi in zip(rows, y):
-                ax.text(r["seat_a_w"], yi, f" {r['comfort']}", va="center", fontsize=6.5)
-        if key == "daily_vdv":
+                if r["comfort"]:
+                    ax.text(r["seat_a_w"], yi, f" {r['comfort']}", va="center", fontsize=6.5)
+        if key == "daily_vdv" and not assessed:  # the 60 s rule: no day is extrapolated from a short record
+            ax.text(0.5, 0.5, "n/a: the record is\nshorter than 60 s", transform=ax.transAxes, ha="center",
+                    va="center", fontsize=8, color="0.35")
+            ax.set_xticks([])
+        elif key == "daily_vdv":
             top = max(top, 1.1 * ex.CAUTION_VDV[1])
             ax.axvspan(*ex.CAUTION_VDV, color="C3", alpha=0.12, lw=0, label="Annex B caution zone")
             ax.legend(fontsize=6.5, loc="lower right")

@@ -53,8 +53,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from ..offline import analysis, comparison
 
     names = chosen(args, [args.cushion])
-    exc, = sources.records(args, args.source)
-    kind = exc.input_type
+    recorded, = sources.records(args, args.source)
+    how = comparison.drive(recorded, args.point, recorded.input_type, _recorded_on(args))
+    exc, kind, point = how.excitation, how.input_type, how.point
     from contextlib import nullcontext
 
     from ..bags import atomic_path
@@ -68,9 +69,10 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             target.mkdir()
         for cushion in names:
             name = cushion.name
-            segments, accel, restarts = analysis.integrate(exc, cushion, args.point, kind)
+            segments, accel, restarts = analysis.integrate(exc, cushion, point, kind)
             summary = analysis.summarize(cushion, segments, exc.stamps_ns, accel)
-            summary.update(comparison.iso_summary(exc, cushion, args.point, kind, args.hours))
+            summary.update(comparison.iso_summary(exc, cushion, point, kind, args.hours))
+            summary.update(point=point, recorded_on=how.recorded_on)
             summary["gap_restarts"] = restarts
             summary["rejected"] = dict(exc.rejected)
             if target is not None:
@@ -83,14 +85,15 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             rows.append(summary)
         if target is not None:
             analysis.write_csv(target / "summary.csv", rows)
-    measured = _measured_triaxial(exc, args.hours)
+    measured = _measured_triaxial(recorded, args.hours, point if how.recorded_on is None else "frame")
     if args.json:
-        print(json.dumps([{**{k: v for k, v in r.items() if k != "estimate"}, "measured_triaxial": measured}
-                          for r in rows], indent=2))
+        print(json.dumps([{**{k: v for k, v in r.items() if k != "estimate"}, "measured_triaxial": measured,
+                           "drive_notes": list(how.notes)} for r in rows], indent=2))
         return 0
-    print(f"{exc.source} ({kind} at {args.point}): {exc.stamps_ns.size} samples"
+    print(f"{exc.source} ({kind} at {point}): {exc.stamps_ns.size} samples"
           + (f", dropped {dict(exc.rejected)}" if exc.rejected else ""))
-    print("\n".join(sources.notes(exc)))
+    print("\n".join(sources.notes(recorded)))
+    print("\n".join(f"  {line}" for line in how.notes))
     fmt = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731
     table = [{**r, "est_f": fmt(r["est_f_res_hz"], ".2f"), "est_t": fmt(r["est_t_peak"], ".3f")} for r in rows]
     print_table(table, [("cushion", "cushion", "s"), ("seat rms", "seat_rms", ".3f"),
@@ -106,10 +109,10 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                             ("crest", "seat_crest_factor", ".2f"), ("head a_w", "head_a_w", ".3f"),
                             ("head VDV", "head_vdv", ".2f")])
         for r in rows:
-            print(f"  {r['cushion']}: {r['seat_comfort']}; {r['health_zone']}")
+            print(f"  {r['cushion']}: " + (r["assessment_note"] or f"{r['seat_comfort']}; {r['health_zone']}"))
     elif rows:
         print(f"ISO 2631-1 figures not computed: {rows[0]['exposure_note']}")
-    _print_measured(measured)
+    _print_measured(measured, point if how.recorded_on is None else "frame")
     if out is not None:
         print(f"wrote {out}/summary.csv, {out}/<cushion>.png and {out}/<cushion>_outputs/ (bags)")
     return 0
@@ -117,6 +120,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 def cmd_exposure(args: argparse.Namespace) -> int:
     from ..core import exposure as ex
+    from ..core import triaxial
     from ..offline.comparison import weighted
 
     record, = sources.records(args, args.file)
@@ -127,80 +131,94 @@ def cmd_exposure(args: argparse.Namespace) -> int:
     if duration < ex.MIN_RECORD_S:
         raise CliError(f"{args.file}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
                        f"the {ex.MIN_RECORD_S:g} s running r.m.s. window every ISO 2631-1 figure here needs")
-    e = ex.metrics(weighted(record, args.weighting).values, fs, args.weighting, args.hours)
-    short = duration < ex.MIN_ASSESSMENT_S
-    note = (f"n/a: a record of {duration:.1f} s is shorter than the {ex.MIN_ASSESSMENT_S:g} s asked for an "
-            "assessment (docs/exposure.md)")
+    # the vertical channel as the position weights it: Wk at the seat and the feet, Wd at the backrest, each
+    # with its comfort k; health guidance (Annex B) is defined for the seat surface only
+    z = triaxial.factors(args.position)["z"]
+    weighting = args.weighting or z.weighting
+    k = z.k_comfort if args.weighting is None else 1.0
+    seat = args.position == "seat"
+    e = ex.metrics(weighted(record, weighting).values, fs, weighting, args.hours if seat else None)
+    note = ex.assessment(duration, fs)
+    comfort = note or ex.comfort_band(k * e.a_w)
     three = None
     if record.axes is not None:
-        from ..core import triaxial
-
         axes_weighted = triaxial.weighted_axes(record.axes, fs, args.position, record.pieces())
-        three = triaxial.assess(axes_weighted, fs, args.position, None if short else args.hours)
+        three = triaxial.assess(axes_weighted, fs, args.position, args.hours)
         if args.plot:
             from ..plots import plot_triaxial
 
             plot_triaxial(args.plot, axes_weighted, fs, three, args.hours, f"{name}, {args.position}")
     elif args.plot:
         raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
+    no_health = f"none: ISO 2631-1 gives health guidance for the seat surface only, not the {args.position}"
     if args.json:
-        out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict(),
+        out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict(), "position": args.position,
+               "k": k, "k_a_w": k * e.a_w, "comfort": None if note else comfort,
                "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
-        if short:
-            out.update(comfort=None, health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note})
+        if note or not seat:
+            out.update(health_zone=None, daily_vdv=None,
+                       notes={"comfort": note, "health_zone": note if seat else no_health})
         if three is not None:
-            out.update({k: three[k] for k in ("position", "axes", "vector_sum")},
+            out.update({k_: three[k_] for k_ in ("position", "axes", "vector_sum")},
                        health=three.get("health"), vector_sum_health=three.get("vector_sum_health"))
         print(json.dumps(out, indent=2))
         return 0
     zone = e.health_zone
-    print(f"{name}: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting {e.weighting.upper()}")
+    print(f"{name}: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting {e.weighting.upper()}"
+          + (f", k {k:g} ({args.position})" if k != 1.0 else ""))
     print("\n".join(sources.notes(record)))
     lines = [("a_w (weighted r.m.s.)", f"{e.a_w:.3f} m/s^2"), ("MTVV (max 1 s running r.m.s.)", f"{e.mtvv:.3f} m/s^2"),
              ("VDV", f"{e.vdv:.3f} m/s^1.75"), ("crest factor", f"{e.crest_factor:.2f}"),
              ("eVDV (1.4 a_w T^1/4)", f"{e.evdv:.3f} m/s^1.75"),
              ("MTVV / a_w, VDV / (a_w T^1/4)", f"{e.mtvv_ratio:.2f} (limit 1.5), {e.vdv_ratio:.2f} (limit 1.75)"),
-             ("r.m.s. method sufficient", "yes" if e.rms_sufficient else "no: use VDV / MTVV (ISO 2631-1 6.3.3)"),
-             ("comfort (Annex C)", note if short else e.comfort),
-             (f"health guidance zone, {args.hours:g} h/day (Annex B)", note if short else
-              f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
-              f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})")]
-    width = max(len(k) for k, _ in lines)
+             ("r.m.s. method sufficient", "yes" if e.rms_sufficient else "no: use VDV / MTVV (ISO 2631-1 6.3.3)")]
+    if k != 1.0:
+        lines.append((f"k a_w (k {k:g} at the {args.position})", f"{k * e.a_w:.3f} m/s^2"))
+    lines.append((f"comfort (Annex C{', on k a_w' if k != 1.0 else ''})", comfort))
+    if not seat:
+        lines.append(("health guidance (Annex B)", no_health))
+    else:
+        lines.append((f"health guidance zone, {args.hours:g} h/day (Annex B)", note or
+                      f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
+                      f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})"))
+    width = max(len(k_) for k_, _ in lines)
     if three is not None:
-        print(f"vertical channel ({e.weighting.upper()}):")
+        print(f"vertical channel ({e.weighting.upper()}{f', k {k:g}' if k != 1.0 else ''}):")
     for key, value in lines:
         print(f"  {key.ljust(width)}  {value}")
     if three is not None:
-        _print_triaxial(three, args.hours, note if short else None)
+        _print_triaxial(three, args.hours)
         if args.plot:
             print(f"wrote plot: {args.plot}")
     return 0
 
 
-def _measured_triaxial(exc, hours: float) -> dict | None:
+def _measured_triaxial(exc, hours: float, point: str) -> dict | None:
     """The ISO 2631-1 figures of a measured tri-axial input (a sensor's readings aligned to gravity; seat
-    weightings), which the vertical model takes only the z of; None for other records."""
-    from ..core import exposure as ex
+    weightings), which the vertical model takes only the z of; None for other records. A sensor on the frame
+    measures the seat base, no support of the body: weighted figures without a band or zone."""
     from ..core import triaxial
 
     if exc.axes is None or exc.tilt_deg is None:
         return None
-    fs = exc.rate_hz
-    long_enough = exc.values.size / fs >= ex.MIN_ASSESSMENT_S
-    return triaxial.exposure(exc.axes, fs, "seat", hours if long_enough else None, exc.pieces())
+    return triaxial.exposure(exc.axes, exc.rate_hz, "seat", hours, exc.pieces(), at_support=point != "frame")
 
 
-def _print_measured(three: dict | None) -> None:
+def _print_measured(three: dict | None, point: str) -> None:
     if three is None:
         return
     a = three["axes"]
+    what = "measured seat base (frame), three axes" if point == "frame" else "measured input, three axes"
     line = ", ".join(f"{axis} a_w {a[axis]['a_w']:.3f} VDV {a[axis]['vdv']:.2f}" for axis in "xyz")
-    print(f"measured input, three axes (seat weightings Wd, Wd, Wk): {line}; a_v {three['vector_sum']['a_v']:.3f}"
+    print(f"{what} (seat weightings Wd, Wd, Wk): {line}; a_v {three['vector_sum']['a_v']:.3f}"
           + (f"; health on axis {three['health']['axis']}: {three['health']['zone']}" if "health" in three else ""))
+    if point == "frame":
+        print("  the seat base is weighted as the seat for SEAT %; it is no support of the body: no comfort band or "
+              "health zone")
     print("  the model is vertical: it takes z alone, and its seat and head figures above are vertical only")
 
 
-def _print_triaxial(three: dict, hours: float, short_note: str | None) -> None:
+def _print_triaxial(three: dict, hours: float) -> None:
     """The per-axis table and the totals of a tri-axial assessment (x fore-aft, y lateral, z vertical)."""
     rows = [{"axis": axis, **a, "k_h": "-" if a["k_health"] is None else f"{a['k_health']:g}",
              "k_c": f"{a['k_comfort']:g}", "w": a["weighting"].upper()} for axis, a in three["axes"].items()]
@@ -211,10 +229,10 @@ def _print_triaxial(three: dict, hours: float, short_note: str | None) -> None:
     total = three["vector_sum"]
     print(f"  point vibration total value a_v = sqrt(sum (k a_w)^2): {total['a_v']:.3f} m/s^2; total VDV "
           f"(sum (k VDV)^4)^1/4: {total['vdv']:.3f} m/s^1.75")
-    print(f"  comfort on a_v (Annex C): {short_note or total['comfort']}")
+    print(f"  comfort on a_v (Annex C): {three['note'] or total['comfort']}")
     health = three.get("health")
     if health is None:
-        why = short_note or f"ISO 2631-1 gives health factors for the seat surface only, not the {three['position']}"
+        why = three["note"] or f"ISO 2631-1 gives health factors for the seat surface only, not the {three['position']}"
         print(f"  health guidance ({hours:g} h/day): {why}")
         return
     print(f"  health guidance ({hours:g} h/day, Annex B) on the dominant axis {health['axis']}: k a_w "
@@ -241,43 +259,63 @@ def _comparison_excitation(args: argparse.Namespace):
         return exc, exc.source
     path = Path(args.course) if args.course else profiles.default_course_path()
     course = profiles.load_course(path)
-    args.input_type, args.point = "accel", "ground"
+    args.input_type = "accel"
     return comparison.course_excitation(course), f"course {course.name} ({path.name})"
+
+
+def _recorded_on(args: argparse.Namespace):
+    """The cushion of ``--recorded-on`` (presets and libraries), or None."""
+    name = getattr(args, "recorded_on", None)
+    return None if name is None else cushions.get(name, catalog(args))
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
     from ..offline import comparison
 
     names = chosen(args, args.cushions)
-    exc, source = _comparison_excitation(args)
-    rows = comparison.compare(exc, names, args.point, args.input_type, args.hours)
+    recorded, source = _comparison_excitation(args)
+    how = comparison.drive(recorded, args.point, args.input_type, _recorded_on(args))
+    rows = comparison.compare(how.excitation, names, how.point, how.input_type, args.hours)
     if args.plot:
         from ..plots import plot_comparison
 
         by_name = {c.name: c for c in names}
+        driven = (f"ground from the frame, recorded on {how.recorded_on}" if how.recorded_on
+                  else f"{how.input_type} at the {how.point}")
         plot_comparison([{**r, "cushion_object": by_name[r["cushion"]]} for r in rows], args.plot,
-                        f"{source}, input {args.input_type} at {args.point}; ISO 2631-1 Wk weighting (exact); "
+                        f"{source}, input {driven}; ISO 2631-1 Wk weighting (exact); "
                         f"health guidance for {args.hours:g} h/day")
-    measured = _measured_triaxial(exc, args.hours)
+    measured = _measured_triaxial(recorded, args.hours, how.point if how.recorded_on is None else "frame")
     if args.json:
-        print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "measured_triaxial": measured}
-                          for r in rows], indent=2))
+        print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "point": how.point,
+                           "recorded_on": how.recorded_on, "drive_notes": list(how.notes),
+                           "measured_triaxial": measured} for r in rows], indent=2))
         return 0
-    print(f"{source}: {exc.stamps_ns.size} samples; every cushion on the same excitation, ranked by seat VDV")
-    if exc.notes:
-        print("\n".join(sources.notes(exc)))
+    print(f"{source}: {recorded.stamps_ns.size} samples; every cushion on the same excitation, ranked by seat VDV")
+    if recorded.notes:
+        print("\n".join(sources.notes(recorded)))
+    print("\n".join(f"  {line}" for line in how.notes))
     print_table(rows, [("cushion", "cushion", "s"), ("rank", "rank", "d"), ("seat a_w", "seat_a_w", ".3f"),
                         ("seat VDV", "seat_vdv", ".2f"), ("head a_w", "head_a_w", ".3f"),
                         ("SEAT %", "seat_percent", ".1f"), ("T_peak", "t_peak", ".3f"),
                         ("f_res [Hz]", "f_res_hz", ".2f"), ("group", "group", "s")])
     print("a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
     for r in rows:
-        print(f"  {r['rank']}. {r['cushion']}: {r['comfort']}; health guidance ({args.hours:g} h/day): "
-              f"{r['health_zone']}")
-    _print_measured(measured)
+        print(f"  {r['rank']}. {r['cushion']}: " + (r["assessment_note"] or f"{r['comfort']}; health guidance "
+                                                    f"({args.hours:g} h/day): {r['health_zone']}"))
+    _print_measured(measured, how.point if how.recorded_on is None else "frame")
     if args.plot:
         print(f"wrote plot: {args.plot}")
     return 0
+
+
+def _point_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--point", choices=["auto", "ground", "frame"], default="auto",
+                        help="where the input acts (default auto, by the source: a recorded acceleration drives the "
+                        "frame; a displacement, a course or a topic stamped in frame 'ground' the tire contacts)")
+    parser.add_argument("--recorded-on", metavar="CUSHION",
+                        help="the cushion a frame recording was made on: every cushion is then driven at the ground "
+                        "with the tire-contact excitation that this cushion's frame response implies")
 
 
 def add_parsers(sub) -> None:
@@ -301,7 +339,7 @@ def add_parsers(sub) -> None:
     an = sub.add_parser("analyze", help="run the model over a recorded excitation offline, per cushion")
     an.add_argument("source", metavar="SOURCE", help="bag (directory, .mcap, .db3) or text file (CSV, TSV, ...)")
     sources.add_source_options(an)
-    an.add_argument("--point", choices=["ground", "frame"], default="ground", help="where the input acts")
+    _point_options(an)
     an.add_argument("--cushion", default="all", help="preset name or 'all' (default all)")
     an.add_argument("--out", metavar="DIR", help="write per-cushion output bags, summary.csv and plots here")
     an.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage of output bags")
@@ -320,7 +358,8 @@ def add_parsers(sub) -> None:
                     help="where a tri-axial sensor measured (its weightings and k factors; default seat)")
     ex.add_argument("--plot", metavar="FILE.png", help="a tri-axial record's figure: weighted axes, running r.m.s. "
                     "and MTVV, k a_w and k VDV per axis beside the vector sum, the Annex B chart")
-    ex.add_argument("--weighting", default="wk", choices=["wk", "wd", "wc", "wb"], help="weighting (default wk)")
+    ex.add_argument("--weighting", choices=["wk", "wd", "wc", "wb"], help="weighting of the vertical channel "
+                    "(default the position's: Wk at the seat and the feet, Wd at the backrest, with its k)")
     ex.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the health zone "
                     "(default 8, the standard's reference)")
     ex.add_argument("--json", action="store_true", help="print JSON")
@@ -330,7 +369,7 @@ def add_parsers(sub) -> None:
     co.add_argument("source", nargs="?", metavar="SOURCE", help="bag or text file with the excitation (default: the "
                     "default course)")
     sources.add_source_options(co)
-    co.add_argument("--point", choices=["ground", "frame"], default="ground", help="where the input acts")
+    _point_options(co)
     co.add_argument("--course", metavar="FILE", help="course YAML to generate instead of a bag")
     co.add_argument("--cushions", nargs="+", default=["all"], help="preset names or 'all' (default all)")
     co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")

@@ -15,19 +15,28 @@ not established; the standard itself gives no limits.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from . import weighting as wt
+from .config import load_yaml
 from .errors import InputError
+
+_ISO = load_yaml("iso2631.yaml")
 
 #: Shortest record for any figure [s]: one complete 1 s running r.m.s. window (MTVV). Our choice, like the
 #: next: ISO 2631-1 asks for records long enough to be typical of the exposure and names no single number.
 MIN_RECORD_S = 1.0
 #: Shortest record for the comfort band and the health guidance zone [s]: they characterise an exposure,
-#: not an event, so a record of a few seconds gets the figures but no assessment.
+#: not an event, so a record of a few seconds gets the figures but no assessment. One rule for every command,
+#: the studies and the node: :func:`assessable`.
 MIN_ASSESSMENT_S = 60.0
+#: Why a point that is not a support of the body gets weighted figures but no band or zone.
+NOT_A_SUPPORT = ("ISO 2631-1 defines its weightings' comfort bands and health guidance for the vibration "
+                 "entering the body at its supports (seat surface, backrest, feet); here the figures are "
+                 "weighted for comparison only")
 
 #: ISO 2631-1 Annex C: indicative comfort reactions (lower, upper bound of a_w in m/s²). The ranges overlap.
 COMFORT_BANDS: tuple[tuple[str, float, float], ...] = (
@@ -38,10 +47,10 @@ COMFORT_BANDS: tuple[tuple[str, float, float], ...] = (
     ("very uncomfortable", 1.25, 2.5),
     ("extremely uncomfortable", 2.0, np.inf),
 )
-#: ISO 2631-1 Annex B (Figure B.1): caution zone for 8 h daily exposure, r.m.s. rule (eq. B.1) [m/s²].
-CAUTION_RMS_8H = (0.45, 0.90)
-#: ISO 2631-1 Annex B, VDV rule (eq. B.2): caution zone of the daily VDV [m/s^1.75].
-CAUTION_VDV = (8.5, 17.0)
+#: ISO 2631-1 Annex B (Figure B.1) health guidance caution zone for 8 h a day, r.m.s. rule (eq. B.1) [m/s²],
+#: and for the daily VDV (eq. B.2) [m/s^1.75]: config/iso2631.yaml says which reading of the standard these are.
+CAUTION_RMS_8H: tuple[float, float] = tuple(_ISO["health_guidance"]["rms_8h_m_s2"])  # type: ignore[assignment]
+CAUTION_VDV: tuple[float, float] = tuple(_ISO["health_guidance"]["vdv_m_s175"])  # type: ignore[assignment]
 #: ISO 2631-1 6.3.3: when a ratio exceeds these, the r.m.s. method underestimates and VDV or MTVV is used.
 MTVV_RATIO_LIMIT = 1.5
 VDV_RATIO_LIMIT = 1.75
@@ -65,13 +74,34 @@ class Exposure:
     mtvv_ratio: float
     vdv_ratio: float
     rms_sufficient: bool
-    comfort: str
+    comfort: str | None
     daily_hours: float | None
     daily_vdv: float | None
     health_zone: dict | None
+    #: why ``comfort`` and ``health_zone`` are None (a record under a minute, a point that is no support)
+    note: str | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def assessable(duration_s: float, fs_hz: float) -> bool:
+    """The 60 s rule (:data:`MIN_ASSESSMENT_S`), the record's span counted to within a sample: ``duration_s``
+    is samples / rate, so a 60 s ride sampled at its median rate (59.998 s at 200 Hz) is a minute."""
+    return duration_s + 1.0 / fs_hz >= MIN_ASSESSMENT_S * (1.0 - 1e-9)
+
+
+def short_note(duration_s: float) -> str:
+    """What stands in place of a band or a zone for a record shorter than the 60 s rule."""
+    return (f"n/a: a record of {duration_s:.1f} s is shorter than the {MIN_ASSESSMENT_S:g} s asked for an "
+            "assessment (docs/exposure.md)")
+
+
+def assessment(duration_s: float, fs_hz: float, at_support: bool = True) -> str | None:
+    """None where a comfort band and a health zone apply, else why not (:func:`short_note`, :data:`NOT_A_SUPPORT`)."""
+    if not at_support:
+        return NOT_A_SUPPORT
+    return None if assessable(duration_s, fs_hz) else short_note(duration_s)
 
 
 def comfort_band(a_w: float) -> str:
@@ -119,8 +149,13 @@ def running_rms(weighted: np.ndarray, fs_hz: float, tau_s: float = RUNNING_TAU_S
     return np.sqrt(np.maximum(window, 0.0) / n)
 
 
-def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None) -> Exposure:
-    """Exposure figures of an already weighted acceleration ``weighted`` (N,) sampled at ``fs_hz``."""
+def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,
+            at_support: bool = True) -> Exposure:
+    """Exposure figures of an already weighted acceleration ``weighted`` (N,) sampled at ``fs_hz``.
+
+    The comfort band and (with ``daily_hours``) the health zone are given for a record of at least a minute
+    (:func:`assessable`) at a support of the body (``at_support``); otherwise they are None and ``note``
+    says why."""
     x = np.asarray(weighted, dtype=float)
     if x.ndim != 1 or x.size < 2:
         raise InputError(f"an exposure needs a 1-D record of at least 2 samples, got shape {x.shape}")
@@ -139,14 +174,17 @@ def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hou
     vdv_ratio = vdv / (a_w * duration ** 0.25) if a_w > 0 else float("nan")
     sufficient = bool(a_w > 0 and crest <= CREST_FACTOR_LIMIT and mtvv_ratio <= MTVV_RATIO_LIMIT
                       and vdv_ratio <= VDV_RATIO_LIMIT)
-    zone = health_zone(a_w, vdv, duration, daily_hours) if daily_hours is not None else None
+    note = assessment(duration, fs_hz, at_support)
+    zone = health_zone(a_w, vdv, duration, daily_hours) if daily_hours is not None and note is None else None
     return Exposure(weighting, duration, a_w, mtvv, vdv, crest, peak, 1.4 * a_w * duration ** 0.25, mtvv_ratio,
-                    vdv_ratio, sufficient, comfort_band(a_w), daily_hours, zone["daily_vdv"] if zone else None, zone)
+                    vdv_ratio, sufficient, None if note else comfort_band(a_w), daily_hours,
+                    zone["daily_vdv"] if zone else None, zone, note)
 
 
-def exposures(signals: np.ndarray, fs_hz: float, weighting: str = "wk",
-              daily_hours: float | None = None) -> list[Exposure]:
-    """:func:`exposure` (exact weighting) of each column of ``signals`` (N, channels), weighted in one go."""
+def exposures(signals: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,
+              at_support: Sequence[bool] | None = None) -> list[Exposure]:
+    """:func:`exposure` (exact weighting) of each column of ``signals`` (N, channels), weighted in one go;
+    ``at_support`` per column (default all)."""
     x = np.asarray(signals, dtype=float)
     if x.ndim != 2 or x.shape[0] < 2:
         raise InputError(f"exposures need records of shape (N >= 2, channels), got {x.shape}")
@@ -154,7 +192,9 @@ def exposures(signals: np.ndarray, fs_hz: float, weighting: str = "wk",
         raise InputError(f"record holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
     wt.get(weighting)
     weighted = wt.apply_exact(weighting, x - np.mean(x, axis=0), fs_hz)
-    return [metrics(np.ascontiguousarray(weighted[:, j]), fs_hz, weighting, daily_hours) for j in range(x.shape[1])]
+    support = [True] * x.shape[1] if at_support is None else list(at_support)
+    return [metrics(np.ascontiguousarray(weighted[:, j]), fs_hz, weighting, daily_hours, support[j])
+            for j in range(x.shape[1])]
 
 
 def exposure(signal: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,
@@ -232,17 +272,19 @@ class Accumulator:
         while self._recent and self._recent_n - self._recent[0].size >= self._window:
             self._recent_n -= self._recent.popleft().size
 
-    def figures(self, daily_hours: float | None = None) -> dict:
-        """a_w, 1 s running r.m.s., MTVV, VDV, crest factor, comfort band (and health zone) as a dict."""
+    def figures(self, daily_hours: float | None = None, at_support: bool = True) -> dict:
+        """a_w, 1 s running r.m.s., MTVV, VDV, crest factor, and the comfort band (and health zone) where they
+        apply (:func:`assessment`: ``comfort`` None and ``note`` why not), as a dict."""
         if self.n == 0:
             return {"samples": 0}
         duration = self.n / self.fs_hz
         a_w = float(np.sqrt(self.sum2 / self.n))
         vdv = float((self.sum4 / self.fs_hz) ** 0.25)
+        note = assessment(duration, self.fs_hz, at_support)
         out = {"samples": self.n, "duration_s": duration, "running_a_w": self.running, "a_w": a_w,
                "mtvv": self.mtvv, "vdv": vdv, "crest_factor": self.peak / a_w if a_w > 0 else float("nan"),
-               "comfort": comfort_band(a_w)}
-        if daily_hours is not None:
+               "comfort": None if note else comfort_band(a_w), "note": note}
+        if daily_hours is not None and note is None:
             out["health_zone"] = health_zone(a_w, vdv, duration, daily_hours)
         return out
 
@@ -453,11 +495,11 @@ class ExposureTracker:
         else:
             self._switches = self._switches[-1:]
 
-    def figures(self, segment: str, daily_hours: float | None = None) -> dict:
+    def figures(self, segment: str, daily_hours: float | None = None, at_support: bool = True) -> dict:
         """Cumulative figures of ``segment`` plus ``per_cushion`` {cushion: {a_w, vdv, duration_s}}."""
         if segment not in self.total:
             return {"samples": 0}
-        out = self.total[segment].figures(daily_hours)
+        out = self.total[segment].figures(daily_hours, at_support)
         out["per_cushion"] = {name: {k: v for k, v in acc[segment].figures().items()
                                      if k in ("a_w", "vdv", "duration_s")}
                               for name, acc in self.per_cushion.items() if acc[segment].n}

@@ -77,12 +77,16 @@ def weighted_axes(axes: np.ndarray, fs_hz: float, position: str = "seat",
     return out
 
 
-def assess(weighted: np.ndarray, fs_hz: float, position: str = "seat", daily_hours: float | None = None) -> dict:
+def assess(weighted: np.ndarray, fs_hz: float, position: str = "seat", daily_hours: float | None = None,
+           at_support: bool = True) -> dict:
     """Per-axis figures and totals of already weighted axes ``weighted`` (N, 3) at ``position``.
 
     Returns a dict: ``axes`` {x|y|z: {weighting, k_health, k_comfort, a_w, vdv, mtvv, crest_factor, peak}},
     ``vector_sum`` {a_v, vdv, comfort}, and for the seat with ``daily_hours`` ``health`` {axis, k_a_w, k_vdv,
-    zone, comparable, ...}, with ``vector_sum_health`` when two or more axes are comparable.
+    zone, comparable, ...}, with ``vector_sum_health`` when two or more axes are comparable. The comfort band
+    and the health assessment follow the 60 s rule (:func:`~wc_vibration.core.exposure.assessable`) and only
+    apply ``at_support`` (a seat base is weighted as the seat but is no support): else ``comfort`` is None
+    and ``note`` says why.
     """
     f = factors(position)
     per_axis = {}
@@ -91,18 +95,23 @@ def assess(weighted: np.ndarray, fs_hz: float, position: str = "seat", daily_hou
         per_axis[axis] = {"weighting": f[axis].weighting, "k_health": f[axis].k_health,
                           "k_comfort": f[axis].k_comfort, "a_w": m.a_w, "vdv": m.vdv, "mtvv": m.mtvv,
                           "crest_factor": m.crest_factor, "peak": m.peak}
-    return totals(per_axis, weighted.shape[0] / fs_hz, position, daily_hours)
+    return totals(per_axis, weighted.shape[0] / fs_hz, position, daily_hours, fs_hz, at_support)
 
 
-def totals(per_axis: dict, duration_s: float, position: str, daily_hours: float | None) -> dict:
+def totals(per_axis: dict, duration_s: float, position: str, daily_hours: float | None, fs_hz: float,
+           at_support: bool = True) -> dict:
     """The assessment of per-axis figures ``per_axis`` {x|y|z: {k_comfort, k_health, a_w, vdv, ...}}: the vector
-    sum (comfort factors) and, at a position with health factors and given ``daily_hours``, the health."""
+    sum (comfort factors) and, at a position with health factors and given ``daily_hours``, the health; both
+    where :func:`~wc_vibration.core.exposure.assessment` allows (``note`` says why not)."""
     k_a = [per_axis[a]["k_comfort"] * per_axis[a]["a_w"] for a in AXES]
     k_v = [per_axis[a]["k_comfort"] * per_axis[a]["vdv"] for a in AXES]
     a_v = math.sqrt(sum(v * v for v in k_a))
-    out = {"position": position, "duration_s": duration_s, "axes": per_axis,
-           "vector_sum": {"a_v": a_v, "vdv": sum(v ** 4 for v in k_v) ** 0.25, "comfort": ex.comfort_band(a_v)}}
-    if daily_hours is not None and duration_s and all(per_axis[a]["k_health"] is not None for a in AXES):
+    note = ex.assessment(duration_s, fs_hz, at_support)
+    out = {"position": position, "duration_s": duration_s, "axes": per_axis, "note": note,
+           "vector_sum": {"a_v": a_v, "vdv": sum(v ** 4 for v in k_v) ** 0.25,
+                          "comfort": None if note else ex.comfort_band(a_v)}}
+    if (daily_hours is not None and note is None and duration_s
+            and all(per_axis[a]["k_health"] is not None for a in AXES)):
         out.update(health(per_axis, duration_s, daily_hours))
     return out
 
@@ -129,9 +138,9 @@ def health(per_axis: dict, duration_s: float, daily_hours: float) -> dict:
 
 
 def exposure(axes: np.ndarray, fs_hz: float, position: str = "seat", daily_hours: float | None = None,
-             pieces: Sequence[slice] | None = None) -> dict:
+             pieces: Sequence[slice] | None = None, at_support: bool = True) -> dict:
     """:func:`assess` of unweighted basicentric axes ``axes`` (N, 3) [m/s^2] sampled at ``fs_hz``."""
-    return assess(weighted_axes(axes, fs_hz, position, pieces), fs_hz, position, daily_hours)
+    return assess(weighted_axes(axes, fs_hz, position, pieces), fs_hz, position, daily_hours, at_support)
 
 
 class LiveTriaxial:
@@ -190,7 +199,7 @@ class LiveTriaxial:
     def fs_hz(self) -> float | None:
         return next(iter(self.trackers.values())).fs_hz
 
-    def figures(self, daily_hours: float | None = None) -> dict | None:
+    def figures(self, daily_hours: float | None = None, at_support: bool = True) -> dict | None:
         """Per-axis figures, vector sum and (seat) health as :func:`assess` gives them; None before any."""
         per_axis = {}
         duration = None
@@ -204,4 +213,4 @@ class LiveTriaxial:
                                   "a_w": fig["a_w"], "vdv": fig["vdv"], "mtvv": fig["mtvv"],
                                   "crest_factor": fig["crest_factor"]}
                 duration = fig["duration_s"] if duration is None else min(duration, fig["duration_s"])
-        return totals({a: per_axis[a] for a in AXES}, duration, self.position, daily_hours)
+        return totals({a: per_axis[a] for a in AXES}, duration, self.position, daily_hours, self.fs_hz, at_support)

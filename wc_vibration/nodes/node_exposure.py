@@ -13,8 +13,11 @@ from ..core.stepper import NS_PER_S
 from . import cushion_params as cp
 from .node_inputs import STAMP_ZERO_HINT
 
-#: Segments whose ISO 2631-1 exposure the node reports (seat surface, pelvis, head).
+#: Segments whose ISO 2631-1 exposure the node reports (seat surface, pelvis, head). Only the seat surface is a
+#: support of the body, where ISO 2631-1 defines the comfort bands and the health guidance: the pelvis and the
+#: head get their weighted figures, labelled so, with no band, zone or WARN.
 EXPOSURE_SEGMENTS = ("seat", "lower_torso", "head_neck")
+SUPPORTS = ("seat",)
 #: The input is stale after this many expected intervals without a message, and at least STALE_MIN_S [s]
 #: (measured on the steady clock, from the last message that arrived, accepted or not).
 STALE_INTERVALS = 5
@@ -34,8 +37,9 @@ class ExposureMixin:
         hours = self._p("exposure.daily_hours")
         statuses = []
         for segment in EXPOSURE_SEGMENTS:
-            status = exposure_status(self.get_fully_qualified_name(), segment, self.exposure.figures(segment, hours), self.exposure,
-                                     self._cushion_label())
+            status = exposure_status(self.get_fully_qualified_name(), segment,
+                                     self.exposure.figures(segment, hours, at_support=segment in SUPPORTS),
+                                     self.exposure, self._cushion_label())
             self.exposure_pubs[segment].publish(status)
             statuses.append(status)
         for name, live in self.triaxial.items():
@@ -147,25 +151,30 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
     ``name`` is the node's fully qualified name: two chairs on one graph (``/chair1/wc_vibration``,
     ``/chair2/wc_vibration``) publish statuses a diagnostic aggregator keeps apart, by name and hardware_id.
 
-    ``message`` is the comfort band (or "no samples yet"); ``level`` OK below the health guidance caution
-    zone, WARN inside or above it; ``values`` hold the figures as text with units in the keys.
+    ``message`` is the comfort band and the health guidance zone, or why there are none yet (a record under a
+    minute: the 60 s rule of every command) or at all (a segment that is no support of the body); ``level``
+    WARN inside or above the caution zone, OK otherwise; ``values`` hold the figures as text with units in the
+    keys.
     """
     status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=f"{name}/{segment}")
     if not figures.get("samples"):
         status.level, status.message = DiagnosticStatus.OK, "no samples yet"
         return status
-    zone = figures["health_zone"]
-    status.level = _ZONE_LEVEL[zone["zone"]]
-    status.message = f"{figures['comfort']}; health guidance: {zone['zone']}"
+    zone = figures.get("health_zone")
+    status.level = _ZONE_LEVEL[zone["zone"]] if zone else DiagnosticStatus.OK
+    status.message = (f"{figures['comfort']}; health guidance: {zone['zone']}" if zone
+                      else f"a_w {_fmt(figures['a_w'])} m/s^2 ({tracker.weighting.upper()}); {figures['note']}")
+    none = "n/a"
     values = {
         "weighting": tracker.weighting, "cushion": cushion, "samples": str(figures["samples"]),
         "duration_s": f"{figures['duration_s']:.1f}", "sample_rate_hz": f"{tracker.fs_hz:.1f}",
         "running_a_w_1s [m/s^2]": _fmt(figures["running_a_w"]), "a_w [m/s^2]": _fmt(figures["a_w"]),
         "mtvv [m/s^2]": _fmt(figures["mtvv"]), "vdv [m/s^1.75]": _fmt(figures["vdv"]),
-        "crest_factor": _fmt(figures["crest_factor"]), "comfort": figures["comfort"],
-        "health_zone": zone["zone"], "health_zone_rms_rule": zone["rms_rule"],
-        "health_zone_vdv_rule": zone["vdv_rule"], "daily_vdv [m/s^1.75]": _fmt(zone["daily_vdv"]),
-        "a8 [m/s^2]": _fmt(zone["a8"]),
+        "crest_factor": _fmt(figures["crest_factor"]), "comfort": figures["comfort"] or none,
+        "health_zone": zone["zone"] if zone else none, "health_zone_rms_rule": zone["rms_rule"] if zone else none,
+        "health_zone_vdv_rule": zone["vdv_rule"] if zone else none,
+        "daily_vdv [m/s^1.75]": _fmt(zone["daily_vdv"]) if zone else none,
+        "a8 [m/s^2]": _fmt(zone["a8"]) if zone else none, "assessment_note": figures["note"] or "none",
         "weighting_method": ("exact FIR of the analog response (figures lag 2 s)" if tracker.method == "exact"
                              else "second-order sections"),
         "weighting_max_error_percent": _fmt(100 * tracker.weighting_error),
@@ -183,24 +192,26 @@ def triaxial_status(node: str, name: str, live, daily_hours: float) -> Diagnosti
     """``~/exposure/measured_<input|seat>``: a measured channel's ISO 2631-1 figures on three axes (seat surface:
     Wd, Wd, Wk; x fore-aft, y lateral, z vertical after the gravity alignment), its totals and the health
     assessment on the dominant axis; ``level`` WARN in or above the caution zone."""
-    what = "the excitation (frame IMU)" if name == "input" else "the measured seat pad"
+    seat_base = name == "input"
+    what = "the seat base (frame IMU, weighted as the seat for SEAT %)" if seat_base else "the measured seat pad"
     status = DiagnosticStatus(name=f"{node}: exposure {name.replace('_', ' ')} (3 axes)",
                               hardware_id=f"{node}/{name}")
-    fig = live.figures(daily_hours)
+    fig = live.figures(daily_hours, at_support=not seat_base)
     if fig is None:
         status.level, status.message = DiagnosticStatus.OK, "no samples yet"
         return status
     health = fig.get("health")
     status.level = _ZONE_LEVEL[health["zone"]] if health else DiagnosticStatus.OK
-    status.message = (f"{what}: a_v {fig['vector_sum']['a_v']:.3f} m/s^2, {fig['vector_sum']['comfort']}"
+    status.message = (f"{what}: a_v {fig['vector_sum']['a_v']:.3f} m/s^2, {fig['note'] or fig['vector_sum']['comfort']}"
                       + (f"; health guidance on axis {health['axis']}: {health['zone']}" if health else ""))
-    values = {"position": fig["position"], "duration_s": f"{fig['duration_s']:.1f}"}
+    values = {"position": "seat base" if seat_base else fig["position"], "duration_s": f"{fig['duration_s']:.1f}",
+              "assessment_note": fig["note"] or "none"}
     for axis, a in fig["axes"].items():
         values.update({f"a_w_{axis} [m/s^2]": _fmt(a["a_w"]), f"vdv_{axis} [m/s^1.75]": _fmt(a["vdv"]),
                        f"mtvv_{axis} [m/s^2]": _fmt(a["mtvv"]), f"crest_factor_{axis}": _fmt(a["crest_factor"]),
                        f"weighting_{axis}": a["weighting"]})
     values.update({"a_v [m/s^2]": _fmt(fig["vector_sum"]["a_v"]), "vdv_total [m/s^1.75]": _fmt(fig["vector_sum"]["vdv"]),
-                   "comfort": fig["vector_sum"]["comfort"]})
+                   "comfort": fig["vector_sum"]["comfort"] or "n/a"})
     if health:
         values.update({"health_axis": health["axis"], "health_k_a_w [m/s^2]": _fmt(health["k_a_w"]),
                        "health_k_vdv [m/s^1.75]": _fmt(health["k_vdv"]), "health_zone": health["zone"],

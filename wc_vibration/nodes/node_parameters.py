@@ -26,7 +26,18 @@ MEASUREMENT_TYPES = ("none", "imu", "accel")
 #: ``input.stamp_source`` values: the message's header stamp, or the node's clock when the sample arrives.
 STAMP_SOURCES = ("header", "receipt")
 RELIABILITIES = ("best_effort", "reliable")
-POINTS = ("ground", "frame")
+POINTS = ("auto", "ground", "frame")
+
+
+def input_point(point: str, input_type: str) -> tuple[str, str]:
+    """Where the excitation acts, and why: ``input.point`` as given, or for ``auto`` by the input: an IMU or an
+    acceleration topic is a sensor on the chair, which measures its frame; a displacement is the road."""
+    if point != "auto":
+        return point, "input.point"
+    if input_type == "displacement":
+        return "ground", "input.point auto: a displacement is the road under the tires"
+    return "frame", "input.point auto: a sensor on the chair measures its frame; input.point ground for a " \
+                    "ground excitation"
 FORWARD_AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
@@ -52,7 +63,8 @@ class Param:
 
 PARAMETERS: tuple[Param, ...] = (
     Param("input.type", "imu", "excitation message type", choices=INPUT_TYPES, read_only=True),
-    Param("input.point", "ground", "where the excitation acts", choices=POINTS, read_only=True),
+    Param("input.point", "auto", "where the excitation acts: auto = the frame for imu, accel and accel_array (a "
+          "sensor on the chair), the tire contacts (ground) for displacement", choices=POINTS, read_only=True),
     Param("input.axis", "z", "imu: the vertical: a sensor axis (less input.gravity) or 'gravity' (the reading along "
           "the IMU's orientation when it carries one, else along a tracking gravity estimate; tilted mounts, "
           "ramps; the three axes are then assessed too)", choices=AXES, read_only=True),

@@ -135,7 +135,8 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self._ready = True
         peak = self._model_peak
         self.get_logger().info(
-            f"{self.input_type} input at {self.point} on '{self.subscription.topic_name}'; cushion "
+            f"{self.input_type} input at the {self.point} ({self.point_reason}) on "
+            f"'{self.subscription.topic_name}'; cushion "
             f"{self._p(cp.PRESET)}: f_res {peak.f_res_hz:.2f} Hz, T_peak {peak.t_peak:.3f}")
 
     def _trigger(self, name: str, action: Callable[[], None], done: str) -> None:
@@ -200,6 +201,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             if self._p(name) not in choices:
                 raise WcVibrationError(f"{name} {self._p(name)!r} unknown; valid: {', '.join(choices)}")
         self.kind = "displacement" if self.input_type == "displacement" else "acceleration"
+        self.point, self.point_reason = node_parameters.input_point(self.point, self.input_type)
         self.measurement = self._p("measurement.type")
         if self.measurement != "none" and (self.point != "frame" or self.input_type not in ("imu", "accel")):
             raise WcVibrationError(

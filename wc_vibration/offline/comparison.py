@@ -11,15 +11,17 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
-from .analysis import INPUTS, integrate
+from .analysis import GROUND_FRAME_ID, INPUTS, integrate, resolve_point
 from ..core import cushions, profiles
 from ..core import exposure as ex
 from ..core import weighting as wt
 from ..core.errors import WcVibrationError
 from ..core.frequency import find_peak
+from ..core.ground_estimate import ground_from_frame
 from ..recordings import Record, sample_rate
 
 #: Daily exposure assumed for the health guidance zone when none is given: the standard's 8 h reference.
@@ -31,7 +33,62 @@ def course_excitation(course: profiles.Course) -> Record:
     profile = profiles.generate(course)
     stamps = np.round(profile.t * 1e9).astype(np.int64)
     markers = [(int(round(t0 * 1e9)), name) for name, t0 in profile.segment_starts]
-    return Record(stamps, profile.a, Counter(), markers, source=f"course {course.name}")
+    return Record(stamps, profile.a, Counter(), markers, source=f"course {course.name}", frame_id=GROUND_FRAME_ID)
+
+
+#: Said beside a ranking whose cushions were all driven at the frame with one recorded motion.
+FRAME_DRIVEN_NOTE = ("every cushion is driven at the frame with the one recorded frame motion, but the frame's "
+                     "motion depends on the cushion on it: the figures are exact for the cushion the ride was "
+                     "recorded on and off for the others (-4 % to +14 % of seat a_w on the default ride); give "
+                     "--recorded-on CUSHION to drive each at the ground with the excitation the recording implies")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """What drives the cushions: the excitation, where it acts, how it is read, and why (lines to print)."""
+
+    excitation: Record
+    point: str
+    input_type: str
+    notes: tuple[str, ...]
+    recorded_on: str | None = None
+
+
+def drive(exc: Record, point: str | None, input_type: str, recorded_on: cushions.Cushion | None = None,
+          overrides: Mapping[str, float] | None = None) -> Drive:
+    """Where ``exc`` drives the model (``point`` as given, or by the source when ``auto``/None), and, with
+    ``recorded_on``, the ground excitation its frame motion implies for that cushion (and ``overrides``' body).
+
+    Raises
+    ------
+    WcVibrationError
+        ``recorded_on`` with a source that does not drive the frame, or that is not an acceleration.
+    """
+    where, why = resolve_point(exc, point)
+    notes = [f"input at the {where}" + ("" if why == "as given" else f" (by the source: {why}; --point to "
+                                                                       "choose)")]
+    if recorded_on is None:
+        if where == "frame" and INPUTS[input_type][2] == "acceleration":
+            notes.append(FRAME_DRIVEN_NOTE)
+        return Drive(exc, where, input_type, tuple(notes))
+    if where != "frame" or INPUTS[input_type][2] != "acceleration":
+        raise WcVibrationError(f"--recorded-on {recorded_on.name}: takes an acceleration recorded on the frame; "
+                               f"this source drives the {where} as {input_type}")
+    fs = sample_rate(exc.stamps_ns, exc.source or "excitation")
+    pieces = exc.pieces()
+    accel = np.empty_like(exc.values, dtype=float)
+    params = recorded_on.parameters(overrides)
+    estimates = []
+    for part in pieces:  # a gap ends a piece: nothing is inverted across it
+        est = ground_from_frame(exc.values[part], fs, params)
+        accel[part] = est.accel
+        estimates.append(est)
+    notes = [f"recorded on {recorded_on.name}: every cushion is driven at the ground with the tire-contact "
+             f"excitation that the frame motion implies for {recorded_on.name} (its frame response inverted)",
+             f"  {min(estimates, key=lambda e: e.min_gain).describe()}"]
+    ground = Record(exc.stamps_ns, accel, exc.rejected, exc.segments, source=exc.source, input_type="accel",
+                    path=exc.path, frame_id=GROUND_FRAME_ID)
+    return Drive(ground, "ground", "accel", tuple(notes), recorded_on.name)
 
 
 def weighted(exc: Record, weighting: str = "wk") -> Record:
@@ -47,7 +104,7 @@ def weighted(exc: Record, weighting: str = "wk") -> Record:
             out[part] = wt.apply_exact(weighting, x - np.mean(x), fs) if x.size > 1 else 0.0
         exc.weighted[weighting] = out
     return Record(exc.stamps_ns, exc.weighted[weighting], exc.rejected, exc.segments, source=exc.source,
-                  input_type=exc.input_type)
+                  input_type=exc.input_type, frame_id=exc.frame_id)
 
 
 def figures(exc: Record, cushion: str | cushions.Cushion, point: str = "ground", input_type: str = "accel",
@@ -69,10 +126,11 @@ def figures(exc: Record, cushion: str | cushions.Cushion, point: str = "ground",
         segments, accel, restarts = integrate(weighted(exc, weighting), cushion, point, input_type, only=only,
                                               overrides=overrides)
         seat, head, base = (ex.metrics(np.ascontiguousarray(accel[:, segments.index(s)]), fs, weighting,
-                                       daily_hours) for s in order)
+                                       daily_hours, at_support=s == "seat") for s in order)
     else:
         segments, accel, restarts = integrate(exc, cushion, point, input_type, only=only, overrides=overrides)
-        seat, head, base = ex.exposures(accel[:, [segments.index(s) for s in order]], fs, weighting, daily_hours)
+        seat, head, base = ex.exposures(accel[:, [segments.index(s) for s in order]], fs, weighting, daily_hours,
+                                        at_support=[True, False, False])
     preset = cushions.resolve(cushion)
     peak = find_peak(preset.parameters(overrides))
     return {
@@ -80,7 +138,8 @@ def figures(exc: Record, cushion: str | cushions.Cushion, point: str = "ground",
         "seat_mtvv": seat.mtvv, "seat_crest_factor": seat.crest_factor, "head_a_w": head.a_w,
         "head_vdv": head.vdv, "base_a_w": base.a_w, "seat_percent": ex.seat_percent(seat.a_w, base.a_w),
         "t_peak": peak.t_peak, "f_res_hz": peak.f_res_hz, "group": cushions.group(preset.damping, preset.stiffness),
-        "comfort": seat.comfort, "health_zone": seat.health_zone["zone"], "daily_vdv": seat.daily_vdv,
+        "comfort": seat.comfort, "health_zone": seat.health_zone["zone"] if seat.health_zone else None,
+        "assessment_note": seat.note, "daily_vdv": seat.daily_vdv,
         "rms_sufficient": seat.rms_sufficient, "duration_s": seat.duration_s, "daily_hours": daily_hours,
         "gap_restarts": restarts, "seat": seat.to_dict(), "head": head.to_dict(),
     }
@@ -96,7 +155,8 @@ def iso_summary(exc: Record, cushion: str | cushions.Cushion, point: str, input_
         return {"seat_a_w": None, "exposure_note": str(err)}
     return {"seat_a_w": f["seat_a_w"], "seat_mtvv": f["seat_mtvv"], "seat_vdv": f["seat_vdv"],
             "seat_crest_factor": f["seat_crest_factor"], "head_a_w": f["head_a_w"], "head_vdv": f["head_vdv"],
-            "seat_comfort": f["comfort"], "health_zone": f["health_zone"], "daily_hours": daily_hours}
+            "seat_comfort": f["comfort"], "health_zone": f["health_zone"], "assessment_note": f["assessment_note"],
+            "daily_hours": daily_hours}
 
 
 def compare(exc: Record, names: list[str | cushions.Cushion], point: str = "ground", input_type: str = "accel",

@@ -21,7 +21,7 @@ from .study_file import TEXT_METRICS, Study
 BASE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("case_id", "string"), ("status", "string"), ("error", "string"), ("set", "string"), ("excitation", "string"),
     ("kind", "string"), ("path", "string"), ("topic", "string"), ("input_type", "string"), ("point", "string"),
-    ("course", "string"), ("speed_m_s", "float64"), ("seed", "int64"), ("samples", "int64"),
+    ("recorded_on", "string"), ("course", "string"), ("speed_m_s", "float64"), ("seed", "int64"), ("samples", "int64"),
     ("duration_s", "float64"), ("occupant", "string"), ("seated_mass_kg", "float64"), ("body_mass_kg", "float64"),
     ("occupant_scale", "float64"), ("cushion", "string"), ("cushion_label", "string"), ("cushion_kind", "string"),
     ("damping", "float64"), ("stiffness", "float64"), ("mass", "float64"), ("hours", "float64"),

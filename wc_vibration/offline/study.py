@@ -117,6 +117,7 @@ def _base_row(task: Task, occ: Occupant, cushion: cushions.Cushion) -> dict[str,
     s = task.source
     return {"case_id": case_id(s, occ, cushion), "status": OK, "error": "", "set": s.set, "excitation": s.id,
             "kind": s.kind, "path": s.path, "topic": s.topic, "input_type": s.input_type, "point": s.point,
+            "recorded_on": s.recorded_on,
             "course": s.course_file, "speed_m_s": float(s.speed_m_s), "seed": int(s.seed), "samples": 0,
             "duration_s": math.nan, "occupant": occ.name, "seated_mass_kg": occ.seated_mass_kg,
             "body_mass_kg": occ.body_mass_kg, "occupant_scale": occ.scale, "cushion": cushion.name,
@@ -143,18 +144,24 @@ def run_task(task: Task) -> list[dict[str, Any]]:
 
 
 def _run_task(task: Task) -> list[dict[str, Any]]:
-    from .comparison import figures
+    from .comparison import drive, figures
 
     try:
         exc = _load(task.source)
     except Exception as err:  # noqa: BLE001 - any failure of this excitation is its cases' error
         return [{**_base_row(task, o, c), "status": FAILED, "error": _message(err)} for o, c in task.cases]
+    source = task.source
+    try:
+        how = drive(exc, source.point, source.input_type,
+                    cushions.get(source.recorded_on) if source.recorded_on else None)
+    except Exception as err:  # noqa: BLE001 - an excitation that cannot drive the model fails its cases
+        return [{**_base_row(task, o, c), "status": FAILED, "error": _message(err)} for o, c in task.cases]
     rows = []
     for occ, cushion in task.cases:
         row = _base_row(task, occ, cushion)
+        row["point"] = how.point
         try:
-            fig = figures(exc, cushion, task.source.point, task.source.input_type, task.hours,
-                          overrides=occ.overrides())
+            fig = figures(how.excitation, cushion, how.point, how.input_type, task.hours, overrides=occ.overrides())
         except Exception as err:  # noqa: BLE001
             row.update(status=FAILED, error=_message(err))
         else:

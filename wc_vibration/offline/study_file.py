@@ -21,6 +21,7 @@ import yaml
 from ..core import cushions, occupants, profiles
 from ..core.errors import ConfigError, UnknownCushionError
 from ..core.occupants import Occupant
+from ..core.statespace import POINTS as MODEL_POINTS
 from ..recordings.bag import INPUTS
 
 #: Figures a study can report per case (``metrics``); the model's peak needs no excitation.
@@ -68,7 +69,9 @@ class Source:
     id: str
     kind: str  # "bag", "file" (a text recording) or "course"
     input_type: str = "accel"
-    point: str = "ground"
+    point: str = "auto"
+    #: the preset a frame recording was made on: drive every cushion at the ground with what it implies
+    recorded_on: str = ""
     path: str = ""
     topic: str = ""
     course: profiles.Course | None = field(default=None, compare=False)
@@ -265,11 +268,24 @@ def _matches(raw: Mapping, key: str, place: str, base: Path, where: _Where, what
     return out
 
 
+POINTS = ("auto", *MODEL_POINTS)
+
+
 def _point(raw: Mapping, place: str, where: _Where) -> str:
-    point = str(raw.get("point", "ground"))
-    if point not in ("ground", "frame"):
-        raise where.error(f"{place}.point", f"{point!r} is not ground or frame")
+    point = str(raw.get("point", "auto"))
+    if point not in POINTS:
+        raise where.error(f"{place}.point", f"{point!r} is not {', '.join(POINTS[:-1])} or {POINTS[-1]}")
     return point
+
+
+def _recorded_on(raw: Mapping, place: str, where: _Where) -> str:
+    name = raw.get("recorded_on")
+    if name is None:
+        return ""
+    try:
+        return cushions.get(str(name)).name
+    except UnknownCushionError as err:
+        raise where.error(f"{place}.recorded_on", str(err.args[0])) from None
 
 
 def _bag_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) -> list[Source]:
@@ -297,7 +313,8 @@ def _bag_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) -> 
                                   f"(it has: {listed})")
             samples = int(available[raw["topic"]][1])
         out.append(Source(set=name, id=f"{path}:{raw['topic']}", kind="bag", input_type=input_type, point=point,
-                          path=path, topic=str(raw["topic"]), samples=samples, options=options))
+                          recorded_on=_recorded_on(raw, place, where), path=path, topic=str(raw["topic"]),
+                          samples=samples, options=options))
     return out
 
 
@@ -309,7 +326,8 @@ def _file_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) ->
     out = []
     for _, _, path in _matches(raw, "files", place, base, where, "file"):
         size = Path(path).stat().st_size
-        out.append(Source(set=name, id=f"{path}:[{columns}]", kind="file", input_type="accel", point=point, path=path,
+        out.append(Source(set=name, id=f"{path}:[{columns}]", kind="file", input_type="accel", point=point,
+                          recorded_on=_recorded_on(raw, place, where), path=path,
                           topic=f"[{columns}]" if columns else "", samples=size // 40, options=options))
     return out
 
@@ -349,8 +367,8 @@ def _excitations(raw: Any, base: Path, where: _Where) -> list[Source]:
     names: set[str] = set()
     for i, entry in enumerate(raw):
         place = f"excitations[{i}]"
-        entry = _keys(entry, ("name", "bags", "files", "topic", "input_type", "point", "course", "speeds_m_s", "seeds",
-                              *READ_KEYS["file"]), place, where)
+        entry = _keys(entry, ("name", "bags", "files", "topic", "input_type", "point", "recorded_on", "course",
+                              "speeds_m_s", "seeds", *READ_KEYS["file"]), place, where)
         if sum(k in entry for k in ("bags", "files", "course")) != 1:
             raise where.error(place, "give one of 'bags' (with topic and input_type), 'files' (text recordings, "
                               "with their columns) or 'course'")
@@ -369,7 +387,7 @@ def _excitations(raw: Any, base: Path, where: _Where) -> list[Source]:
                 raise where.error(place, f"{extra[0]!r} belongs to a bag excitation; a text file takes 'columns'")
             sources += _file_sources(entry, i, name, base, where)
         else:
-            extra = sorted({"topic", "input_type", "point", *READ_KEYS["file"]} & set(entry))
+            extra = sorted({"topic", "input_type", "point", "recorded_on", *READ_KEYS["file"]} & set(entry))
             if extra:
                 raise where.error(place, f"{extra[0]!r} belongs to a bag excitation, not a course")
             sources += _course_sources(entry, i, name, base, where)

@@ -44,6 +44,7 @@ class Readings:
     orientation: np.ndarray | None = None
     rejected: Counter = field(default_factory=Counter)
     markers: list[tuple[int, str]] = field(default_factory=list)
+    frame_id: str = ""
 
 
 def input_type_of(path: str | Path, topic: str, available: dict | None = None) -> str:
@@ -89,11 +90,26 @@ def read_topics(path: str | Path, topics: list[str], input_type: str | None = No
         store = bags.typestore()
         for t, m in zip(*marks):
             markers.append((int(t), store.deserialize_cdr(m, "std_msgs/msg/String").data))
-    return {topic: _clean(path, topic, *columns[topic], kinds[topic], markers) for topic in topics}
+    frames = first_frame_ids(path, topics)
+    return {topic: _clean(path, topic, *columns[topic], kinds[topic], markers, frames.get(topic, ""))
+            for topic in topics}
+
+
+def first_frame_ids(path: str | Path, topics: list[str]) -> dict[str, str]:
+    """``header.frame_id`` of the first message of each of ``topics`` (one message each is read)."""
+    store = bags.typestore()
+    out: dict[str, str] = {}
+    with bags.opened(path) as reader:
+        for topic in topics:
+            connections = [c for c in reader.connections if c.topic == topic]
+            for connection, _, raw in reader.messages(connections=connections):
+                out[topic] = str(store.deserialize_cdr(raw, connection.msgtype).header.frame_id)
+                break
+    return out
 
 
 def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray, input_type: str,
-           markers: list[tuple[int, str]]) -> Readings:
+           markers: list[tuple[int, str]], frame_id: str = "") -> Readings:
     k = len(INPUTS[input_type][1])
     u = values[:, :k]
     rejected: Counter = Counter()
@@ -125,4 +141,4 @@ def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray,
     if not np.any(keep):
         raise RecordError(f"{path}: topic {topic!r} has no usable samples ({dict(+rejected)})")
     return Readings(stamps[keep], u[keep], input_type, None if orientation is None else orientation[keep],
-                    +rejected, markers)
+                    +rejected, markers, frame_id)

@@ -62,6 +62,9 @@ class Record:
         The bag or file the samples come from (``source`` names the topic or columns too).
     input_type : str
         How the model takes ``values``: ``accel`` or ``imu`` (an acceleration) or ``displacement``.
+    frame_id : str
+        The ``header.frame_id`` of a bag topic's first message (REP 103: the frame the samples are in;
+        ``ground`` for a course's ground excitation), empty for text files.
     """
 
     stamps_ns: np.ndarray
@@ -75,6 +78,7 @@ class Record:
     tilt_deg: float | None = None
     input_type: str = "accel"
     path: str = ""
+    frame_id: str = ""
     #: the values weighted, by weighting name (filled by :func:`wc_vibration.offline.comparison.weighted`)
     weighted: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 

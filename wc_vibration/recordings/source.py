@@ -289,8 +289,10 @@ def _from_readings(spec: Spec, r: Readings) -> Record:
     else:
         names = ["point.z"]
         notes.append("PointStamped: a displacement [m]")
-    return _finish(spec, f"{spec.path} {spec.topic}", r.stamps_ns, r.values, names, r.rejected, r.markers,
-                   r.orientation, notes, [], gravity=r.input_type == "imu", kind=r.input_type)
+    record = _finish(spec, f"{spec.path} {spec.topic}", r.stamps_ns, r.values, names, r.rejected, r.markers,
+                     r.orientation, notes, [], gravity=r.input_type == "imu", kind=r.input_type)
+    record.frame_id = r.frame_id
+    return record
 
 
 # -- common ----------------------------------------------------------------------------------------------

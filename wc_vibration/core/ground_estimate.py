@@ -1,0 +1,98 @@
+"""The excitation at the tire contacts that a recorded frame motion implies, for the cushion it was recorded on.
+
+The frame (15 kg) rides under 61 kg of occupant, so its motion depends on the cushion on it: driving every
+cushion's model at the frame with one recorded frame motion is exact only for the cushion the ride was
+recorded on (on the default ride: -4 % to +14 % of seat a_w for the others). Inverting the recorded-on model's
+frame response ``H(f) = Z3/Z0`` (both tire contacts driven alike) gives the ground acceleration that produced
+the recording; every cushion is then driven at the ground with it.
+
+The inversion is Tikhonov-regularised where ``|H|`` is small: ``A0 = conj(H) A3 / (|H|^2 + (lam max|H|)^2)``
+with ``lam`` = :data:`REGULARISATION` (1e-3). On ROHO High Profile ``|H|`` stays above 0.07 of its peak over
+0.5-80 Hz (the ISO 2631-1 band), so the regularisation changes nothing there: driving each cushion at the ground
+with the estimate reproduces its ground-driven seat a_w within 0.03 % (FIELD_NOTES, measured here). Frequencies
+where ``|H|`` falls below ``lam`` of its peak are not recovered; :class:`GroundEstimate` reports the band and
+the conditioning. The record is transformed whole (its mean removed, zero-padded to twice its length so the
+inverse filter's response does not wrap around), then cut back to its own length.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .frequency import FRAME, frequency_response
+from .model import ModelParameters
+
+#: Tikhonov regularisation of the inversion, as a fraction of the peak of |Z3/Z0|.
+REGULARISATION = 1e-3
+#: The band the conditioning is reported over [Hz]: ISO 2631-1's weighted band.
+ISO_BAND_HZ = (0.5, 80.0)
+
+
+@dataclass(frozen=True)
+class GroundEstimate:
+    """The estimated ground acceleration and how well the inversion is conditioned.
+
+    ``accel`` (N,) [m/s^2]; ``min_gain`` the smallest |Z3/Z0| over the reported band as a fraction of its
+    peak; ``band_hz`` that band (ISO 2631-1's, cut at the record's Nyquist frequency); ``recovered_hz`` the
+    highest frequency up to which |Z3/Z0| stays above ``regularisation`` of its peak.
+    """
+
+    accel: np.ndarray
+    min_gain: float
+    band_hz: tuple[float, float]
+    recovered_hz: float
+    regularisation: float
+
+    def describe(self) -> str:
+        """One line for the command line's notes."""
+        return (f"|Z3/Z0| of the recorded-on cushion stays >= {self.min_gain:.3f} of its peak over "
+                f"{self.band_hz[0]:g}-{self.band_hz[1]:g} Hz (Tikhonov {self.regularisation:g}); recovered to "
+                f"{self.recovered_hz:.1f} Hz")
+
+
+def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelParameters,
+                      regularisation: float = REGULARISATION) -> GroundEstimate:
+    """The ground (tire-contact) acceleration that makes ``recorded_on``'s frame move as ``frame_accel``.
+
+    Parameters
+    ----------
+    frame_accel : ndarray, shape (N,)
+        The frame's vertical acceleration [m/s^2], evenly sampled at ``fs_hz`` (gravity and offsets are
+        removed with the mean).
+    fs_hz : float
+        Sampling rate [Hz].
+    recorded_on : ModelParameters
+        The model of the cushion (and occupant) the frame was recorded with.
+    regularisation : float
+        Tikhonov factor, a fraction of the peak of |Z3/Z0|.
+
+    Returns
+    -------
+    GroundEstimate
+    """
+    x = np.asarray(frame_accel, dtype=float)
+    if x.ndim != 1 or x.size < 2:
+        raise InputError(f"a frame record must be 1-D with at least 2 samples, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"the frame record holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
+    if not (np.isfinite(fs_hz) and fs_hz > 0):
+        raise InputError(f"sampling rate {fs_hz!r} Hz must be finite and > 0")
+    if not (np.isfinite(regularisation) and regularisation > 0):
+        raise InputError(f"regularisation {regularisation!r} must be finite and > 0")
+    n = 2 * x.size
+    f = np.fft.rfftfreq(n, 1.0 / fs_hz)
+    h = frequency_response(recorded_on, f)[:, FRAME]
+    gain = np.abs(h)
+    peak = float(gain.max())
+    inverse = np.conj(h) / (gain ** 2 + (regularisation * peak) ** 2)
+    spectrum = np.fft.rfft(x - x.mean(), n)
+    accel = np.fft.irfft(spectrum * inverse, n)[:x.size]
+    top = min(ISO_BAND_HZ[1], fs_hz / 2.0)
+    band = (f >= ISO_BAND_HZ[0]) & (f <= top)
+    weak = np.flatnonzero((gain < regularisation * peak) & (f > 0))
+    recovered = float(f[weak[0]]) if weak.size else float(f[-1])
+    return GroundEstimate(accel, float(gain[band].min() / peak) if np.any(band) else float("nan"),
+                          (ISO_BAND_HZ[0], float(top)), recovered, float(regularisation))
