@@ -4,7 +4,10 @@
   (target <= 2 s), beside the same command's start-up alone (``wc-vibration cushions``);
 - vibration_node with a measured seat at 1 kHz (frame IMU as excitation, seat IMU on ``measured_seat``):
   drops and input-to-seat-output latency p50/p99 for a stream without any fit, and for the same stream with
-  ``~/calibrate`` called every 5 s (target: p99 unchanged within noise, zero drops).
+  ``~/calibrate`` called every 5 s (target: p99 unchanged within noise, zero drops);
+- the coverage of the 95 % intervals: seeded 60 s rides on every preset (frame and seat IMUs as a course bag
+  records them, noise and bias included), each fitted from the records as ``calibrate`` fits them, and how
+  often each interval holds the true c4 and k4 (target 90-98 %), beside the Welch curve fit's rate.
 """
 
 from __future__ import annotations
@@ -46,6 +49,40 @@ def calibrate_bag() -> dict:
                      "--json") for _ in range(3)]
         startup = [wall("cushions") for _ in range(3)]
     return {"calibrate_s": min(runs), "startup_s": min(startup)}
+
+
+def coverage(seeds: int) -> dict:
+    """How often the 95 % intervals of a fit hold the true cushion: ``seeds`` rides x every preset, fitted from
+    the records (core/transfer_fit.py) and, for comparison, to their Welch curve (4 s segments)."""
+    import numpy as np
+
+    from wc_vibration.bags.recording import imu_readings
+    from wc_vibration.core import calibration as cal
+    from wc_vibration.core import cushions, profiles
+    from wc_vibration.core.transfer_fit import fit_records
+
+    course = profiles.load_course(profiles.default_course_path())
+    start = cushions.get(cushions.default_preset())
+    others = [c.parameters() for c in cushions.presets().values() if c.name != start.name]
+    held = {"records": {"damping": 0, "stiffness": 0}, "welch": {"damping": 0, "stiffness": 0}}
+    fits, spent = 0, 0.0
+    for seed in range(seeds):
+        profile = profiles.generate(course.with_options(None, None, 1000 + seed))
+        t = np.round(profile.t * 1e9).astype(np.int64)
+        for truth in cushions.presets().values():
+            frame, seat = imu_readings(profile, truth)
+            began = time.perf_counter()
+            results = {"records": fit_records(t, frame, t, seat, start.parameters(), other_starts=others)}
+            spent += time.perf_counter() - began
+            curve = cal.measured_transmissibility(t, frame, t, seat)
+            results["welch"] = cal.fit_curve(curve, start.parameters(), other_starts=others)
+            fits += 1
+            for how, result in results.items():
+                for name, value in (("damping", truth.damping), ("stiffness", truth.stiffness)):
+                    low, high = result.ci95[name]
+                    held[how][name] += low <= value <= high
+    return {"fits": fits, "s_per_fit": spent / fits,
+            **{f"{how}_{name}": 100.0 * n / fits for how, d in held.items() for name, n in d.items()}}
 
 
 def stream(node, seconds: float, calibrate_every_s: float | None) -> dict:
@@ -108,8 +145,15 @@ def stream(node, seconds: float, calibrate_every_s: float | None) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stream-s", type=float, default=30.0, help="length of each 1 kHz stream [s]")
+    parser.add_argument("--coverage-seeds", type=int, default=10, help="rides per preset for the coverage")
     args = parser.parse_args()
     rows = []
+    cover = coverage(args.coverage_seeds)
+    rows.append((f"95 % intervals holding the truth, {cover['fits']} fits (records): c4 / k4",
+                 f"{cover['records_damping']:.1f} / {cover['records_stiffness']:.1f} %", "90-98 %"))
+    rows.append(("  the same rides fitted to their Welch curve (4 s segments): c4 / k4",
+                 f"{cover['welch_damping']:.1f} / {cover['welch_stiffness']:.1f} %", "(the bias it removes)"))
+    rows.append(("  time per fit from the records", f"{cover['s_per_fit']:.2f} s", ""))
     bag = calibrate_bag()
     rows.append(("calibrate, 60 s 1 kHz bag, end to end (best of 3)", f"{bag['calibrate_s']:.2f} s", "<= 2 s"))
     rows.append(("  of which command start-up (wc-vibration cushions)", f"{bag['startup_s']:.2f} s", ""))

@@ -27,19 +27,21 @@ occupants:
   - {name: heavy_100kg, body_mass_kg: 100}
 
 # Excitation sets. A course: 'default' (config/course.yaml) or a course file, at each speed and seed.
-# Recorded rides: bags (paths or globs), their topic, input_type imu|accel|displacement and the point the
-# input acts at (ground: tire contact; frame: a frame-mounted IMU), e.g.
+# Recorded rides: bags (paths or globs), their topic, input_type imu|accel|displacement, the point the
+# input acts at (auto, the default: a recorded acceleration drives the frame, a displacement or a topic in
+# frame 'ground' the tire contacts; or ground | frame) and, for a frame recording, the preset it was recorded
+# on (every cushion is then driven at the ground with the excitation the recording implies), e.g.
 #   - name: cohort
 #     bags: [/data/rides/*.mcap]
 #     topic: /imu/data
 #     input_type: imu
-#     point: frame
+#     recorded_on: roho_high_profile
 # or text recordings of loggers and phones, with the command line's source options as keys
 # (docs/recordings.md):
 #   - name: logged
 #     files: [/data/rides/*.csv]
 #     columns: [Frame X, Frame Y, Frame Z]
-#     point: frame
+#     recorded_on: roho_high_profile
 excitations:
   - name: wrc_course
     course: default

@@ -165,6 +165,26 @@ def ride(tmp_path_factory):
     return bag
 
 
+def test_a_fit_from_records_does_not_move_with_the_welch_segment(ride):
+    """The cushion is fitted to the records themselves (every DFT bin of the frame-driven model), so the Welch
+    segment changes only the curve shown beside it: 2, 4 and 16 s segments give the same c4 and k4, each
+    interval holding the truth (a fit to the Welch curve gave c4 901 [852, 954], 848.7 [835.5, 862.1] and
+    828.1 [823.7, 832.4] for a true 834 on the default ride)."""
+    fits = []
+    for segment in ("2", "4", "16"):
+        result = run("calibrate", ride, "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu",
+                     "--start", START, "--segment", segment, "--json")
+        assert result.returncode == 0, result.stderr
+        fits.append(json.loads(result.stdout))
+    for out in fits:
+        assert out["fitted"] == fits[0]["fitted"] and out["ci95"] == fits[0]["ci95"]
+        assert out["method"].startswith("records")
+        for name, truth in TRUTH.items():
+            low, high = out["ci95"][name]
+            assert low <= truth <= high and high / low < 1.05, (name, low, high)
+    assert fits[0]["measured"] != fits[2]["measured"]  # the Welch curve's peak does move with the segment
+
+
 def test_calibrate_recovers_the_cushion_from_a_bag_and_saves_it(ride, tmp_path):
     library = tmp_path / "lib.yaml"
     plot = tmp_path / "cal.png"
@@ -242,7 +262,9 @@ def test_transmissibility_csv_reads_back_as_a_measured_curve(tmp_path):
 
 
 def test_calibrate_from_a_csv_curve_equals_the_bag(ride, tmp_path):
-    """The measured curve of the bag, exported as a CSV (as from a signal analyser), gives the same fit."""
+    """The measured curve of the bag, exported as a CSV (as from a signal analyser), gives the fit to that curve
+    (computed here with core.calibration.fit_curve); the bag itself is fitted from its records, and agrees
+    within the curve fit's interval."""
     from wc_vibration import recordings
     from wc_vibration.offline.calibration import measured_from_records
 
@@ -258,10 +280,16 @@ def test_calibrate_from_a_csv_curve_equals_the_bag(ride, tmp_path):
     from_bag = run("calibrate", ride, "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu", "--json")
     assert from_csv.returncode == 0 and from_bag.returncode == 0, (from_csv.stderr, from_bag.stderr)
     csv_fit, bag_fit = json.loads(from_csv.stdout), json.loads(from_bag.stdout)
+    from wc_vibration.core import calibration as cal
+
+    start = cushions.get(START)
+    here = cal.fit_curve(measured, start.parameters(), other_starts=[c.parameters() for c in cushions.presets().values()
+                                                                    if c.name != START])
     for name, truth in TRUTH.items():
-        assert csv_fit["fitted"][name] == pytest.approx(bag_fit["fitted"][name], rel=1e-9)
+        assert csv_fit["fitted"][name] == pytest.approx(here.fitted[name], rel=1e-6)
         assert csv_fit["ci95"][name][0] <= truth <= csv_fit["ci95"][name][1]
-    assert csv_fit["deviation_percent_after"] == pytest.approx(bag_fit["deviation_percent_after"], rel=1e-9)
+        assert csv_fit["ci95"][name][0] <= bag_fit["fitted"][name] <= csv_fit["ci95"][name][1]
+    assert csv_fit["deviation_percent_after"] == pytest.approx(here.deviation_percent_after, rel=1e-6)
 
 
 @pytest.mark.parametrize("content, message", [

@@ -72,5 +72,15 @@ def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, de
             proc.wait()
     lines = [line for line in err.splitlines() if line.strip()]
     assert proc.returncode == 130, err
+    left = sorted(p.name for p in out.iterdir())
+    if name == "study" and left:  # a study keeps the parts it finished, each whole, for --resume
+        import pyarrow.parquet as pq
+
+        assert left == ["study.parquet"], left
+        parts = list((out / "study.parquet").iterdir())
+        assert all(p.name.startswith("part-") and p.suffix == ".parquet" for p in parts), parts
+        assert all(pq.read_table(part).num_rows > 0 for part in parts)
+        assert len(lines) == 1 and "interrupted" in lines[0], err
+        return
     assert len(lines) == 1 and lines[0].startswith("wc-vibration: interrupted"), err
-    assert sorted(p.name for p in out.iterdir()) == [], "left behind"
+    assert left == [], "left behind"

@@ -16,7 +16,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray
 
-from ros_harness import node_process, spin_until, wait_for_publisher, wait_for_subscriber
+from ros_harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.frequency import seat_transmissibility
 from wc_vibration.core.statespace import model_statespace
@@ -168,6 +168,27 @@ def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
         frame_amp = amp * (w2 if kind == "displacement" else 1.0)
     expected = seat_transmissibility(cushions.get(cushion).parameters(), np.array(FREQS))
     np.testing.assert_allclose(seat_amp / frame_amp, expected, rtol=0.01)
+
+
+@pytest.mark.parametrize("kind, point, why", [
+    ("imu", "frame", "a sensor on the chair measures its frame"),
+    ("accel", "frame", "a sensor on the chair measures its frame"),
+    ("displacement", "ground", "a displacement is the road under the tires")])
+def test_input_point_auto_follows_the_input_and_says_why(rclpy_context, kind, point, why):
+    """input.point auto (the default): a sensor's acceleration drives the frame (no tire topics, the frame
+    topic echoes the input), a displacement the ground; the start-up line says which and why."""
+    with node_process("-p", f"input.type:={kind}") as proc:
+        node = rclpy.create_node(f"probe_point_{kind}")
+        try:
+            tire = node.create_subscription(AccelStamped, "/wc_vibration/accel/front_tire", lambda m: None, 10)
+            seat = node.create_subscription(AccelStamped, "/wc_vibration/accel/seat", lambda m: None, 10)
+            assert spin_until(node, lambda: "input at the" in output(proc), 30, proc), output(proc)
+            wait_for_publisher(node, seat, proc)
+            assert (tire.get_publisher_count() > 0) == (point == "ground")
+            log = output(proc)
+        finally:
+            node.destroy_node()
+    assert f"{kind} input at the {point} (input.point auto: {why}" in log, log
 
 
 @pytest.mark.parametrize("oriented", [True, False])

@@ -110,8 +110,8 @@ def test_measurement_needs_frame_input_and_a_library_cushion_is_a_preset(tmp_pat
 
     from ros_harness import VENV_BIN
 
-    refused = subprocess.run([str(VENV_BIN / "vibration_node"), "--ros-args", "-p", "measurement.type:=imu"],
-                             capture_output=True, text=True, timeout=60)
+    refused = subprocess.run([str(VENV_BIN / "vibration_node"), "--ros-args", "-p", "measurement.type:=imu",
+                              "-p", "input.point:=ground"], capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2
     assert "measurement.type imu needs input.point frame" in refused.stderr
     # a cushion saved by `calibrate --save` (from the peak of the truth cushion)

@@ -24,8 +24,12 @@ def _fit_names(text: str) -> list[str]:
 def _print_fit(result, start_label: str) -> None:
     from ..core import calibration as cal
 
-    print(f"start: {start_label}; band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, {result.bins} bins with "
-          f"coherence >= {result.min_coherence:g}")
+    if "method" in result.extra:
+        print(f"start: {start_label}; band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, fitted to the records: "
+              f"{result.bins} DFT bins of the frame-driven model against the seat (no Welch resolution bias)")
+    else:
+        print(f"start: {start_label}; band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, {result.bins} bins with "
+              f"coherence >= {result.min_coherence:g}")
     print(f"  {'parameter':<10} {'start':>12} {'fitted':>12} {'95 % interval':>27}  identifiable")
     for name, value in result.fitted.items():
         low, high = result.ci95[name]
@@ -38,8 +42,9 @@ def _print_fit(result, start_label: str) -> None:
         pairs = [f"{names[i]}/{names[j]} {result.correlation[i][j]:+.3f}"
                  for i in range(len(names)) for j in range(i + 1, len(names))]
         print("  correlation: " + ", ".join(pairs))
-    print(f"Deviation: {result.deviation_percent_before:.2f} % (start) -> {result.deviation_percent_after:.2f} % "
-          "(fitted); 100 sqrt(sum w (T_model - T_meas)^2 / sum w T_meas^2), w = coherence")
+    print(f"Deviation from the Welch curve: {result.deviation_percent_before:.2f} % (start) -> "
+          f"{result.deviation_percent_after:.2f} % (fitted); 100 sqrt(sum w (T_model - T_meas)^2 / sum w T_meas^2), "
+          "w = coherence")
     measured = ("n/a" if result.measured_peak is None else
                 f"f_res {result.measured_peak[0]:.2f} Hz, T_peak {result.measured_peak[1]:.3f}")
     print(f"peak: measured {measured}; fitted model f_res {result.f_res_hz:.2f} Hz, T_peak {result.t_peak:.3f}")
@@ -143,8 +148,15 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         read = ()
         measured = offline.read_curve_csv(args.curve)
     others = [c.parameters() for c in table.values() if c.name != start.name]
-    result = cal.fit_curve(measured, start.parameters(), start_name=start.name, fit=fit, fmin=args.fmin,
-                           fmax=args.fmax, min_coherence=args.min_coherence, other_starts=others)
+    if read:  # the records themselves: no Welch resolution bias (core/transfer_fit.py)
+        from ..core.transfer_fit import fit_records
+
+        result = fit_records(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(),
+                             start_name=start.name, fit=fit, fmin=args.fmin, fmax=args.fmax, other_starts=others,
+                             measured=measured, min_coherence=args.min_coherence)
+    else:
+        result = cal.fit_curve(measured, start.parameters(), start_name=start.name, fit=fit, fmin=args.fmin,
+                               fmax=args.fmax, min_coherence=args.min_coherence, other_starts=others)
     if args.plot:
         from ..core.frequency import seat_transmissibility
         from ..plots import plot_calibration

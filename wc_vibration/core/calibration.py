@@ -18,7 +18,7 @@ and any Table 1 symbol (``c5``, ``k5``, ``m5``, ...).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -132,33 +132,14 @@ def measured_transmissibility(
                                f"{x_all.shape}, seat {seat_t.shape} vs {y_all.shape}")
     if frame_t.size < 2 or seat_t.size < 2:
         raise CalibrationError(f"need at least 2 samples of each record (frame {frame_t.size}, seat {seat_t.size})")
-    max_gap_ns = max_gap_s * 1e9
-    seat_ok = np.isfinite(y_all)  # a non-finite seat sample is a hole in the seat record
-    seat_t, y_all = seat_t[seat_ok], y_all[seat_ok]
-    if seat_t.size < 2:
-        raise CalibrationError("the seat record has fewer than 2 finite samples")
-    # a frame sample counts where the seat record brackets it without a gap of its own
-    j = np.clip(np.searchsorted(seat_t, frame_t), 1, seat_t.size - 1)
-    valid = ((frame_t >= seat_t[0]) & (frame_t <= seat_t[-1]) & (seat_t[j] - seat_t[j - 1] <= max_gap_ns)
-             & np.isfinite(x_all))
     totals, nseg, f, fs_used, longest = None, 0, None, None, 0.0
-    for run in _runs(frame_t, valid, max_gap_ns):
-        t, x = frame_t[run], x_all[run]
-        longest = max(longest, (t[-1] - t[0]) / 1e9)
-        if t.size < 16:
-            continue
-        dt = float(np.median(np.diff(t)))
-        fs = 1e9 / dt
-        nperseg = int(round(segment_s * fs))
-        grid = t[0] + dt * np.arange(int((t[-1] - t[0]) // dt) + 1)
-        if grid.size < nperseg:
+    for fs, xp, yp in resampled_runs(frame_t, x_all, seat_t, y_all, max_gap_s):
+        longest = max(longest, xp.size / fs)
+        if xp.size < int(round(segment_s * fs)):
             continue
         if fs_used is not None and abs(fs - fs_used) > 0.01 * fs_used:
             raise CalibrationError(f"the frame sampling rate changes from {fs_used:g} Hz to {fs:g} Hz; "
                                    "calibrate each part on its own")
-        xp, yp = np.interp(grid, t, x), np.interp(grid, seat_t, y_all)
-        if not np.all(np.isfinite(yp)):
-            continue
         f, gxx, gyy, gxy, k = welch_spectra(xp, yp, fs, segment_s, overlap, window)
         fs_used = fs
         part = np.stack([gxx * k, gyy * k, gxy * k])
@@ -178,6 +159,37 @@ def measured_transmissibility(
         raise CalibrationError(f"no frequency bin in {band_hz[0]:g}-{band_hz[1]:g} Hz at {1 / segment_s:g} Hz "
                                "resolution")
     return MeasuredCurve(f[keep], h1[keep], coherence[keep], nseg, source)
+
+
+def resampled_runs(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray, seat: np.ndarray,
+                   max_gap_s: float = 0.1) -> Iterator[tuple[float, np.ndarray, np.ndarray]]:
+    """(rate [Hz], frame (n,), seat (n,)) of each run of at least 16 frame samples without a gap in either
+    record, on a uniform grid at the run's median frame interval (the seat interpolated linearly onto it).
+
+    ``frame_t_ns`` and ``seat_t_ns`` are int64 stamps [ns]; non-finite seat samples are holes in the seat
+    record, non-finite frame samples end a run.
+    """
+    frame_t = np.asarray(frame_t_ns, dtype=np.int64)
+    seat_t = np.asarray(seat_t_ns, dtype=np.int64)
+    x_all, y_all = np.asarray(frame, dtype=float), np.asarray(seat, dtype=float)
+    seat_ok = np.isfinite(y_all)
+    seat_t, y_all = seat_t[seat_ok], y_all[seat_ok]
+    if seat_t.size < 2:
+        raise CalibrationError("the seat record has fewer than 2 finite samples")
+    max_gap_ns = max_gap_s * 1e9
+    # a frame sample counts where the seat record brackets it without a gap of its own
+    j = np.clip(np.searchsorted(seat_t, frame_t), 1, seat_t.size - 1)
+    valid = ((frame_t >= seat_t[0]) & (frame_t <= seat_t[-1]) & (seat_t[j] - seat_t[j - 1] <= max_gap_ns)
+             & np.isfinite(x_all))
+    for run in _runs(frame_t, valid, max_gap_ns):
+        t, x = frame_t[run], x_all[run]
+        if t.size < 16:
+            continue
+        dt = float(np.median(np.diff(t)))
+        grid = t[0] + dt * np.arange(int((t[-1] - t[0]) // dt) + 1)
+        xp, yp = np.interp(grid, t, x), np.interp(grid, seat_t, y_all)
+        if np.all(np.isfinite(yp)):
+            yield 1e9 / dt, xp, yp
 
 
 def curve(frequency_hz: Sequence[float], magnitude: Sequence[float], coherence: Sequence[float] | None = None,
@@ -279,12 +291,12 @@ class FitResult:
         }
 
 
-def _log_bounds(params: ModelParameters, symbols: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+def log_bounds(params: ModelParameters, symbols: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     pairs = [params.bounds.for_symbol(s) for s in symbols]
     return np.log([p[0] for p in pairs]), np.log([p[1] for p in pairs])
 
 
-def _with(params: ModelParameters, symbols: Sequence[str], x: np.ndarray) -> ModelParameters:
+def with_values(params: ModelParameters, symbols: Sequence[str], x: np.ndarray) -> ModelParameters:
     return params.replace(**{s: float(v) for s, v in zip(symbols, np.exp(x))})
 
 
@@ -317,10 +329,10 @@ def fit_curve(measured: MeasuredCurve, start: ModelParameters, *, start_name: st
     norm = math.sqrt(float(np.sum(w[used] * target ** 2)))
     if f.size <= len(names):
         raise CalibrationError(f"{f.size} weighted bins cannot determine {len(names)} parameters")
-    lo, hi = _log_bounds(start, symbols)
+    lo, hi = log_bounds(start, symbols)
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        return sw * (seat_transmissibility(_with(start, symbols, x), f) - target) / norm
+        return sw * (seat_transmissibility(with_values(start, symbols, x), f) - target) / norm
 
     best = None
     starts = [start, *other_starts]
@@ -330,7 +342,7 @@ def fit_curve(measured: MeasuredCurve, start: ModelParameters, *, start_name: st
                                               xtol=1e-10, ftol=1e-12, gtol=1e-12)
         if best is None or result.cost < best.cost:
             best = result
-    params = _with(start, symbols, best.x)
+    params = with_values(start, symbols, best.x)
     dof = f.size - len(names)
     jac, res = best.jac, best.fun
     jtj = jac.T @ jac
@@ -422,11 +434,11 @@ def fit_peak(f_res_hz: float, t_peak: float, base: ModelParameters, starts: Mapp
         raise CalibrationError(f"T_peak {t_peak:g} is unreachable: T_seat(0) = 1 for every positive cushion, "
                                "so no cushion has a peak below 1")
     symbols = ["c4", "k4"]
-    lo, hi = _log_bounds(base, symbols)
+    lo, hi = log_bounds(base, symbols)
     target = np.array([f_res_hz, t_peak])
 
     def residuals(x: np.ndarray) -> np.ndarray:
-        return (np.array(_peak_of(_with(base, symbols, x), fmax)) - target) / target
+        return (np.array(_peak_of(with_values(base, symbols, x), fmax)) - target) / target
 
     ranked = sorted(starts.values(), key=lambda p: float(np.sum(((np.array(_peak_of(p, fmax)) - target)
                                                                  / target) ** 2)))
@@ -439,7 +451,7 @@ def fit_peak(f_res_hz: float, t_peak: float, base: ModelParameters, starts: Mapp
             best = result
         if np.max(np.abs(result.fun)) < PEAK_TOLERANCE:
             break
-    params = _with(base, symbols, best.x)
+    params = with_values(base, symbols, best.x)
     f_fit, t_fit = _peak_of(params, fmax)
     damping, stiffness = float(params["c4"]), float(params["k4"])
     reached = bool(np.max(np.abs(best.fun)) < PEAK_TOLERANCE)

@@ -7,9 +7,10 @@ frame response ``H(f) = Z3/Z0`` (both tire contacts driven alike) gives the grou
 the recording; every cushion is then driven at the ground with it.
 
 The inversion is Tikhonov-regularised where ``|H|`` is small: ``A0 = conj(H) A3 / (|H|^2 + (lam max|H|)^2)``
-with ``lam`` = :data:`REGULARISATION` (1e-3). On ROHO High Profile ``|H|`` stays above 0.07 of its peak over
-0.5-80 Hz (the ISO 2631-1 band), so the regularisation changes nothing there: driving each cushion at the ground
-with the estimate reproduces its ground-driven seat a_w within 0.03 % (FIELD_NOTES, measured here). Frequencies
+with ``lam`` = :data:`REGULARISATION` (1e-3). On ROHO High Profile ``|H|`` stays above 0.07 (0.043 of its
+peak) over 0.5-80 Hz (the ISO 2631-1 band), so the regularisation changes nothing there: driving each cushion
+at the ground with the estimate reproduces its ground-driven seat a_w within 0.03 % (noise-free), within 0.15 %
+from a noisy frame IMU (test_figures.py holds 2 %). Frequencies
 where ``|H|`` falls below ``lam`` of its peak are not recovered; :class:`GroundEstimate` reports the band and
 the conditioning. The record is transformed whole (its mean removed, zero-padded to twice its length so the
 inverse filter's response does not wrap around), then cut back to its own length.
@@ -29,6 +30,10 @@ from .model import ModelParameters
 REGULARISATION = 1e-3
 #: The band the conditioning is reported over [Hz]: ISO 2631-1's weighted band.
 ISO_BAND_HZ = (0.5, 80.0)
+#: Frequencies at which the frame response is solved for a long record, interpolated between (linearly, real
+#: and imaginary parts): 0.008 Hz apart at 1 kHz, against resonances over 1 Hz wide, so the interpolation
+#: changes |Z3/Z0| by less than 1e-4; an hour at 1 kHz would otherwise solve 3.6 M 8x8 systems.
+RESPONSE_POINTS = 65_537
 
 
 @dataclass(frozen=True)
@@ -84,7 +89,12 @@ def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelP
         raise InputError(f"regularisation {regularisation!r} must be finite and > 0")
     n = 2 * x.size
     f = np.fft.rfftfreq(n, 1.0 / fs_hz)
-    h = frequency_response(recorded_on, f)[:, FRAME]
+    if f.size > RESPONSE_POINTS:  # a long record: |Z3/Z0| is smooth, interpolate it from a fine grid
+        grid = np.linspace(0.0, f[-1], RESPONSE_POINTS)
+        on_grid = frequency_response(recorded_on, grid)[:, FRAME]
+        h = np.interp(f, grid, on_grid.real) + 1j * np.interp(f, grid, on_grid.imag)
+    else:
+        h = frequency_response(recorded_on, f)[:, FRAME]
     gain = np.abs(h)
     peak = float(gain.max())
     inverse = np.conj(h) / (gain ** 2 + (regularisation * peak) ** 2)

@@ -79,12 +79,17 @@ def measure(snapshot: Snapshot, settings: Settings, params: ModelParameters) -> 
 
 def fit(snapshot: Snapshot, settings: Settings, params: ModelParameters, names: Sequence[str],
         table: Mapping[str, cushions.Cushion]) -> cal.FitResult:
-    """Fit ``names`` to the snapshot's measured curve, from the current model and from every cushion of
-    ``table`` (with the current Table 1 values)."""
+    """Fit ``names`` to the snapshot's records (every DFT bin of the frame-driven model against the seat, as
+    ``wc-vibration calibrate`` fits records: no Welch resolution bias), from the current model and from every
+    cushion of ``table`` (with the current Table 1 values); Deviation against the snapshot's measured curve."""
+    from ..core.transfer_fit import fit_records
+
     measured, _ = measure(snapshot, settings, params)
     others = [params.replace(c4=c.damping, k4=c.stiffness, m4=c.mass) for c in table.values()]
-    return cal.fit_curve(measured, params, start_name="current model", fit=names, fmin=settings.fmin_hz,
-                         fmax=settings.fmax_hz, min_coherence=settings.min_coherence, other_starts=others)
+    return fit_records(snapshot.frame_t, snapshot.frame, snapshot.seat_t, snapshot.seat, params,
+                       start_name="current model", fit=names, fmin=settings.fmin_hz, fmax=settings.fmax_hz,
+                       other_starts=others, measured=measured, min_coherence=settings.min_coherence,
+                       max_gap_s=settings.max_gap_s)
 
 
 def worker_init() -> None:
