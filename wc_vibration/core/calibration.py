@@ -300,6 +300,38 @@ def with_values(params: ModelParameters, symbols: Sequence[str], x: np.ndarray) 
     return params.replace(**{s: float(v) for s, v in zip(symbols, np.exp(x))})
 
 
+def intervals(names: Sequence[str], log_values: np.ndarray, cov: np.ndarray, dof: int, start: ModelParameters,
+              singular: bool = False) -> tuple[dict, dict, list, dict, dict]:
+    """What a fit reports of its solution ``log_values`` (p,) (the log of each value of ``names``) and their
+    covariance ``cov`` (p, p): fitted values, 95 % intervals (Student t, ``dof``), the correlation (p x p
+    lists), and per value whether it is identifiable, with the reasons where not (see the thresholds above)."""
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    tq = float(scipy.stats.t.ppf(0.975, dof))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = cov / np.outer(sd, sd)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    np.fill_diagonal(corr, 1.0)
+    fitted, ci, ok, notes = {}, {}, {}, {}
+    for i, name in enumerate(names):
+        value = float(math.exp(log_values[i]))
+        fitted[name] = value
+        ci[name] = (float(math.exp(log_values[i] - tq * sd[i])), float(math.exp(log_values[i] + tq * sd[i])))
+        reasons = []
+        low, high = start.bounds.for_symbol(symbol(name))
+        if value <= low * BOUND_MARGIN or value >= high / BOUND_MARGIN:
+            reasons.append(f"at the bound [{low:g}, {high:g}] {unit(name)}")
+        if singular or not np.isfinite(sd[i]) or ci[name][1] / ci[name][0] > MAX_INTERVAL_RATIO:
+            reasons.append("95 % interval spans more than a factor "
+                           f"{MAX_INTERVAL_RATIO:g}" if not singular else "the data do not constrain it")
+        others = [names[j] for j in range(len(names)) if j != i and abs(corr[i, j]) > MAX_CORRELATION]
+        if others:
+            reasons.append(f"|correlation| > {MAX_CORRELATION} with {', '.join(others)}")
+        ok[name] = not reasons
+        if reasons:
+            notes[name] = "; ".join(reasons)
+    return fitted, ci, corr.tolist(), ok, notes
+
+
 def fit_curve(measured: MeasuredCurve, start: ModelParameters, *, start_name: str = "start",
               fit: Sequence[str] = DEFAULT_FIT, fmin: float = DEFAULT_BAND_HZ[0], fmax: float = DEFAULT_BAND_HZ[1],
               min_coherence: float = DEFAULT_MIN_COHERENCE,
@@ -353,34 +385,11 @@ def fit_curve(measured: MeasuredCurve, start: ModelParameters, *, start_name: st
     # 1 - its leverage; it covered best of plain, HC1 and HC3 in simulations of relative errors.
     leverage = np.clip(np.einsum("ij,jk,ik->i", jac, bread, jac), 0.0, 0.99)
     cov = bread @ (jac.T * (res / (1.0 - leverage)) ** 2) @ jac @ bread
-    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    tq = float(scipy.stats.t.ppf(0.975, dof))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        corr = cov / np.outer(sd, sd)
-    corr = np.where(np.isfinite(corr), corr, 0.0)
-    np.fill_diagonal(corr, 1.0)
-    fitted, ci, ok, notes = {}, {}, {}, {}
     singular = np.linalg.matrix_rank(jtj) < len(names)
-    for i, (name, sym) in enumerate(zip(names, symbols)):
-        value = float(math.exp(best.x[i]))
-        fitted[name] = value
-        ci[name] = (float(math.exp(best.x[i] - tq * sd[i])), float(math.exp(best.x[i] + tq * sd[i])))
-        reasons = []
-        low, high = start.bounds.for_symbol(sym)
-        if value <= low * BOUND_MARGIN or value >= high / BOUND_MARGIN:
-            reasons.append(f"at the bound [{low:g}, {high:g}] {unit(name)}")
-        if singular or not np.isfinite(sd[i]) or ci[name][1] / ci[name][0] > MAX_INTERVAL_RATIO:
-            reasons.append("95 % interval spans more than a factor "
-                           f"{MAX_INTERVAL_RATIO:g}" if not singular else "the data do not constrain it")
-        others = [names[j] for j in range(len(names)) if j != i and abs(corr[i, j]) > MAX_CORRELATION]
-        if others:
-            reasons.append(f"|correlation| > {MAX_CORRELATION} with {', '.join(others)}")
-        ok[name] = not reasons
-        if reasons:
-            notes[name] = "; ".join(reasons)
+    fitted, ci, corr, ok, notes = intervals(names, best.x, cov, dof, start, singular)
     peak = find_peak(params)
     return FitResult(
-        fitted=fitted, ci95=ci, correlation=corr.tolist(), identifiable=ok, notes=notes, start=start_name,
+        fitted=fitted, ci95=ci, correlation=corr, identifiable=ok, notes=notes, start=start_name,
         params=params, start_params=start,
         deviation_percent_before=deviation_percent(start, measured, fmin, fmax, min_coherence),
         deviation_percent_after=float(100.0 * math.sqrt(2.0 * best.cost)),

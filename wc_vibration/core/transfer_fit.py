@@ -19,16 +19,13 @@ is fitted.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
 import scipy.optimize
-import scipy.stats
 
-from .calibration import (BOUND_MARGIN, DEFAULT_BAND_HZ, DEFAULT_FIT, DEFAULT_MIN_COHERENCE, MAX_CORRELATION, MAX_INTERVAL_RATIO,
-                          CalibrationError, FitResult, MeasuredCurve, deviation_percent, log_bounds, resampled_runs,
-                          symbol, unit, with_values)
+from .calibration import (DEFAULT_BAND_HZ, DEFAULT_FIT, DEFAULT_MIN_COHERENCE, CalibrationError, FitResult,
+                          MeasuredCurve, deviation_percent, intervals, log_bounds, resampled_runs, symbol, with_values)
 from .frequency import FRAME, SEAT, find_peak, frequency_response
 from .model import ModelParameters
 
@@ -134,29 +131,7 @@ def fit_records(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray
     chi2 = float(np.sum(best.fun ** 2))
     jac = best.jac
     cov = np.linalg.pinv(jac.T @ jac) * max(chi2 / dof, 1e-300) * inflation
-    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    tq = float(scipy.stats.t.ppf(0.975, dof))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        corr = cov / np.outer(sd, sd)
-    corr = np.where(np.isfinite(corr), corr, 0.0)
-    np.fill_diagonal(corr, 1.0)
-    fitted, ci, ok, notes = {}, {}, {}, {}
-    for i, (name, sym) in enumerate(zip(names, symbols)):
-        value = float(math.exp(best.x[i]))
-        fitted[name] = value
-        ci[name] = (float(math.exp(best.x[i] - tq * sd[i])), float(math.exp(best.x[i] + tq * sd[i])))
-        reasons = []
-        low, high = start.bounds.for_symbol(sym)
-        if value <= low * BOUND_MARGIN or value >= high / BOUND_MARGIN:
-            reasons.append(f"at the bound [{low:g}, {high:g}] {unit(name)}")
-        if not np.isfinite(sd[i]) or ci[name][1] / ci[name][0] > MAX_INTERVAL_RATIO:
-            reasons.append(f"95 % interval spans more than a factor {MAX_INTERVAL_RATIO:g}")
-        others = [names[j] for j in range(len(names)) if j != i and abs(corr[i, j]) > MAX_CORRELATION]
-        if others:
-            reasons.append(f"|correlation| > {MAX_CORRELATION} with {', '.join(others)}")
-        ok[name] = not reasons
-        if reasons:
-            notes[name] = "; ".join(reasons)
+    fitted, ci, corr, ok, notes = intervals(names, best.x, cov, dof, start)
     peak = find_peak(params)
     before = after = float("nan")
     measured_peak = None
@@ -165,7 +140,7 @@ def fit_records(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray
         after = deviation_percent(params, measured, fmin, fmax, min_coherence)
         measured_peak = measured.peak(fmin, fmax, min_coherence)
     return FitResult(
-        fitted=fitted, ci95=ci, correlation=corr.tolist(), identifiable=ok, notes=notes, start=start_name,
+        fitted=fitted, ci95=ci, correlation=corr, identifiable=ok, notes=notes, start=start_name,
         params=params, start_params=start, deviation_percent_before=before, deviation_percent_after=after,
         f_res_hz=peak.f_res_hz, t_peak=peak.t_peak, measured_peak=measured_peak, band_hz=(fmin, fmax),
         min_coherence=min_coherence, bins=int(f.size),
