@@ -52,8 +52,9 @@ def calibrate_bag() -> dict:
 
 
 def coverage(seeds: int) -> dict:
-    """How often the 95 % intervals of a fit hold the true cushion: ``seeds`` rides x every preset, fitted from
-    the records (core/transfer_fit.py) and, for comparison, to their Welch curve (4 s segments)."""
+    """How often the 95 % intervals of a fit hold the true cushion: ``seeds`` x 7 rides (every preset ``seeds``
+    times, each ride with its own seed), fitted from the records (core/transfer_fit.py) and, for comparison,
+    to their Welch curve (4 s segments)."""
     import numpy as np
 
     from wc_vibration.bags.recording import imu_readings
@@ -67,9 +68,11 @@ def coverage(seeds: int) -> dict:
     held = {"records": {"damping": 0, "stiffness": 0}, "welch": {"damping": 0, "stiffness": 0}}
     fits, spent = 0, 0.0
     for seed in range(seeds):
-        profile = profiles.generate(course.with_options(None, None, 1000 + seed))
-        t = np.round(profile.t * 1e9).astype(np.int64)
-        for truth in cushions.presets().values():
+        for j, truth in enumerate(cushions.presets().values()):
+            # a ride of its own for every fit: its road and its sensors' noise (imu_readings draws the noise
+            # from the course seed), so the fits are independent draws
+            profile = profiles.generate(course.with_options(None, None, 1000 + 7 * seed + j))
+            t = np.round(profile.t * 1e9).astype(np.int64)
             frame, seat = imu_readings(profile, truth)
             began = time.perf_counter()
             results = {"records": fit_records(t, frame, t, seat, start.parameters(), other_starts=others)}

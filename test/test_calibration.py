@@ -319,3 +319,26 @@ def test_calibrate_argument_errors(ride, tmp_path):
     bad = tmp_path / "lib.yaml"
     bad.write_text("presets:\n  roho_high_profile: {damping: 1, stiffness: 2, mass: 3}\n")
     one_line_error(run("compare", "--cushions", "all", "--cushion-library", bad), "below the lower bound")
+
+
+def test_record_fit_intervals_hold_the_truth_at_about_their_rate():
+    """The 95 % intervals of the record fit over 14 seeded default rides, two on each preset (each ride's frame
+    and seat IMUs as a course bag records them, its own noise): each interval holds the true c4 and k4 in at
+    least 12 of the 14 fits (bench_calibration.py measures the rate over 70 rides)."""
+    from wc_vibration.bags.recording import imu_readings
+    from wc_vibration.core import profiles
+    from wc_vibration.core.transfer_fit import fit_records
+
+    course = profiles.load_course(profiles.default_course_path())
+    start = cushions.get(START)
+    others = [c.parameters() for c in cushions.presets().values() if c.name != START]
+    held = {"damping": 0, "stiffness": 0}
+    for i, truth in enumerate(list(cushions.presets().values()) * 2):
+        profile = profiles.generate(course.with_options(None, None, 1000 + i))
+        frame, seat = imu_readings(profile, truth)
+        t = np.round(profile.t * 1e9).astype(np.int64)
+        result = fit_records(t, frame, t, seat, start.parameters(), other_starts=others)
+        for name, value in (("damping", truth.damping), ("stiffness", truth.stiffness)):
+            low, high = result.ci95[name]
+            held[name] += low <= value <= high
+    assert min(held.values()) >= 12, held

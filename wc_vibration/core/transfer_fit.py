@@ -31,6 +31,8 @@ from .model import ModelParameters
 
 #: Bins over which the residual periodogram is averaged to estimate each bin's variance (the weights).
 SMOOTH_BINS = 41
+#: How many of the starts (the start cushion and the others given), the best by their initial cost, are solved.
+SOLVED_STARTS = 2
 #: Each end of a run is tapered over this long [s] (a Tukey window): a record cut out of a ride starts and
 #: ends in motion, and the jump of its periodic extension would put a term in Y - H X that is no noise
 #: (twice the noise on the default ride). The model's memory is a fraction of a second, so a taper this slow
@@ -121,7 +123,10 @@ def fit_records(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray
         return best
 
     starts = [np.clip(np.log([p[s] for s in symbols]), lo + 1e-9, hi - 1e-9) for p in [start, *other_starts]]
-    first = solve(starts)
+    # the problem is smooth (c4 and k4 enter as k4 + j w c4): solving from the SOLVED_STARTS starts of least
+    # cost found the optimum of all of them on every preset's ride, at a fraction of the time
+    starts.sort(key=lambda v: float(np.sum(residuals(v) ** 2)))
+    first = solve(starts[:SOLVED_STARTS])
     r = first.fun[:f.size] + 1j * first.fun[f.size:]
     # each bin weighted by the inverse of the residual's variance there (real and imaginary parts: half each)
     scale = scale * np.sqrt(2.0 / _smoothed(np.abs(r) ** 2))
