@@ -126,12 +126,38 @@ def test_tracker_splits_by_cushion_and_restarts_on_a_rate_change():
     assert parts["a"]["a_w"] == pytest.approx(np.sqrt(np.mean(weighted[:2000] ** 2)), rel=1e-12)
     assert parts["b"]["duration_s"] == pytest.approx(2.0)
     assert tracker.method == "sections"
-    # the same stream at 2 kHz: new rate, figures restart
+    # the same stream at 2 kHz: two flushes in a row at the new rate are a change, the figures restart
     fast = stamps[-1] + np.arange(1, 1001) * 500_000
-    tracker.push_block(fast, np.column_stack([x[:1000], x[:1000]]))
+    tracker.push_block(fast[:500], np.column_stack([x[:500], x[:500]]))
+    tracker.flush()
+    assert tracker.rate_changes == 0 and tracker.fs_hz == pytest.approx(1000.0)  # one flush out of line: not yet
+    tracker.push_block(fast[500:], np.column_stack([x[500:1000], x[500:1000]]))
     tracker.flush()
     assert tracker.rate_changes == 1 and tracker.fs_hz == pytest.approx(2000.0)
-    assert tracker.figures("seat")["samples"] == 1000
+    assert tracker.rate_change == "1000.0 Hz -> 2000.0 Hz"
+    assert tracker.figures("seat")["samples"] == 500
+
+
+def test_tracker_keeps_its_rate_through_jittered_stamps():
+    """A 200 Hz sensor stamped on receipt (each stamp off by up to +-0.5 ms, a tenth of its interval), flushed
+    about once a second as the node does: one record of 30 s, no rate change, the rate within 0.2 %, and the
+    figures those of the same samples evenly stamped."""
+    fs = 200.0
+    rng = np.random.default_rng(7)
+    x = sine(1.0, 4.0, 30.0, fs)
+    even = np.arange(x.size) * 5_000_000
+    jittered = even + rng.integers(-500_000, 500_001, x.size)
+    figures = []
+    for stamps in (jittered, even):
+        tracker = ex.ExposureTracker(("seat",))
+        for lo in range(0, x.size, 200):
+            tracker.push_block(stamps[lo:lo + 200], x[lo:lo + 200, None])
+            tracker.flush()
+        tracker.flush(end=True)
+        assert tracker.rate_changes == 0 and tracker.fs_hz == pytest.approx(fs, rel=2e-3)
+        figures.append(tracker.figures("seat"))
+    assert figures[0]["duration_s"] == pytest.approx(30.0, rel=2e-3)
+    assert figures[0]["a_w"] == pytest.approx(figures[1]["a_w"], rel=5e-3)
 
 
 def test_tracker_weights_low_rates_exactly():

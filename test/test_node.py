@@ -513,6 +513,37 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
             probe.destroy()
 
 
+def test_a_receipt_stamped_imu_with_jitter_builds_one_record(rclpy_context):
+    """A 200 Hz IMU stamped on receipt, each stamp off by up to +-0.5 ms (most USB and serial drivers): 30 s of
+    it make one exposure record of 30 s with no rate change (it used to restart every few seconds)."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    rng = np.random.default_rng(11)
+    n = 6000
+    jitter = rng.integers(-500_000, 500_001, n)
+    u = np.sin(2 * np.pi * 4.0 * np.arange(n) / 200.0)
+
+    def receipt_stamped(kind: str, t_ns: int, value: float):
+        k = int(round((t_ns - 1_000_000_000) / 5_000_000))
+        return make_msg(kind, t_ns + int(jitter[k]), value)
+
+    latest: dict = {}
+    with node_process(*NODE_ARGS, "-p", "input.type:=imu") as proc:
+        probe = Probe("imu", segments=("seat",))
+        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
+                                       lambda m: latest.update(v={kv.key: kv.value for kv in m.values}), 10)
+        try:
+            probe.connect(proc)
+            probe.stream(proc, u, dt_ns=5_000_000, make=receipt_stamped)
+            assert spin_until(probe.node, lambda: latest.get("v", {}).get("samples") == str(n), 20, proc), latest
+            v = latest["v"]
+        finally:
+            probe.destroy()
+    assert v["rate_changes"] == "0" and v["last_rate_change"] == "none"
+    assert float(v["duration_s"]) == pytest.approx(30.0, abs=0.1)
+    assert float(v["sample_rate_hz"]) == pytest.approx(200.0, rel=2e-3)
+
+
 def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
     from diagnostic_msgs.msg import DiagnosticStatus
 

@@ -313,6 +313,14 @@ class RunningExposure(Accumulator):
         super().add(self.filter.block(np.asarray(samples, dtype=float)))
 
 
+#: The live rate: a flush whose mean interval differs from the record's rate by more than this fraction is
+#: out of line; RATE_CHANGE_FLUSHES such flushes in a row are a change of rate (the figures restart, said in
+#: ``rate_change``). A sensor stamped on receipt jitters by a tenth of its interval from sample to sample
+#: (0.5 ms at 200 Hz), which moves a 1 s flush's mean interval by well under 1 %; a rate that really changes
+#: (a driver reconfigured, 200 -> 400 Hz) moves it by tens of per cent.
+RATE_TOLERANCE = 0.05
+RATE_CHANGE_FLUSHES = 2
+
 #: Below this rate the live weighting is the exact FIR (:class:`~wc_vibration.core.weighting.ExactStreamingWeighting`,
 #: figures 2 s late); at and above it the second-order sections (error <= 1.4 % to 80 Hz, 0.06 % to 20 Hz at
 #: 1 kHz; cheaper: the FIR of a 1 kHz stream has 22,000 taps).
@@ -323,8 +331,10 @@ class ExposureTracker:
     """Live exposure of several body segments: cumulative and per cushion (the node's bookkeeping).
 
     Samples are buffered by :meth:`push` (cheap, per sample) and weighted in blocks by :meth:`flush`. The
-    sampling rate is taken from the stamps; a rate change of more than 1 % restarts the figures (they are
-    only defined for one rate) and is counted in ``rate_changes``. A gap (``gap=True`` at the next flush)
+    sampling rate is taken from the stamps: the mean interval of the first flush, then kept; jittered stamps
+    (a sensor stamped on receipt) leave it be. Only :data:`RATE_CHANGE_FLUSHES` flushes in a row whose mean
+    interval is more than :data:`RATE_TOLERANCE` off it are a change of rate: the figures restart (they are
+    only defined for one rate), ``rate_changes`` counts it and ``rate_change`` says from what to what. A gap (``gap=True`` at the next flush)
     ends a record: the samples the weighting still holds are weighted (as if zeros followed, as offline) and
     counted, then the filters restart; the sums go on. :meth:`flush` with ``end=True`` does the same when the
     input has stopped, so the last samples of a record are not left waiting for inputs that do not come.
@@ -343,6 +353,8 @@ class ExposureTracker:
         self.weighting = wt.get(weighting).name
         self.fs_hz: float | None = None
         self.rate_changes = 0
+        self.rate_change = ""  # the last change of rate, as text ("200.0 Hz -> 400.0 Hz")
+        self._off_rate = 0  # flushes in a row whose rate is out of line
         self.cushion: str = ""
         self._stamps: list[int] = []
         self._values: list[tuple] = []
@@ -429,10 +441,14 @@ class ExposureTracker:
             cuts = [int(i) + 1 - offset for i in np.flatnonzero(d > self.max_gap_ns)]
             if d.size:
                 steady = d[d <= self.max_gap_ns]
-                fs = 1e9 / float(np.median(steady if steady.size else d))
-                if self.fs_hz is None or abs(fs / self.fs_hz - 1) > 0.01:
+                fs = 1e9 / float(np.mean(steady if steady.size else d))
+                off = self.fs_hz is not None and abs(fs / self.fs_hz - 1) > RATE_TOLERANCE
+                self._off_rate = self._off_rate + 1 if off else 0
+                if self.fs_hz is None or self._off_rate >= RATE_CHANGE_FLUSHES:
                     if self.fs_hz is not None:
                         self.rate_changes += 1
+                        self.rate_change = f"{self.fs_hz:.1f} Hz -> {fs:.1f} Hz"
+                    self._off_rate = 0
                     switches = self._switches
                     self._restart(fs)
                     self._switches = switches

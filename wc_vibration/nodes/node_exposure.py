@@ -53,7 +53,11 @@ class ExposureMixin:
         for the exact FIR), the record has ended and its last samples are weighted too."""
         lag_s = self.exposure.held / self.exposure.fs_hz if self.exposure.fs_hz else 0.0
         idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
+        changes = self.exposure.rate_changes
         self.exposure.flush(end=self.exposure.held > 0 and idle_s >= lag_s)
+        if self.exposure.rate_changes != changes:  # rare, and the figures restart: say so
+            self.get_logger().warning(f"input rate changed ({self.exposure.rate_change}): the exposure figures "
+                                      "restart at the new rate")
         for live in self.triaxial.values():
             lag_s = live.held / live.fs_hz if live.fs_hz else 0.0
             live.flush(end=live.held > 0 and idle_s >= lag_s)
@@ -178,7 +182,7 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
         "weighting_method": ("exact FIR of the analog response (figures lag 2 s)" if tracker.method == "exact"
                              else "second-order sections"),
         "weighting_max_error_percent": _fmt(100 * tracker.weighting_error),
-        "rate_changes": str(tracker.rate_changes),
+        "rate_changes": str(tracker.rate_changes), "last_rate_change": tracker.rate_change or "none",
     }
     for other, fig in figures["per_cushion"].items():
         values[f"a_w [m/s^2] {other}"] = _fmt(fig["a_w"])
