@@ -7,7 +7,6 @@ import json
 
 import numpy as np
 
-from ..core import cushions
 from . import sources
 from .common import CliError, catalog, fraction, library_option, nonnegative_float, positive_float, unit_interval
 
@@ -52,6 +51,8 @@ def _print_fit(result, start_label: str) -> None:
 
 def _save_cushion(args: argparse.Namespace, damping: float, stiffness: float, mass: float,
                   provenance: dict) -> None:
+    from ..core import cushions
+
     from ..offline import calibration as offline
 
     library = args.cushion_library[-1]
@@ -87,6 +88,8 @@ def _calibrate_paper(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
+    from ..core import cushions
+
     from ..core import calibration as cal
     from ..offline import calibration as offline
 

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
-from ..core import cushions
 from ..core.errors import WcVibrationError
-from ..core.model import ModelParameters
+
+if TYPE_CHECKING:  # the cushion tables and the model (PyYAML, the config files) load when a command runs
+    from ..core import cushions
+    from ..core.model import ModelParameters
 
 PROG = "wc-vibration"
 EXIT_USAGE = 2
@@ -62,6 +64,8 @@ def check_band(fmin: float, fmax: float, df: float) -> None:
 def catalog(args: argparse.Namespace) -> dict[str, cushions.Cushion]:
     """The presets and the cushions of every ``--cushion-library`` file (the one ``calibrate --save`` is to
     create may not exist yet)."""
+    from ..core import cushions
+
     from pathlib import Path
 
     libraries = list(getattr(args, "cushion_library", None) or [])
@@ -72,6 +76,8 @@ def catalog(args: argparse.Namespace) -> dict[str, cushions.Cushion]:
 
 def chosen(args: argparse.Namespace, names: Sequence[str]) -> list[cushions.Cushion]:
     """The cushions named (``all``: every preset and library cushion), looked up in :func:`catalog`."""
+    from ..core import cushions
+
     table = catalog(args)
     out: dict[str, cushions.Cushion] = {}
     for name in names:  # 'all' may stand beside names: every cushion once, in the order named
@@ -82,6 +88,8 @@ def chosen(args: argparse.Namespace, names: Sequence[str]) -> list[cushions.Cush
 
 def selected_models(args: argparse.Namespace) -> list[tuple[str, str, ModelParameters]]:
     """(name, label, parameters) for ``--cushion`` with any ``--damping/--stiffness/--mass`` override."""
+    from ..core import cushions
+
     overrides = {k: v for k, v in (("c4", args.damping), ("k4", args.stiffness), ("m4", args.mass)) if v is not None}
     table = catalog(args)
     if args.cushion == "all":

@@ -8,12 +8,13 @@ import json
 
 import numpy as np
 
-from ..core import cushions
 from .common import (CliError, catalog, check_band, library_option, nonnegative_float, positive_float, print_table,
                      selected_models)
 
 
 def cmd_transmissibility(args: argparse.Namespace) -> int:
+    from ..core import cushions
+
     from ..core.frequency import find_peak, seat_transmissibility
 
     check_band(args.fmin, args.fmax, args.df)
@@ -54,6 +55,8 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
+    from ..core import cushions
+
     from ..core.frequency import poles, undamped_modes
 
     if args.cushion == "all":
@@ -83,6 +86,8 @@ def cmd_modes(args: argparse.Namespace) -> int:
 
 
 def cmd_cushions(args: argparse.Namespace) -> int:
+    from ..core import cushions
+
     rows = [{"cushion": c.name, "label": c.label, "damping": c.damping, "stiffness": c.stiffness, "mass": c.mass,
              "group": cushions.group(c.damping, c.stiffness), "source": c.source} for c in catalog(args).values()]
     if args.json:

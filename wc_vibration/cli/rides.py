@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..core import cushions
 from . import sources
 from .common import CliError, catalog, chosen, library_option, positive_float, print_table
 
 
 def cmd_profile(args: argparse.Namespace) -> int:
+    from ..core import cushions
+
     from pathlib import Path
 
     from ..core import profiles
@@ -265,6 +266,8 @@ def _comparison_excitation(args: argparse.Namespace):
 
 def _recorded_on(args: argparse.Namespace):
     """The cushion of ``--recorded-on`` (presets and libraries), or None."""
+    from ..core import cushions
+
     name = getattr(args, "recorded_on", None)
     return None if name is None else cushions.get(name, catalog(args))
 
