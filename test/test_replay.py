@@ -199,7 +199,9 @@ def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(
                  "--rate", "4", "--clock", "50", "--qos-overrides", reliable_overrides,
                  "--wait-for-subscribers", "30"])
     try:
-        assert spin_until(node, lambda: len(got) >= stamps.size and diags, 60, proc), f"{len(got)} of {stamps.size}"
+        # not failing fast when the replay exits: its last messages may still be on their way to this node
+        # (a busy machine once delivered them after the replay's exit 0); the exit code is checked below
+        assert spin_until(node, lambda: len(got) >= stamps.size and diags, 60), f"{len(got)} of {stamps.size}"
         proc.wait(timeout=20)
         out = proc.stdout.read()
     finally:
