@@ -33,7 +33,7 @@ def input_point(point: str, input_type: str) -> tuple[str, str]:
     """Where the excitation acts, and why: ``input.point`` as given, or for ``auto`` by the input: an IMU or an
     acceleration topic is a sensor on the chair, which measures its frame; a displacement is the road."""
     if point != "auto":
-        return point, "input.point"
+        return point, f"input.point {point}"
     if input_type == "displacement":
         return "ground", "input.point auto: a displacement is the road under the tires"
     return "frame", "input.point auto: a sensor on the chair measures its frame; input.point ground for a " \
