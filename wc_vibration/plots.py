@@ -323,6 +323,9 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
                     label=f"vector sum (axes comparable): {both['a_v']:.2f} m/s²: {both['zone']}")
         hx.set_title(f"Annex B health guidance, {daily_hours:g} h/day: {health['zone']} (seated adults; not "
                      "established for wheelchair users)", fontsize=8)
+    elif three["position"] == "seat" and three.get("note"):  # the 60 s rule: no day from a short record
+        hx.set_title(f"Annex B health guidance: n/a, the record ({three['duration_s']:.0f} s) is shorter than 60 s",
+                     fontsize=8.5)
     else:
         hx.set_title(f"Annex B health guidance: no health factors at the {three['position']} (seat only)", fontsize=8.5)
     hx.set_xscale("log")
@@ -339,7 +342,8 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
     hx.set_xlim(hours[0], hours[-1])
     hx.grid(alpha=0.3, which="both")
     hx.legend(fontsize=7, loc="upper right")
+    comfort = three["vector_sum"]["comfort"] or "n/a (under 60 s)"
     fig.suptitle(f"ISO 2631-1 on three axes: {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
-                 f"{three['vector_sum']['comfort']}", fontsize=10)
+                 f"{comfort}", fontsize=10)
     save_figure(fig, path, dpi=110)
 
