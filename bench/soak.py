@@ -93,7 +93,7 @@ def main() -> int:
     os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
     import numpy as np
     import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -106,8 +106,8 @@ def main() -> int:
     node = rclpy.create_node("soak_driver")
     pub = node.create_publisher(Imu, "excitation", QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
     live, diag = {}, {}
-    node.create_subscription(DiagnosticStatus, "wc_vibration/exposure/seat",
-                             lambda m: live.update({kv.key: kv.value for kv in m.values}), 10)
+    node.create_subscription(DiagnosticArray, "wc_vibration/exposure/seat",
+                             lambda m: live.update({kv.key: kv.value for kv in m.status[0].values}), 10)
     node.create_subscription(DiagnosticArray, "/diagnostics",
                              lambda m: diag.update({kv.key: kv.value for kv in m.status[0].values})
                              if m.status and m.status[0].name.endswith(": model") else None, 10)

@@ -14,10 +14,12 @@
       gravity: 9.80665
       sample_rate_hz: 1000.0 # accel_array only
       max_gap_s: 0.1
+      jump_confirm_samples: 10 # a stamp off the stream starts a new timeline only when this many follow it
       qos_reliability: best_effort
       qos_depth: 100
     output:
       qos_depth: 100         # reliable outputs: samples kept for a slow subscriber or a repair (README)
+      frame_id: ""           # header.frame_id of ~/accel/*: empty = the input's (docs/node.md, Frames)
     exposure:
       weighting: wk          # ISO 2631-1 weighting of the model's figures (wk vertical seated, wd, wc, wb)
       daily_hours: 8.0       # daily exposure for the Annex B health guidance zone (8 h: the standard's reference)
@@ -28,3 +30,6 @@
       overlap: 0.5
       period_s: 1.0
       fmax_hz: 20.0
+    diagnostics:
+      window_s: 10.0         # the model status reports rejections and time jumps of the last this many seconds
+      no_input_after_s: 5.0  # WARN when no sample has come this long after start-up

@@ -137,13 +137,15 @@ FREQS = (2.0, 3.7, 8.0)
 @pytest.mark.parametrize("point", ["ground", "frame"])
 @pytest.mark.parametrize("kind", ["imu", "accel", "displacement", "accel_array"])
 def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
+    """For every input type and input point, three sines through the node over DDS: the seat-over-frame amplitude
+    ratio equals the model's T_seat at those frequencies within 1 %."""
     cushion = "jay_j2_deep_contour"
     args = (*NODE_ARGS, "-p", f"input.type:={kind}", "-p", f"input.point:={point}",
             "-p", f"cushion.preset:={cushion}", "-p", f"input.sample_rate_hz:={FS}")
     # Displacement input: the accelerations of damper-coupled segments need du/dt, estimated to O(h^2)
     # (see core/stepper.py); for frame input the light seat amplifies that error, so sample faster.
     fs = {"displacement": 4000.0 if point == "frame" else 2000.0}.get(kind, FS)
-    t = np.arange(int(4.5 * fs)) / fs
+    t = np.arange(int(3.5 * fs)) / fs
     amp = 0.002 if kind == "displacement" else 1.0
     u = sum(amp * np.sin(2 * np.pi * f * t) for f in FREQS)
     with node_process(*args) as proc:
@@ -158,10 +160,10 @@ def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
         finally:
             probe.destroy()
     assert seat.size >= 0.9 * u.size
-    settled = t_seat >= 3.0
+    settled = t_seat >= 2.0  # the slowest mode decays as exp(-t / 0.30 s) (Jay, ground): 2 s leave 0.13 %
     seat_amp = amplitudes(seat[settled], t_seat[settled], FREQS)
     if frame is not None:
-        settled = t_frame >= 3.0
+        settled = t_frame >= 2.0
         frame_amp = amplitudes(frame[settled], t_frame[settled], FREQS)
     else:  # the frame is the input point: its acceleration amplitude is known
         w2 = (2 * np.pi * np.array(FREQS)) ** 2
@@ -234,6 +236,9 @@ def test_a_tilted_imu_with_input_axis_gravity_gives_the_vertical(rclpy_context, 
 
 
 def test_runtime_cushion_switch_keeps_state(rclpy_context):
+    """A cushion switch over the parameter service mid-stream is applied between two samples within a second: the
+    seat output equals the core integrator switching models at that sample with positions and velocities
+    carried over (not restarted from rest), and a second later the sine ratio is the new cushion's T_seat."""
     old, new = "jay_j2_deep_contour", "comfort_mate_foam"
     t = np.arange(int(8 * FS)) / FS
     u = np.sin(2 * np.pi * 3.7 * t)
@@ -340,6 +345,9 @@ def test_refused_values_leave_the_model_unchanged(rclpy_context):
 
 
 def test_bad_samples_are_counted_and_the_node_survives(rclpy_context):
+    """Over DDS: NaN and infinite values, stamps back or repeated, and Imu messages without linear acceleration are
+    refused and counted by reason in /diagnostics, the node runs on and every good sample after them is
+    integrated."""
     with node_process(*NODE_ARGS, "-p", "input.type:=imu") as proc:
         probe = Probe("imu")
         diagnostics = []
@@ -376,6 +384,8 @@ def test_bad_samples_are_counted_and_the_node_survives(rclpy_context):
 
 
 def test_transmissibility_estimate_converges(rclpy_context):
+    """accel_array input of band-limited noise: the node's ~/transmissibility/estimate matches the model's T_seat
+    within 5 % on the coherent bins."""
     cushion = "roho_low_profile"
     rng = np.random.default_rng(4)
     import scipy.signal
@@ -420,8 +430,8 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
         client = AsyncParameterClient(probe.node, "wc_vibration")
         reset = probe.node.create_client(Trigger, "/wc_vibration/reset_exposure")
         latest = {}
-        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
-                                       lambda m: latest.update(m=m, v={kv.key: kv.value for kv in m.values}), 10)
+        probe.node.create_subscription(DiagnosticArray, "/wc_vibration/exposure/seat",
+                                       lambda m: latest.update(m=m.status[0], v={kv.key: kv.value for kv in m.status[0].values}), 10)
         try:
             assert client.wait_for_services(timeout_sec=20.0) and reset.wait_for_service(timeout_sec=20.0)
             probe.connect(proc)
@@ -464,7 +474,9 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
 def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_context):
     """The 60 s rule live, as every command applies it (the span to within a sample): 59.9 s of a 100 Hz seat
     get figures but no band or zone; 60.0 s get them, equal to the offline rule's, and daily_hours moves a8 as
-    a_w sqrt(T/8). The pelvis and the head, no supports of the body, never get a band, a zone or a WARN."""
+    a_w sqrt(T/8). The pelvis and the head, no supports of the body, never get a band, a zone or a WARN. The
+    occupant's zone is no fault of the device: /diagnostics stays OK through the ride, with the hint that a
+    100 Hz stream stops at 40 Hz of the weighting's 0.5-80 Hz."""
     from diagnostic_msgs.msg import DiagnosticStatus
 
     from wc_vibration.core import exposure
@@ -476,9 +488,11 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
     with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", "cushion.preset:=roho_high_profile") as proc:
         probe = Probe("accel", segments=("seat",))
         client = AsyncParameterClient(probe.node, "wc_vibration")
+        health: list = []
+        probe.node.create_subscription(DiagnosticArray, "/diagnostics", lambda a: health.extend(a.status), 10)
         for segment in ("seat", "lower_torso", "head_neck"):
-            probe.node.create_subscription(DiagnosticStatus, f"/wc_vibration/exposure/{segment}", lambda m, s=segment:
-                                           latest.update({s: (m, {kv.key: kv.value for kv in m.values})}), 10)
+            probe.node.create_subscription(DiagnosticArray, f"/wc_vibration/exposure/{segment}", lambda m, s=segment:
+                                           latest.update({s: (m.status[0], {kv.key: kv.value for kv in m.status[0].values})}), 10)
 
         def samples(segment: str) -> str:
             return latest.get(segment, (None, {}))[1].get("samples", "")
@@ -509,6 +523,12 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
             latest.clear()
             assert spin_until(probe.node, lambda: "seat" in latest, 5, proc)
             assert float(latest["seat"][1]["a8 [m/s^2]"]) == pytest.approx(a_w * 0.5, rel=1e-3)
+            assert len(health) > 5 and {s.name for s in health} == {"/wc_vibration: model"}
+            # OK while the stream ran (no rejection, no jump); the idle pauses between the two parts read stale
+            running = [s for s in health if "input stale" not in s.message]
+            assert running and all(s.level == DiagnosticStatus.OK for s in running), running[-1]
+            hint = {kv.key: kv.value for kv in health[-1].values}["hint"]
+            assert hint.startswith("input: 100 Hz keeps content to ~40 Hz of the weighting's 0.5-80 Hz band"), hint
         finally:
             probe.destroy()
 
@@ -516,8 +536,6 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
 def test_a_receipt_stamped_imu_with_jitter_builds_one_record(rclpy_context):
     """A 200 Hz IMU stamped on receipt, each stamp off by up to +-0.5 ms (most USB and serial drivers): 30 s of
     it make one exposure record of 30 s with no rate change (it used to restart every few seconds)."""
-    from diagnostic_msgs.msg import DiagnosticStatus
-
     rng = np.random.default_rng(11)
     n = 6000
     jitter = rng.integers(-500_000, 500_001, n)
@@ -530,8 +548,8 @@ def test_a_receipt_stamped_imu_with_jitter_builds_one_record(rclpy_context):
     latest: dict = {}
     with node_process(*NODE_ARGS, "-p", "input.type:=imu") as proc:
         probe = Probe("imu", segments=("seat",))
-        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
-                                       lambda m: latest.update(v={kv.key: kv.value for kv in m.values}), 10)
+        probe.node.create_subscription(DiagnosticArray, "/wc_vibration/exposure/seat",
+                                       lambda m: latest.update(v={kv.key: kv.value for kv in m.status[0].values}), 10)
         try:
             probe.connect(proc)
             probe.stream(proc, u, dt_ns=5_000_000, make=receipt_stamped)
@@ -545,8 +563,8 @@ def test_a_receipt_stamped_imu_with_jitter_builds_one_record(rclpy_context):
 
 
 def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
-    from diagnostic_msgs.msg import DiagnosticStatus
-
+    """With exposure.reset_on_switch, a cushion switch restarts the live exposure: only the new cushion's figures
+    remain, about the samples after the switch (the record's last 2 s counted once the input stops)."""
     old, new = "roho_high_profile", "jay_j2_deep_contour"
     t = np.arange(int(6 * FS)) / FS
     u = np.sin(2 * np.pi * 4.0 * t)
@@ -556,8 +574,8 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
         probe = Probe("accel", segments=("seat",))
         client = AsyncParameterClient(probe.node, "wc_vibration")
         latest = {}
-        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
-                                       lambda m: latest.update(v={kv.key: kv.value for kv in m.values}), 10)
+        probe.node.create_subscription(DiagnosticArray, "/wc_vibration/exposure/seat",
+                                       lambda m: latest.update(v={kv.key: kv.value for kv in m.status[0].values}), 10)
         try:
             assert client.wait_for_services(timeout_sec=20.0)
             probe.connect(proc)
@@ -580,7 +598,6 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
 def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_context):
     """A tilted IMU with its orientation, input.axis gravity: ~/exposure/measured_input reports x, y, z (Wd, Wd,
     Wk), a_v and total VDV as the offline three-axis figures of the same samples; the seat base gets no zone."""
-    from diagnostic_msgs.msg import DiagnosticStatus
     from scipy.spatial.transform import Rotation
 
     from wc_vibration.core import gravity, triaxial
@@ -588,7 +605,7 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
 
     r = rotation((15.0, -10.0, 30.0))
     qx, qy, qz, qw = Rotation.from_matrix(r).as_quat()  # sensor -> chair
-    t = np.arange(int(40 * FS)) / FS
+    t = np.arange(int(24 * FS)) / FS
     rng = np.random.default_rng(4)
     chair = np.column_stack([0.9 * np.sin(2 * np.pi * 1.5 * t), 0.3 * np.sin(2 * np.pi * 2.5 * t),
                              G + np.sin(2 * np.pi * 5.0 * t)]) + 0.05 * rng.standard_normal((t.size, 3))
@@ -605,8 +622,8 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
     latest = {}
     with node_process(*NODE_ARGS, "-p", "input.type:=imu", "-p", "input.axis:=gravity") as proc:
         probe = Probe("imu")
-        probe.node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/measured_input",
-                                       lambda m: latest.update(m=m, v={kv.key: kv.value for kv in m.values}), 10)
+        probe.node.create_subscription(DiagnosticArray, "/wc_vibration/exposure/measured_input",
+                                       lambda m: latest.update(m=m.status[0], v={kv.key: kv.value for kv in m.status[0].values}), 10)
         try:
             probe.connect(proc)
             probe.stream(proc, np.arange(t.size, dtype=float), make=tilted)
@@ -630,8 +647,9 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
 
 
 def test_two_chairs_on_one_graph_publish_statuses_that_do_not_collide(rclpy_context):
-    """`-r __ns:=/chair1` and `/chair2`: every status on /diagnostics is named by the node's fully qualified
-    name and has a hardware_id of its own, so an aggregator keeps the chairs apart."""
+    """`-r __ns:=/chair1` and `/chair2`: every status (the model's on /diagnostics, the exposure's on
+    ``~/exposure/*``) is named by the node's fully qualified name and has a hardware_id of its own, so an
+    aggregator keeps the chairs apart; /diagnostics carries the node's health alone."""
     seen: dict[str, set] = {}
 
     def collect(array: DiagnosticArray) -> None:
@@ -642,11 +660,19 @@ def test_two_chairs_on_one_graph_publish_statuses_that_do_not_collide(rclpy_cont
     with node_process(*args, "-r", "__ns:=/chair1") as one, node_process(*args, "-r", "__ns:=/chair2") as two:
         node = rclpy.create_node("probe_two_chairs")
         node.create_subscription(DiagnosticArray, "/diagnostics", collect, 50)
+        for chair in ("chair1", "chair2"):
+            for segment in ("seat", "lower_torso", "head_neck"):
+                node.create_subscription(DiagnosticArray, f"/{chair}/wc_vibration/exposure/{segment}", collect, 10)
+        on_diagnostics: set = set()
+        node.create_subscription(DiagnosticArray, "/diagnostics",
+                                 lambda a: on_diagnostics.update(s.name for s in a.status), 50)
         try:
             wanted = {f"/{chair}/wc_vibration: {what}" for chair in ("chair1", "chair2")
                       for what in ("model", "exposure seat", "exposure lower_torso", "exposure head_neck")}
             assert spin_until(node, lambda: wanted <= set(seen), 30, one), sorted(seen)
             assert two.poll() is None
+            models = {"/chair1/wc_vibration: model", "/chair2/wc_vibration: model"}
+            assert spin_until(node, lambda: models <= on_diagnostics, 10, one) and on_diagnostics == models
         finally:
             node.destroy_node()
     hardware = [hw for name in wanted for hw in seen[name]]

@@ -32,8 +32,8 @@ class Graph:
         self.subs = [
             self.node.create_subscription(AccelStamped, "wc_vibration/accel/seat", lambda m: self.seat.append(
                 m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), RELIABLE),
-            self.node.create_subscription(DiagnosticStatus, "wc_vibration/exposure/seat", lambda m: self.exposure.append(
-                {kv.key: kv.value for kv in m.values}), 10),
+            self.node.create_subscription(DiagnosticArray, "wc_vibration/exposure/seat", lambda m: self.exposure.append(
+                {kv.key: kv.value for kv in m.status[0].values}), 10),
             self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)]
 
     def _on_diagnostics(self, array: DiagnosticArray) -> None:
@@ -62,6 +62,9 @@ class Graph:
 
 
 def test_sim_time_that_ends_and_a_clock_that_jumps_back(rclpy_context):
+    """With sim time over DDS: the QoS override is what the graph sees, a record's final figures come out after
+    /clock stops, the input reads stale, a lone zero stamp is a recent rejection only, a /clock restart is one
+    new record whose first sample is integrated, and a stamp 50 ms back is refused until ~/reset."""
     with node_process("-p", "input.type:=accel", "-p", "use_sim_time:=true", "-p", "diagnostics.window_s:=2.0",
                       "-p", "qos_overrides./excitation.subscription.reliability:=reliable",
                       "-p", "qos_overrides./excitation.subscription.depth:=1000",

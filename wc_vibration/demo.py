@@ -56,7 +56,7 @@ def ensure_bag(path: Path) -> None:
 
 def run(bag: Path, first: str, second: str, out: Path) -> int:
     import rclpy
-    from diagnostic_msgs.msg import DiagnosticStatus
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import AccelStamped
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
@@ -93,8 +93,8 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
                                              cdr.read_float(raw, "geometry_msgs/msg/AccelStamped", "accel.linear.z")),
                                          qos, raw=True) for s in SEGMENTS]
         exposure = {}
-        node.create_subscription(DiagnosticStatus, "/wc_vibration/exposure/seat",
-                                 lambda m: exposure.update({kv.key: kv.value for kv in m.values}), 10)
+        node.create_subscription(DiagnosticArray, "/wc_vibration/exposure/seat",
+                                 lambda m: exposure.update({kv.key: kv.value for kv in m.status[0].values}), 10)
         client = AsyncParameterClient(node, "wc_vibration")
         spinner.start()
         deadline = time.monotonic() + 30

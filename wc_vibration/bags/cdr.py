@@ -25,7 +25,8 @@ ENCAPSULATION = 4  # bytes before the CDR body
 _FORMAT = {0: ">", 1: "<"}  # CDR_BE, CDR_LE (PL_CDR variants are not used by ROS 2 topics)
 
 FIELDS: dict[str, dict[str, int]] = {
-    "geometry_msgs/msg/AccelStamped": {"accel.linear.x": 0, "accel.linear.y": 8, "accel.linear.z": 16},
+    "geometry_msgs/msg/AccelStamped": {"accel.linear.x": 0, "accel.linear.y": 8, "accel.linear.z": 16,
+                                       "accel.angular.x": 24, "accel.angular.y": 32, "accel.angular.z": 40},
     "geometry_msgs/msg/PointStamped": {"point.x": 0, "point.y": 8, "point.z": 16},
     "sensor_msgs/msg/Imu": {"orientation.x": 0, "orientation.y": 8, "orientation.z": 16, "orientation.w": 24,
                             "orientation_covariance[0]": 32,
@@ -67,6 +68,23 @@ def header(data: bytes | memoryview) -> tuple[int, int, int]:
     sec, nanosec, length = struct.unpack_from(order + "iII", data, ENCAPSULATION)
     end = ENCAPSULATION + 12 + length
     return sec * 1_000_000_000 + nanosec, _aligned(end, 8), 1 if order == "<" else 0
+
+
+def frame_id_bytes(data: bytes | memoryview) -> bytes:
+    """The header's frame_id as raw bytes (without its NUL), cheaply: the node compares it per sample and decodes
+    it only when it changes.
+
+    Raises
+    ------
+    CdrError
+        If the buffer is not plain CDR or too short for the frame_id it announces.
+    """
+    order = byte_order(data)
+    (length,) = struct.unpack_from(order + "I", data, ENCAPSULATION + 8)
+    start = ENCAPSULATION + 12
+    if length == 0 or len(data) < start + length:
+        raise CdrError(f"{len(data)} bytes is too short for a frame_id of {length} bytes")
+    return bytes(data[start:start + length - 1])
 
 
 def read_float(data: bytes | memoryview, msgtype: str, field: str) -> tuple[int, float]:
@@ -205,11 +223,17 @@ class StampedEncoder:
         return block
 
 
+#: The components of an AccelStamped the vertical model does not compute: NaN (unknown), never 0.0 (at rest).
+UNKNOWN_ACCEL = {"accel.linear.x": float("nan"), "accel.linear.y": float("nan"), "accel.angular.x": float("nan"),
+                 "accel.angular.y": float("nan"), "accel.angular.z": float("nan")}
+
+
 class AccelStampedEncoder(StampedEncoder):
-    """geometry_msgs/AccelStamped with a fixed frame_id: only stamp and accel.linear.z change (hot path)."""
+    """geometry_msgs/AccelStamped with a fixed frame_id: only stamp and accel.linear.z change (hot path); the
+    other five components are NaN (:data:`UNKNOWN_ACCEL`): the model is vertical, and 0.0 would read as at rest."""
 
     def __init__(self, frame_id: str) -> None:
-        super().__init__("geometry_msgs/msg/AccelStamped", frame_id)
+        super().__init__("geometry_msgs/msg/AccelStamped", frame_id, UNKNOWN_ACCEL)
         self._z = self.offset("accel.linear.z")
 
     def encode(self, sec: int, nanosec: int, z: float) -> bytes:  # type: ignore[override]

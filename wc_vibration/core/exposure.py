@@ -14,6 +14,7 @@ not established; the standard itself gives no limits.
 
 from __future__ import annotations
 
+import copy
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -364,6 +365,7 @@ class ExposureTracker:
         self.method = "sections"
         self.weighting_error = float("nan")
         self._last_stamp: int | None = None
+        self.ended: tuple[str, ExposureTracker] | None = None  # (why, snapshot) of the last rate change's record
         self.reset()
 
     def reset(self) -> None:
@@ -373,7 +375,22 @@ class ExposureTracker:
         for f in self.filters.values():
             f.reset()
         self._unweighted = np.empty(0, dtype=np.int64)  # stamps pushed into the filters, not yet out of them
+        self._record_end_ns: int | None = None  # the newest stamp flushed since the reset
         self._switches: list[tuple[int, str]] = [(-1, self.cushion)]  # (first stamp, cushion)
+
+    def snapshot(self) -> "ExposureTracker":
+        """The figures as they stand, for good: :meth:`figures` of the copy are those of now, whatever this
+        tracker takes afterwards. Weighted samples only: :meth:`end_record` first for a record's final figures."""
+        frozen = copy.copy(self)
+        frozen.total, frozen.per_cushion = copy.deepcopy(self.total), copy.deepcopy(self.per_cushion)
+        frozen.ended = None
+        return frozen
+
+    @property
+    def newest_stamp_ns(self) -> int | None:
+        """Stamp [ns] of the newest sample pushed since the last :meth:`reset` (an ended record's too), or None."""
+        stamp = self._newest_stamp()
+        return self._record_end_ns if stamp < 0 else stamp
 
     def _newest_stamp(self) -> int:
         if self._stamps:
@@ -436,7 +453,7 @@ class ExposureTracker:
             self.buffered = 0
             previous = self._last_stamp
             d = np.diff(stamps if previous is None else np.concatenate([[previous], stamps]))
-            self._last_stamp = int(stamps[-1])
+            self._last_stamp = self._record_end_ns = int(stamps[-1])
             offset = 0 if previous is None else 1  # d[i] ends at stamps[i + 1 - offset]
             cuts = [int(i) + 1 - offset for i in np.flatnonzero(d > self.max_gap_ns)]
             if d.size:
@@ -448,6 +465,7 @@ class ExposureTracker:
                     if self.fs_hz is not None:
                         self.rate_changes += 1
                         self.rate_change = f"{self.fs_hz:.1f} Hz -> {fs:.1f} Hz"
+                        self.ended = (f"input rate changed ({self.rate_change})", self.snapshot())
                     self._off_rate = 0
                     switches = self._switches
                     self._restart(fs)

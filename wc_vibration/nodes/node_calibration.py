@@ -190,7 +190,8 @@ class CalibrationMixin:
 
     def _publish_model_transmissibility(self, model: cp.Candidate) -> None:
         self.model_pub.publish(array_message({"frequency_hz": model.curve_hz, "magnitude": model.curve},
-                                              "frequency"))
+                                              f"frequency; cushion {self._cushion_label()}"))
+        self._publish_cushion(model)
 
     def _publish_estimate(self) -> None:
         est = self.window.estimate()

@@ -9,7 +9,10 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..core.exposure import ExposureTracker
+from ..core.model import UNITS
 from ..core.stepper import NS_PER_S
+from ..recordings import checks
+from ..recordings.record import RecordError
 from . import cushion_params as cp
 from .node_inputs import STAMP_ZERO_HINT
 
@@ -30,23 +33,73 @@ _ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": Diagno
 class ExposureMixin:
     """Exposure figures and the diagnostics of :class:`~.vibration_node.VibrationNode`."""
 
-    def _exposure_statuses(self) -> list[DiagnosticStatus]:
-        """Flush the buffered samples into the exposure figures; publish ``~/exposure/*``; statuses for
-        /diagnostics."""
+    def _stamped(self, statuses: list[DiagnosticStatus], t_ns: int | None = None) -> DiagnosticArray:
+        """The statuses as a DiagnosticArray stamped ``t_ns`` (the input's clock) or now (the node's clock)."""
+        array = DiagnosticArray(status=statuses)
+        if t_ns is None:
+            array.header.stamp = self.get_clock().now().to_msg()
+        else:
+            array.header.stamp.sec, array.header.stamp.nanosec = divmod(int(t_ns), NS_PER_S)
+        array.header.frame_id = self.input_frame
+        return array
+
+    def _publish_exposure(self) -> None:
+        """Flush the buffered samples into the exposure figures and publish ``~/exposure/*``, each a
+        DiagnosticArray of one status stamped with the newest sample's stamp (the input's clock)."""
         self._flush_exposure()
         hours = self._p("exposure.daily_hours")
-        statuses = []
+        stamp = self.exposure.newest_stamp_ns
         for segment in EXPOSURE_SEGMENTS:
             status = exposure_status(self.get_fully_qualified_name(), segment,
                                      self.exposure.figures(segment, hours, at_support=segment in SUPPORTS),
                                      self.exposure, self._cushion_label())
-            self.exposure_pubs[segment].publish(status)
-            statuses.append(status)
+            self.exposure_pubs[segment].publish(self._stamped([status], stamp))
         for name, live in self.triaxial.items():
             status = triaxial_status(self.get_fully_qualified_name(), name, live, hours)
-            self.triaxial_pubs[name].publish(status)
-            statuses.append(status)
-        return statuses
+            self.triaxial_pubs[name].publish(self._stamped([status], stamp))
+
+    def _publish_previous(self, tracker: ExposureTracker, reason: str) -> str:
+        """The final figures of a record that ended (``tracker`` a snapshot of it) on the latched
+        ``~/exposure/previous/<segment>``, ``record_ended`` saying why; a summary for the log ('' if empty)."""
+        hours = self._p("exposure.daily_hours")
+        stamp = tracker.newest_stamp_ns
+        summary = ""
+        for segment in EXPOSURE_SEGMENTS:
+            figures = tracker.figures(segment, hours, at_support=segment in SUPPORTS)
+            if not figures.get("samples"):
+                continue
+            status = exposure_status(self.get_fully_qualified_name(), segment, figures, tracker,
+                                     tracker.cushion or self._cushion_label())
+            status.name += " (previous record)"
+            status.values.append(KeyValue(key="record_ended", value=reason))
+            self.previous_pubs[segment].publish(self._stamped([status], stamp))
+            if segment == "seat":
+                summary = (f"; the previous record: {figures['duration_s']:.1f} s, seat a_w {figures['a_w']:.4g} "
+                           "m/s^2 (on ~/exposure/previous/seat)")
+        return summary
+
+    def _end_exposure_record(self, reason: str) -> str:
+        """End the exposure record here (its last samples weighted) and publish its final figures (see
+        :meth:`_publish_previous`); the summary for the log."""
+        self.exposure.end_record()
+        return self._publish_previous(self.exposure.snapshot(), reason)
+
+    def _publish_cushion(self, model: cp.Candidate) -> None:
+        """The latched ``~/cushion``: the cushion and model in use, for a subscriber that joins at any time."""
+        params, peak = model.params, model.peak
+        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: cushion", level=DiagnosticStatus.OK,
+                                  hardware_id=self.get_fully_qualified_name(),
+                                  message=f"cushion {self._cushion_label()}: f_res {peak.f_res_hz:.2f} Hz, "
+                                          f"T_peak {peak.t_peak:.3f}")
+        values = {"cushion": self._p(cp.PRESET), "label": self._cushion_label(),
+                  "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
+                  "input_type": self.input_type, "input_point": self.point}
+        for symbol in ("c4", "k4", "m4"):  # the cushion first, then the rest of Table 1
+            values[f"{symbol} [{UNITS[symbol[0]]}]"] = f"{params[symbol]:g}"
+        values.update({f"{symbol} [{UNITS[symbol[0]]}]": f"{value:g}" for symbol, value in params.values.items()
+                       if symbol not in ("c4", "k4", "m4")})
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        self.cushion_pub.publish(self._stamped([status]))
 
     def _flush_exposure(self) -> None:
         """Weigh the buffered samples; when the input has been idle for as long as the weighting lags (2 s
@@ -55,21 +108,28 @@ class ExposureMixin:
         idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
         changes = self.exposure.rate_changes
         self.exposure.flush(end=self.exposure.held > 0 and idle_s >= lag_s)
-        if self.exposure.rate_changes != changes:  # rare, and the figures restart: say so
+        if self.exposure.rate_changes != changes and self.exposure.ended is not None:  # rare: say so
+            reason, before = self.exposure.ended
+            summary = self._publish_previous(before, reason)
             self.get_logger().warning(f"input rate changed ({self.exposure.rate_change}): the exposure figures "
-                                      "restart at the new rate")
+                                      f"restart at the new rate{summary}")
         for live in self.triaxial.values():
             lag_s = live.held / live.fs_hz if live.fs_hz else 0.0
             live.flush(end=live.held > 0 and idle_s >= lag_s)
 
     def _reset_exposure(self) -> None:
-        """``~/reset_exposure``: every exposure figure restarts (the model runs on)."""
+        """``~/reset_exposure``: every exposure figure restarts (the model runs on); the figures so far go to
+        ``~/exposure/previous/<segment>``."""
         self.exposure.flush()
+        self._publish_previous(self.exposure.snapshot(), "~/reset_exposure")
         self.exposure.reset()
         for live in self.triaxial.values():
             live.reset()
 
     def _publish_diagnostics(self) -> None:
+        """The node's health on /diagnostics (one status: input, rejections, jumps, publishers, rate); the
+        exposure verdict goes to ``~/exposure/*`` only, so an aggregator's device state is not the occupant's
+        exposure zone."""
         now = time.monotonic()
         elapsed = max(now - self._last_diag, 1e-9)
         processed = self.processed - self._window_counts[0]
@@ -80,20 +140,43 @@ class ExposureMixin:
         recent = self._recent_rejections(now, window_s)
         status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: model",
                                   hardware_id=self.get_fully_qualified_name())
+        topic = self.subscription.topic_name
+        publishers = self.get_publishers_info_by_topic(topic)
+        names = sorted({_node_name(i.node_namespace, i.node_name) for i in publishers})
         problems = []
         if recent:
             problems.append(f"{sum(recent.values())} rejected in the last {window_s:g} s "
                             f"({', '.join(f'{reason} {n}' for reason, n in sorted(recent.items()))})")
         if self._last_jump is not None and now - self._last_jump[0] <= window_s:
             problems.append(f"time jumped back ({self._last_jump[1]}): model and exposure restarted")
+        frames = {raw.decode("utf-8", "replace"): n for raw, n in self.frames_seen.items()}
+        self.frames_seen.clear()
+        if len(frames) > 1:
+            problems.append(f"{len(frames)} frame_ids on '{topic}' in the last {elapsed:.0f} s ("
+                            + ", ".join(f"{name or '(empty)'} {n}" for name, n in sorted(frames.items()))
+                            + "): two sensors on one topic are merged into one signal")
+            self.get_logger().warning(problems[-1], throttle_duration_sec=30.0)
+        if len(publishers) > 1:
+            problems.append(f"{len(publishers)} publishers on '{topic}' ({', '.join(names)}): their samples "
+                            "would be merged into one signal")
+            self.get_logger().warning(problems[-1], throttle_duration_sec=30.0)
         seen = self.processed or self.rejected
         idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
         expected_s = self._expected_interval_s()
         if seen and expected_s is not None and idle_s > max(STALE_INTERVALS * expected_s, STALE_MIN_S):
             problems.append(f"input stale: no sample for {idle_s:.1f} s (expected every {1000 * expected_s:.3g} ms)")
-        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK  # before any input: OK
+        waited = now - self._started
+        if not seen and waited > self._p("diagnostics.no_input_after_s"):
+            qos = sum(self.incompatible_qos.values())
+            problems.append(f"no input on '{topic}' for {waited:.0f} s: {len(publishers)} publisher(s)"
+                            + (f" ({', '.join(names)})" if names else "")
+                            + (f", {qos} incompatible QoS event(s) ("
+                               + ", ".join(f"{k} {n}" for k, n in sorted(self.incompatible_qos.items())) + ")"
+                               if qos else ""))
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
         status.message = "; ".join([f"cushion {self._p(cp.PRESET)}; {self.processed} samples"] + problems
-                                   + ([] if seen else ["waiting for input"]))
+                                   + ([] if seen or problems else ["waiting for input"]))
+        rate = self.exposure.fs_hz
         values = {
             "cushion": self._p(cp.PRESET),
             "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
@@ -103,17 +186,32 @@ class ExposureMixin:
             "samples_rejected_recent": str(sum(recent.values())),
             "rejected_per_s_recent": f"{sum(recent.values()) / window_s:.3g}",
             "recent_window_s": f"{window_s:g}",
+            "samples_missed": str(self.missed_samples), "intervals_with_missed_samples": str(self.missed_intervals),
             "gap_restarts": str(self.integrator.restarts),
             "time_jumps": str(self.time_jumps),
             "last_time_jump": self._last_jump[1] if self._last_jump else "none",
             "input_idle_s": f"{idle_s:.2f}" if seen else "n/a",
             "input_rate_hz": f"{processed / elapsed:.1f}",
+            "stream_rate_hz": f"{rate:.1f}" if rate else "n/a",
+            "input_frame_id": self.input_frame if seen else "n/a",
+            "input_frame_ids_recent": ",".join(sorted(frames)) or "none",
+            "publishers": str(len(publishers)), "publisher_nodes": ",".join(names) or "none",
+            "incompatible_qos_events": str(sum(self.incompatible_qos.values())),
             "processing_time_us_per_sample": f"{busy / max(processed, 1) / 1000:.2f}",
         }
         values.update({f"rejected_{reason}": str(n) for reason, n in sorted(self.rejected.items())})
         values.update({f"callback_errors_{where}": str(n) for where, n in sorted(self.callback_errors.items())})
+        hints = []
         if recent.get("stamp_zero"):
-            values["hint"] = STAMP_ZERO_HINT
+            hints.append(STAMP_ZERO_HINT)
+        low = low_rate_hint(rate, self.exposure.weighting) if rate else ""
+        if low:
+            hints.append(low)
+            if not self._low_rate_said:
+                self._low_rate_said = True
+                self.get_logger().warning(low)
+        if hints:
+            values["hint"] = "; ".join(hints)
         measured = getattr(self, "measured", None)
         if self.measurement != "none":
             peak = (measured or {}).get("peak")
@@ -124,7 +222,8 @@ class ExposureMixin:
             if measured and measured.get("note"):
                 values["measured_note"] = measured["note"]
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        array = DiagnosticArray(status=[status] + self._exposure_statuses())
+        self._publish_exposure()
+        array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
 
@@ -143,6 +242,20 @@ class ExposureMixin:
         if self.input_type == "accel_array":
             return self._block_s
         return 1.0 / self.exposure.fs_hz if self.exposure.fs_hz else None
+
+
+def low_rate_hint(rate_hz: float, weighting: str) -> str:
+    """What a stream sampled below 200 Hz misses of ISO 2631-1's 0.5-80 Hz, in the offline reader's words
+    (:func:`wc_vibration.recordings.checks.rate`); '' at a full-band rate."""
+    try:
+        notes = checks.rate(rate_hz, "input", weighting)
+    except RecordError as err:
+        return str(err)
+    return notes[0] if notes else ""
+
+
+def _node_name(namespace: str, name: str) -> str:
+    return f"{namespace.rstrip('/')}/{name}"
 
 
 def _fmt(value: float) -> str:

@@ -5,17 +5,21 @@ from __future__ import annotations
 
 import math
 import time
+from collections import Counter
+from typing import Any
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PointStamped
-from rclpy.qos import (QoSProfile, ReliabilityPolicy, qos_profile_sensor_data)
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.qos import QoSPolicyKind, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..core import calibration as cal
 from ..core.errors import InputError
 from ..core.gravity import TrackingGravity, forward_vector, horizontal
+from ..core.timeline import JUMP, StampGate
 from ..core.triaxial import LiveTriaxial
 from ..core.stepper import NS_PER_S
 from ..bags import cdr
@@ -27,6 +31,8 @@ MESSAGES = {"imu": Imu, "accel": AccelStamped, "displacement": PointStamped, "ac
 IMU_TYPE = MSGTYPES["imu"]
 #: accel_array input faster than real time: weight the exposure every this many samples, not only at 1 Hz.
 EXPOSURE_FLUSH_SAMPLES = 20_000
+#: Intervals whose median is the stream's rate for counting missed samples until the exposure knows it.
+FIRST_INTERVALS = 15
 STAMP_ZERO_HINT = ("header.stamp is 0: publish stamped messages, e.g. `header: auto`, or set "
                    "`input.stamp_source: receipt`")
 
@@ -36,6 +42,11 @@ class InputMixin:
 
     def _setup_subscription(self) -> None:
         self.triaxial = {}  # the measured channels on three axes, with imu input and input.axis gravity
+        self.gate = None  # stamped input: which samples continue the timeline (core/timeline.py)
+        self._first_intervals: list[int] = []
+        self.frames_seen: Counter[bytes] = Counter()  # input frame_ids since the last diagnostics tick
+        self.incompatible_qos: Counter[str] = Counter()  # {policy: events} of publishers the subscription refused
+        events = SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_qos)
         if self._p("input.qos_reliability") == "reliable":
             qos = QoSProfile(depth=self._p("input.qos_depth"), reliability=ReliabilityPolicy.RELIABLE)
         else:
@@ -43,7 +54,8 @@ class InputMixin:
                              durability=qos_profile_sensor_data.durability)
         if self.input_type == "accel_array":
             self.subscription = self.create_subscription(Float64MultiArray, "excitation",
-                                                         self._guarded("excitation", self._on_array), qos)
+                                                         self._guarded("excitation", self._on_array), qos,
+                                                         event_callbacks=events)
             return
         # Single samples arrive as raw CDR and are read at their fixed offsets (wc_vibration.bags.cdr): a typed
         # take of an Imu costs tens of microseconds, the read ~1 us.
@@ -59,12 +71,13 @@ class InputMixin:
             self.triaxial["input"] = LiveTriaxial("seat", self._p("input.max_gap_s"))
             if self.measurement == "imu":
                 self.triaxial["measured_seat"] = LiveTriaxial("seat", self._p("input.max_gap_s"))
-        self.triaxial_pubs = {name: self.create_publisher(DiagnosticStatus, f"~/exposure/measured_{name.split('_')[-1]}",
+        self.triaxial_pubs = {name: self.create_publisher(DiagnosticArray, f"~/exposure/measured_{name.split('_')[-1]}",
                                                           10) for name in self.triaxial}
         self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
         self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
+        self.gate = StampGate(self.integrator.max_gap_ns, self._p("input.jump_confirm_samples"))
         self.subscription = self.create_subscription(MESSAGES[self.input_type], "excitation", self._on_raw, qos,
-                                                     raw=True)
+                                                     raw=True, event_callbacks=events)
         if self.measurement != "none":
             window = self._p("calibration.window_s")
             self.frame_window, self.seat_window = cal.SampleWindow(window), cal.SampleWindow(window)
@@ -72,6 +85,18 @@ class InputMixin:
             self._seat_field = "accel.linear.z" if self.measurement == "accel" else self._field
             self.create_subscription(MESSAGES[self.measurement], "measured_seat",
                                      self._guarded("measured_seat", self._on_measured_seat), qos, raw=True)
+
+    def _on_incompatible_qos(self, info: Any) -> None:
+        """A publisher on the excitation topic whose QoS the subscription cannot match (counted for the model
+        status, which names it after the start-up grace period)."""
+        try:
+            policy = QoSPolicyKind(info.last_policy_kind).name.lower()
+        except ValueError:
+            policy = str(info.last_policy_kind)
+        self.incompatible_qos[policy] += 1
+        self.get_logger().warning(f"a publisher on '{self.subscription.topic_name}' offers an incompatible QoS "
+                                  f"({policy}): its samples never arrive; {sum(self.incompatible_qos.values())} "
+                                  "such events", throttle_duration_sec=5.0)
 
     def _choose_estimate_channels(self) -> None:
         """Frame/seat acceleration when both exist, else displacement (frame-displacement input)."""
@@ -155,16 +180,46 @@ class InputMixin:
         if sample is None:
             return
         t_ns, u = sample
-        last = self.integrator.last_stamp_ns
-        if last is not None and t_ns < last - self.integrator.max_gap_ns:
-            self._new_record(last, t_ns)
+        if not math.isfinite(u):  # before the gate: a refused value must not move the timeline
+            self._reject("non_finite", f"input sample {u} at {t_ns} ns")
+            return
+        frame = cdr.frame_id_bytes(data)
+        self.frames_seen[frame] += 1
+        if frame != self._frame_raw:
+            self._frame_changed(frame)
+        last = self.gate.last_ns
+        verdict = self.gate.offer(t_ns, (u, self._axes.get("")))
+        for t_refused, _ in verdict.refused:
+            self._reject(verdict.reason, self._off_line(t_refused, last))
+        if verdict.action == JUMP:
+            self._new_record(last, verdict.samples[0][0])
+        for t_ns, (u, axes) in verdict.samples:
+            self._integrate(t_ns, u, axes)
+        self._busy_ns += time.perf_counter_ns() - start
+
+    def _off_line(self, t_ns: int, last_ns: int | None) -> str:
+        """Why a sample's stamp was refused, with the numbers."""
+        if last_ns is None:
+            return f"stamp {t_ns / NS_PER_S:.6f} s"
+        step = (t_ns - last_ns) / NS_PER_S
+        if step <= 0:
+            return f"stamp {t_ns / NS_PER_S:.6f} s is not after the last one, {last_ns / NS_PER_S:.6f} s ({step:+.6f} s)"
+        return (f"stamp {t_ns / NS_PER_S:.6f} s is {step:+.3f} s from the stream's {last_ns / NS_PER_S:.6f} s, beyond "
+                f"input.max_gap_s, and the stream did not go on from it ({self.gate.confirm} samples in a row make a "
+                "new timeline)")
+
+    def _integrate(self, t_ns: int, u: float, axes: tuple[float, float, float] | None) -> None:
+        """One accepted sample through the model, its outputs published and counted."""
+        previous = self.integrator.last_stamp_ns
         try:
             out = self.integrator.step(t_ns, u)
         except InputError as err:
             self._reject("non_finite" if "finite" in str(err) else "stamp_not_increasing", str(err))
             return
-        if self.triaxial:
-            self.triaxial["input"].push(t_ns, *self._axes[""])
+        if previous is not None and 0 < t_ns - previous <= self.integrator.max_gap_ns:
+            self._count_missed(t_ns - previous)
+        if self.triaxial and axes is not None:
+            self.triaxial["input"].push(t_ns, *axes)
         if self.frame_window is not None:
             self.frame_window.push(t_ns, u)
         sec, nanosec = divmod(t_ns, NS_PER_S)
@@ -179,31 +234,53 @@ class InputMixin:
         r0, r1, r2 = self._exposure_rows
         self.exposure.push(t_ns, (out[r0], out[r1], out[r2]))
         self.processed += 1
-        self._busy_ns += time.perf_counter_ns() - start
+
+    def _count_missed(self, dt_ns: int) -> None:
+        """Count an interval that spans whole sample intervals with no sample (lost on the way: best effort, a
+        full queue): by the exposure's rate once known, before that by the median of the first intervals."""
+        fs = self.exposure.fs_hz
+        if not fs:
+            first = self._first_intervals
+            if len(first) < FIRST_INTERVALS:
+                first.append(dt_ns)
+                return
+            fs = NS_PER_S / float(np.median(first))
+        missing = round(dt_ns * fs / NS_PER_S) - 1
+        if missing > 0:
+            self.missed_intervals += 1
+            self.missed_samples += missing
+
+    def _frame_changed(self, frame: bytes) -> None:
+        """The input's header.frame_id differs from the last sample's: the outputs follow it (unless
+        output.frame_id names one); more than one in a diagnostics period is reported there."""
+        self._frame_raw = frame
+        self.input_frame = frame.decode("utf-8", "replace")
+        self._set_output_frame()
 
     def _new_record(self, last_ns: int, t_ns: int) -> None:
-        """A stamp earlier than the last one by more than ``input.max_gap_s``: another timeline (a bag replayed
-        after live data, a looped replay, a restarted /clock). Like a tf buffer on a time jump, the node starts
-        over: the model from rest, the exposure and transmissibility records anew; logged once, and reported
-        in /diagnostics for ``diagnostics.window_s``."""
-        self.exposure.end_record()  # the old timeline's last samples counted, its stamps forgotten
-        before = self.exposure.figures("seat")
-        summary = (f"; the previous record: {before['duration_s']:.1f} s, seat a_w {before['a_w']:.4g} m/s^2"
-                   if before.get("samples") else "")
+        """The stream went on from a stamp earlier than the last one by more than ``input.max_gap_s``: another
+        timeline (a bag replayed after live data, a looped replay, a restarted /clock). Like a tf buffer on a
+        time jump, the node starts over: the model from rest, the exposure and transmissibility records anew.
+        The ended record's figures go to the latched ``~/exposure/previous/<segment>``; the jump is logged
+        (throttled) and reported in /diagnostics for ``diagnostics.window_s``."""
+        jump = (f"stamp {t_ns / NS_PER_S:.3f} s after {last_ns / NS_PER_S:.3f} s "
+                f"({(t_ns - last_ns) / NS_PER_S:+.3f} s)")
+        summary = self._end_exposure_record(f"time jumped back: {jump}")
         self.time_jumps += 1
-        self._last_jump = (time.monotonic(), f"stamp {t_ns / NS_PER_S:.3f} s after {last_ns / NS_PER_S:.3f} s "
-                           f"({(t_ns - last_ns) / NS_PER_S:+.3f} s)")
+        self._last_jump = (time.monotonic(), jump)
         self._restart_state()
         self.exposure.reset()
         for live in self.triaxial.values():
             live.new_record()
-        self.get_logger().warning(f"time jumped back: {self._last_jump[1]}; model state, exposure and "
-                                  f"transmissibility records restarted{summary}")
+        self.get_logger().warning(f"time jumped back: {jump}; model state, exposure and transmissibility records "
+                                  f"restarted{summary}; {self.time_jumps} so far", throttle_duration_sec=5.0)
 
     def _restart_state(self) -> None:
         """The model from rest and an empty transmissibility window; the next sample is taken whatever its
         stamp."""
         self.integrator.reset()
+        if getattr(self, "gate", None) is not None:
+            self.gate.reset()
         self.window.reset()
         self._estimate_peak = None
         self._seat_last_ns = -1
@@ -214,6 +291,7 @@ class InputMixin:
     def _reset_model(self) -> None:
         """``~/reset``: the model state from rest; the exposure record ends there, its figures go on
         (``~/reset_exposure`` restarts those)."""
+        self._end_exposure_record("~/reset")
         self._restart_state()
         self.exposure.end_record()
         for live in self.triaxial.values():

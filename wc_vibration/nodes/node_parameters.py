@@ -78,12 +78,18 @@ PARAMETERS: tuple[Param, ...] = (
           "arrival (for sources that do not stamp)", choices=STAMP_SOURCES, read_only=True),
     Param("input.max_gap_s", 0.1, "an interval between samples longer than this restarts the model from rest", "s",
           1e-6, 3600.0),
+    Param("input.jump_confirm_samples", 10, "samples in a row, in line with each other, that make a stamp more than "
+          "input.max_gap_s off the stream a new timeline (a jump back ends the record); fewer are refused as "
+          "stamp_out_of_line and the record kept", "", 1, 10000, read_only=True),
     Param("input.qos_reliability", "best_effort", "excitation QoS reliability (best_effort: sensor data)",
           choices=RELIABILITIES, read_only=True),
     Param("input.qos_depth", 100, "excitation QoS history depth", "", 1, 100000, read_only=True),
     Param("output.qos_depth", 100, "history depth of the reliable ~/accel/* and ~/accel_array publishers: how many "
           "samples a subscriber may fall behind (or a lost packet wait for repair) before it misses one; deeper "
           "histories cost latency (1000 gave ~10 ms stalls every ~0.7 s at 1 kHz)", "", 1, 100000, read_only=True),
+    Param("output.frame_id", "", "header.frame_id of ~/accel/*: empty = the input's own frame_id (the model's "
+          "vertical is the input's z, or the up of input.axis gravity); name a gravity-aligned frame tf knows "
+          "to publish in it", read_only=True),
     Param("transmissibility.window_s", 30.0, "sliding window of the estimate", "s", 1.0, 600.0, read_only=True),
     Param("transmissibility.segment_s", 4.0, "Welch segment of the estimate (resolution 1/segment_s Hz)", "s",
           0.25, 60.0, read_only=True),
@@ -93,6 +99,8 @@ PARAMETERS: tuple[Param, ...] = (
           read_only=True),
     Param("diagnostics.window_s", 10.0, "the model status reports rejected samples and time jumps of the last this "
           "many seconds (totals since start are kept as values)", "s", 1.0, 3600.0),
+    Param("diagnostics.no_input_after_s", 5.0, "the model status turns WARN when no sample has arrived this long "
+          "after start-up (publishers seen and incompatible-QoS events named)", "s", 0.1, 3600.0, read_only=True),
     Param("exposure.weighting", "wk", "ISO 2631-1 frequency weighting of the model's exposure figures",
           choices=tuple(wt.WEIGHTINGS), read_only=True),
     Param("exposure.daily_hours", 8.0, "daily exposure duration for the ISO 2631-1 Annex B health guidance zone",

@@ -17,7 +17,7 @@ from typing import Any
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
@@ -102,6 +102,9 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self._declare_parameters()
 
         self.processed = 0
+        self.missed_intervals = self.missed_samples = 0  # intervals of the stream with samples missing
+        self._started = time.monotonic()
+        self._low_rate_said = False
         self._busy_ns = 0
         self._window_counts = (0, 0)  # processed, busy_ns at the last diagnostics tick
         self._last_diag = time.monotonic()
@@ -344,10 +347,17 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
             self._publish_model_transmissibility(model)
             params = model.params
             self.get_logger().info(f"model switched: cushion {self._p(cp.PRESET)} "
-                                   f"(c4 {params['c4']:g} N*s/m, k4 {params['k4']:g} N/m, m4 {params['m4']:g} kg)")
+                                   f"(c4 {params['c4']:g} N*s/m, k4 {params['k4']:g} N/m, m4 {params['m4']:g} kg): "
+                                   f"f_res {model.peak.f_res_hz:.2f} Hz, T_peak {model.peak.t_peak:.3f}")
         for p in parameters:
             if p.name == "input.max_gap_s":
                 self.integrator.max_gap_ns = self.exposure.max_gap_ns = int(round(p.value * NS_PER_S))
+
+    def _set_output_frame(self) -> None:
+        """The ~/accel/* encoders in ``output.frame_id``, or the input's frame_id when that is empty (raw CDR: a
+        third of a typed publish)."""
+        frame = self._p("output.frame_id") or self.input_frame
+        self.accel_encoders = {segment: AccelStampedEncoder(frame) for segment in self.accel_pubs}
 
     def _cushion_label(self) -> str:
         preset = self._p(cp.PRESET)
@@ -392,7 +402,8 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         for segment in published:
             self.accel_pubs[segment] = self.create_publisher(AccelStamped, f"~/accel/{segment}", depth,
                                                              event_callbacks=quiet)
-            self.accel_encoders[segment] = AccelStampedEncoder(segment)  # raw CDR: a third of a typed publish
+        self.input_frame, self._frame_raw = "", None
+        self._set_output_frame()
         self.array_pub = (self.create_publisher(Float64MultiArray, "~/accel_array", depth, event_callbacks=quiet)
                           if self.input_type == "accel_array" else None)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -402,8 +413,13 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self.estimate_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/estimate", 10,
                                                   event_callbacks=quiet)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10, event_callbacks=quiet)
-        self.exposure_pubs = {s: self.create_publisher(DiagnosticStatus, f"~/exposure/{s}", 10, event_callbacks=quiet)
+        self.exposure_pubs = {s: self.create_publisher(DiagnosticArray, f"~/exposure/{s}", 10, event_callbacks=quiet)
                               for s in EXPOSURE_SEGMENTS}
+        # The figures of the record that ended last (a jump back, ~/reset, ~/reset_exposure, a rate change), for
+        # a listener that joins later; and the cushion and model in use.
+        self.previous_pubs = {s: self.create_publisher(DiagnosticArray, f"~/exposure/previous/{s}", latched,
+                                                       event_callbacks=quiet) for s in EXPOSURE_SEGMENTS}
+        self.cushion_pub = self.create_publisher(DiagnosticArray, "~/cushion", latched, event_callbacks=quiet)
         self.window = StreamingH1(self._p("transmissibility.segment_s"), self._p("transmissibility.overlap"),
                                   max(self._p("transmissibility.window_s"), self._p("transmissibility.segment_s")),
                                   self._p("transmissibility.fmax_hz"))

@@ -284,8 +284,10 @@ def _from_readings(spec: Spec, r: Readings) -> Record:
     if r.input_type == "imu":
         names = [f"linear_acceleration.{a}" for a in AXES]
     elif r.input_type == "accel":
-        names = [f"accel.linear.{a}" for a in AXES]
-        notes.append("AccelStamped: taken as gravity-free, in the chair's axes")
+        names = [f"accel.linear.{a}" for a in AXES][-r.values.shape[1]:]
+        notes.append("AccelStamped: taken as gravity-free, in the chair's axes"
+                     + ("; x and y are NaN (unknown) in every message: the vertical alone"
+                        if r.values.shape[1] == 1 else ""))
     else:
         names = ["point.z"]
         notes.append("PointStamped: a displacement [m]")

@@ -1,0 +1,80 @@
+"""The live stamp gate: a lone stamp off the stream is refused, a stream that goes on from a jump is a new timeline,
+two interleaved clocks never make one of the other's samples (core/timeline.py, no ROS)."""
+
+from __future__ import annotations
+
+import pytest
+
+from wc_vibration.core.timeline import GAP, HOLD, JUMP, TAKE, StampGate
+
+DT = 5_000_000  # 200 Hz [ns]
+MAX_GAP = 100_000_000
+
+
+def run(gate: StampGate, stamps: list[int]) -> tuple[list[int], list[int], list[str]]:
+    """Stamps taken (in the order handed over), refused, and the actions."""
+    taken, refused, actions = [], [], []
+    for t in stamps:
+        v = gate.offer(t, t)
+        taken += [s for s, _ in v.samples]
+        refused += [s for s, _ in v.refused]
+        actions.append(v.action)
+    return taken, refused, actions
+
+
+def test_a_lone_sample_a_second_back_is_refused_and_the_stream_kept():
+    stamps = [10_000_000_000 + k * DT for k in range(20)]
+    glitch = stamps[:10] + [stamps[9] - 1_000_000_000] + stamps[10:]
+    taken, refused, actions = run(StampGate(MAX_GAP, 5), glitch)
+    assert taken == stamps and refused == [stamps[9] - 1_000_000_000]
+    assert JUMP not in actions
+
+
+def test_a_lone_sample_a_second_ahead_is_refused_too():
+    stamps = [k * DT + 1 for k in range(20)]
+    taken, refused, _ = run(StampGate(MAX_GAP, 5), stamps[:10] + [stamps[9] + 1_000_000_000] + stamps[10:])
+    assert taken == stamps and refused == [stamps[9] + 1_000_000_000]
+
+
+@pytest.mark.parametrize("confirm", [1, 3, 10])
+def test_a_stream_that_goes_on_from_a_jump_is_a_new_timeline_with_nothing_lost(confirm):
+    before = [1000 * 10**9 + k * DT for k in range(10)]
+    after = [10 * 10**9 + k * DT for k in range(confirm + 5)]
+    taken, refused, actions = run(StampGate(MAX_GAP, confirm), before + after)
+    assert taken == before + after and refused == []
+    assert actions.count(JUMP) == 1 and actions[len(before) + confirm - 1] == JUMP
+    assert actions[len(before):len(before) + confirm - 1] == [HOLD] * (confirm - 1)
+
+
+def test_a_pause_longer_than_max_gap_is_a_gap_once_the_stream_goes_on():
+    stamps = [k * DT + 1 for k in range(10)] + [2 * 10**9 + k * DT for k in range(10)]
+    taken, refused, actions = run(StampGate(MAX_GAP, 4), stamps)
+    assert taken == stamps and refused == [] and actions.count(GAP) == 1 and JUMP not in actions
+
+
+def test_two_interleaved_clocks_keep_the_first_and_refuse_every_other_sample():
+    sensor = [k * DT + 1 for k in range(200)]  # a sensor clock from 0
+    ros = [1_797_000_000 * 10**9 + k * DT for k in range(200)]  # ROS time
+    mixed = [t for pair in zip(sensor, ros) for t in pair]
+    gate = StampGate(MAX_GAP, 10)
+    taken, refused, actions = run(gate, mixed)
+    assert taken == sensor and refused == ros[:-1] and [t for t, _ in gate.held] == ros[-1:]  # the last: waiting
+    assert JUMP not in actions and GAP not in actions
+
+
+def test_repeated_and_slightly_earlier_stamps_are_refused_at_once_as_not_increasing():
+    gate = StampGate(MAX_GAP, 3)
+    assert gate.offer(10 * DT).action == TAKE
+    for t in (10 * DT, 10 * DT - 50_000_000, 10 * DT):  # within max_gap behind: never held, never a timeline
+        v = gate.offer(t)
+        assert v.action == HOLD and v.reason == "stamp_not_increasing" and [s for s, _ in v.refused] == [t]
+    assert gate.held == [] and gate.offer(11 * DT).action == TAKE
+
+
+def test_reset_takes_the_next_stamp_whatever_it_is():
+    gate = StampGate(MAX_GAP, 10)
+    gate.offer(5 * 10**9)
+    gate.reset()
+    assert gate.offer(1).action == TAKE and gate.last_ns == 1
+    with pytest.raises(ValueError, match="confirm 0"):
+        StampGate(MAX_GAP, 0)

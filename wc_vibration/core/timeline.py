@@ -1,0 +1,96 @@
+"""Which live samples continue the stream's timeline: a lone stamp out of line is refused, a jump is taken once
+the stream goes on from it.
+
+A sample is *in line* when its stamp is later than the last one taken by at most ``max_gap_ns``. A sample
+earlier than the last one by no more than ``max_gap_ns`` (or equal to it) is refused at once (a repeated or
+reordered stamp). Any other sample — earlier by more than ``max_gap_ns`` (a clock that jumped back, another
+publisher's clock) or later by more (a clock that jumped ahead, a sensor that paused) — is held. Held samples
+become the stream's timeline when ``confirm`` of them follow one another in line; they are then handed over
+in order (a *jump* back, or a *gap* ahead), so that nothing of a real jump is lost. A sample in line with the
+old timeline in the meantime refuses the held ones (a glitch), and a held sample that the next one does not
+continue is refused in its turn. Two publishers interleaving two clocks therefore never make a timeline of the
+other's samples: every other sample is refused, and counted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+#: Samples in a row, in line with each other, that make a stamp out of line a new timeline.
+CONFIRM_SAMPLES = 10
+
+TAKE, HOLD, JUMP, GAP = "take", "hold", "jump", "gap"
+
+
+@dataclass
+class Verdict:
+    """What to do with the samples after one offer.
+
+    Attributes
+    ----------
+    action : str
+        ``take`` (integrate ``samples``, the offered one), ``hold`` (nothing yet), ``jump`` (a new timeline
+        earlier than the last: end the record, then integrate ``samples``), ``gap`` (the stream goes on later
+        than ``max_gap_ns`` after the last: integrate ``samples``, the first after a gap).
+    samples : list of (stamp_ns, payload)
+        In stamp order.
+    refused : list of (stamp_ns, payload)
+        Samples given up: held ones that did not become a timeline, or the offered one.
+    reason : str
+        Why ``refused`` were: ``stamp_not_increasing`` or ``stamp_out_of_line``.
+    """
+
+    action: str
+    samples: list = field(default_factory=list)
+    refused: list = field(default_factory=list)
+    reason: str = ""
+
+
+class StampGate:
+    """Decides sample by sample whether a stamp continues the stream (see the module docstring).
+
+    Parameters
+    ----------
+    max_gap_ns : int
+        The longest interval [ns] between two samples of one timeline (``input.max_gap_s``).
+    confirm : int
+        Samples in a row that make a timeline of stamps out of line (>= 1; 1 takes every jump at once).
+    """
+
+    def __init__(self, max_gap_ns: int, confirm: int = CONFIRM_SAMPLES) -> None:
+        if confirm < 1:
+            raise ValueError(f"confirm {confirm!r} must be >= 1")
+        self.max_gap_ns = int(max_gap_ns)
+        self.confirm = int(confirm)
+        self.last_ns: int | None = None
+        self.held: list[tuple[int, Any]] = []
+
+    def reset(self) -> None:
+        """Forget the timeline: the next sample is taken whatever its stamp."""
+        self.last_ns = None
+        self.held = []
+
+    def offer(self, t_ns: int, payload: Any = None) -> Verdict:
+        """One sample (stamp [ns], anything to hand back); what to do now."""
+        last = self.last_ns
+        if last is None:
+            self.last_ns = t_ns
+            return Verdict(TAKE, [(t_ns, payload)])
+        if last < t_ns <= last + self.max_gap_ns:
+            refused, self.held = self.held, []
+            self.last_ns = t_ns
+            return Verdict(TAKE, [(t_ns, payload)], refused, "stamp_out_of_line" if refused else "")
+        if last - self.max_gap_ns <= t_ns <= last:
+            return Verdict(HOLD, refused=[(t_ns, payload)], reason="stamp_not_increasing")
+        refused: list = []
+        if self.held and self.held[-1][0] < t_ns <= self.held[-1][0] + self.max_gap_ns:
+            self.held.append((t_ns, payload))
+        else:
+            refused, self.held = self.held, [(t_ns, payload)]
+        if len(self.held) < self.confirm:
+            return Verdict(HOLD, refused=refused, reason="stamp_out_of_line" if refused else "")
+        samples, self.held = self.held, []
+        self.last_ns = samples[-1][0]
+        return Verdict(JUMP if samples[0][0] < last else GAP, samples, refused,
+                       "stamp_out_of_line" if refused else "")
