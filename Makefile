@@ -24,8 +24,11 @@ run: $(STAMP)
 	$(PY) -m wc_vibration.cli transmissibility --cushion all --plot $(OUT)/transmissibility.png
 	$(PY) -m wc_vibration.demo
 
+# The tests run on one pytest worker per core (pytest-xdist); each worker claims its own ROS_DOMAIN_ID.
+TEST_WORKERS ?= auto
+
 test: $(STAMP)
-	$(PY) -m pytest -q test
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
 
 # Benchmarks print tables of ratios and figures measured side by side in one run (about 17 minutes).
 bench: $(STAMP)

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 
 import numpy as np
 import pytest
 import yaml
 
+from cli_runner import run_cli
 from wc_vibration import recordings
 from wc_vibration import bags
 from wc_vibration.bags import cdr, recording
@@ -101,9 +101,8 @@ def test_analyze_drops_bad_samples_like_the_node_and_handles_jitter(tmp_path):
 
 def test_analyze_cli_writes_bags_csv_plots_and_json(course_bag, tmp_path):
     out = tmp_path / "out"
-    run = subprocess.run(CLI + ["analyze", str(course_bag), "--topic", "/wrc/ground_accel", "--input-type", "accel",
-                                "--cushion", "jay_j2_deep_contour", "--out", str(out), "--json"],
-                         capture_output=True, text=True, timeout=120)
+    run = run_cli(["analyze", str(course_bag), "--topic", "/wrc/ground_accel", "--input-type", "accel",
+                   "--cushion", "jay_j2_deep_contour", "--out", str(out), "--json"])
     assert run.returncode == 0, run.stderr
     (row,) = json.loads(run.stdout)
     assert row["cushion"] == "jay_j2_deep_contour" and row["seat_rms"] > 0
@@ -119,7 +118,7 @@ def test_analyze_cli_writes_bags_csv_plots_and_json(course_bag, tmp_path):
 
 
 def _error(args, cwd=None):
-    run = subprocess.run(CLI + args, capture_output=True, text=True, timeout=120, cwd=cwd)
+    run = run_cli(args, cwd=cwd)
     assert run.returncode == 2 and run.stdout == "", (run.returncode, run.stdout, run.stderr)
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("wc-vibration: error: "), run.stderr
@@ -127,6 +126,8 @@ def _error(args, cwd=None):
 
 
 def test_bag_errors_are_one_line(course_bag, tmp_path):
+    """A missing path, a file that is no bag, a topic the bag lacks (the topics it has listed) and one of an
+    unsupported type, and a profile onto an existing bag: each one line from the CLI, exit 2."""
     analyze = ["--input-type", "accel"]
     assert "no such file or directory" in _error(["analyze", str(tmp_path / "nope"), "--topic", "/x", *analyze])
     (tmp_path / "notes.txt").write_text("not a bag")
@@ -156,8 +157,8 @@ def test_truncated_and_empty_bags_are_refused(course_bag, tmp_path):
 
 
 def test_profile_cli_writes_the_default_course(tmp_path):
-    run = subprocess.run(CLI + ["profile", "--out", str(tmp_path / "wrc.db3bag"), "--storage", "sqlite3",
-                                "--rate", "100", "--seed", "9"], capture_output=True, text=True, timeout=120)
+    run = run_cli(["profile", "--out", str(tmp_path / "wrc.db3bag"), "--storage", "sqlite3", "--rate", "100",
+                   "--seed", "9"])
     assert run.returncode == 0, run.stderr
     counts = bags.topics(tmp_path / "wrc.db3bag")
     course = profiles.load_course()

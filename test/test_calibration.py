@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from cli_runner import run_cli
 from wc_vibration.core import calibration as cal
 from wc_vibration.core import cushions
 from wc_vibration.core.config import load_yaml
@@ -27,7 +28,7 @@ START = "roho_high_profile"
 
 
 def run(*args) -> subprocess.CompletedProcess:
-    return subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=300)
+    return run_cli(args)
 
 
 def truth_params():
@@ -131,6 +132,9 @@ def test_peak_target_is_recovered_and_unreachable_ones_refused():
 
 
 def test_paper_fits_every_cushion_to_its_measured_pair():
+    """`calibrate --paper`: Table 2 reproduces every Table 4 simulated value within the paper's tolerance, and each
+    reachable Table 4 measured pair is hit by the fitted cushion within 0.2 % as the model itself computes it;
+    the unreachable one (T_peak < 1) is said to be."""
     result = run("calibrate", "--paper", "--json")
     assert result.returncode == 0, result.stderr
     rows = {r["cushion"]: r for r in json.loads(result.stdout)}
@@ -186,6 +190,9 @@ def test_a_fit_from_records_does_not_move_with_the_welch_segment(ride):
 
 
 def test_calibrate_recovers_the_cushion_from_a_bag_and_saves_it(ride, tmp_path):
+    """From a ride recorded on a known cushion, `calibrate` fits c4 and k4 within 2 % with 95 % intervals that hold
+    the truth, saves the fit to a library file (umask honoured, provenance kept) that `transmissibility` and
+    `compare` then use by name; saving over it needs --force and a preset's name is refused."""
     library = tmp_path / "lib.yaml"
     plot = tmp_path / "cal.png"
     result = run("calibrate", ride, "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu",
@@ -305,6 +312,9 @@ def test_bad_curves_are_one_line_errors(tmp_path, content, message):
 
 
 def test_calibrate_argument_errors(ride, tmp_path):
+    """Every way `calibrate` can be asked wrongly (an unreachable peak, no source, two sources, an unknown fit name,
+    a missing topic, a segment as long as the record, --save without a library, a library value out of bounds)
+    is one readable line and exit 2."""
     one_line_error(run("calibrate", "--f-res", 3.3, "--t-peak", 0.99), "T_peak 0.99 is unreachable")
     one_line_error(run("calibrate"), "give one of SOURCE, --curve, --f-res with --t-peak, or --paper")
     one_line_error(run("calibrate", "--paper", "--f-res", 3), "(got --f-res/--t-peak, --paper)")

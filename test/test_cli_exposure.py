@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
+from cli_runner import run_cli
 from wc_vibration import recordings
 from wc_vibration.bags import recording
 from wc_vibration.core import cushions, profiles
@@ -20,7 +21,7 @@ CLI = [sys.executable, "-m", "wc_vibration.cli"]
 
 
 def run(args, code=0):
-    done = subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True, timeout=300)
+    done = run_cli(args)
     assert done.returncode == code, (done.returncode, done.stdout, done.stderr)
     return done
 
@@ -34,6 +35,8 @@ def error(args) -> str:
 
 @pytest.mark.parametrize("rate", [100.0, 1000.0, 5000.0])
 def test_weighting_lists_analog_and_achieved_digital_factors(rate):
+    """`weighting --rate`: the analog factors of ISO 2631-1 Table 3, the digital sections' achieved response and
+    error at that rate computed independently, and which weighting the live node uses there."""
     out = json.loads(run(["weighting", "--weighting", "wd", "--rate", rate, "--json"]).stdout)
     rows = {r["frequency_hz"]: r for r in out["factors"]}
     assert list(rows) == wt.NOMINAL_HZ.tolist()
@@ -52,6 +55,9 @@ def test_weighting_lists_analog_and_achieved_digital_factors(rate):
 
 
 def test_exposure_of_a_logger_csv(tmp_path):
+    """`exposure` of a 200 Hz logger CSV with gravity in it: a_w, VDV, MTVV and crest factor of a sine against their
+    closed forms, the comfort band and the 4 h zone limits; a missing column, an uneven clock with --resample
+    off, a bad cell and a missing file are one line each."""
     fs, f, a, seconds = 200.0, 5.0, 0.7, 120.0
     t = np.arange(int(seconds * fs)) / fs
     csv = tmp_path / "seat.csv"
@@ -122,6 +128,9 @@ def small_course(tmp_path_factory):
 
 
 def test_compare_ranks_every_cushion_on_the_same_course(small_course, tmp_path):
+    """`compare` ranks all seven presets by seat VDV with each row's f_res/T_peak equal to the model's peak and SEAT
+    % to its definition, draws the plot, gives the same figures from the same course as a bag, and refuses a
+    bag without --topic and an unknown cushion in one line."""
     plot = tmp_path / "compare.png"
     rows = json.loads(run(["compare", "--course", small_course, "--hours", "2", "--json", "--plot", plot]).stdout)
     assert sorted(r["cushion"] for r in rows) == sorted(cushions.presets())
@@ -150,6 +159,8 @@ def test_compare_ranks_every_cushion_on_the_same_course(small_course, tmp_path):
 
 
 def test_analyze_reports_the_iso_figures(small_course, tmp_path):
+    """`analyze` of a course bag gives the seat a_w, VDV, comfort band and zone of `compare --course` on the same
+    course to 1e-9, and writes them to summary.csv."""
     bag = tmp_path / "bag"
     recording.write_profile_bag(profiles.generate(profiles.load_course(small_course)), bag, "sqlite3", "x")
     (row,) = json.loads(run(["analyze", bag, "--topic", "/wrc/ground_accel", "--input-type", "accel",

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from cli_runner import run_cli
 from wc_vibration.core import cushions
 
 CLI = [sys.executable, "-m", "wc_vibration.cli"]
@@ -23,7 +24,7 @@ RECORDED_ON = "roho_high_profile"  # the cushion profile's sensors ride on by de
 
 
 def _run(*args, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(CLI + [str(a) for a in args], capture_output=True, text=True, timeout=300, cwd=cwd)
+    return run_cli(args, cwd=cwd)
 
 
 def _json(*args) -> list | dict:
@@ -88,6 +89,8 @@ def test_recorded_on_reproduces_the_ground_driven_truth_for_every_cushion(rides,
 
 
 def test_recorded_on_needs_a_frame_acceleration(rides):
+    """--recorded-on refuses a source that drives the ground (it inverts the frame's response) and an unknown
+    cushion, in one line each."""
     done = _run("compare", rides / "ride", "--topic", "/wrc/ground_accel", "--recorded-on", RECORDED_ON)
     assert done.returncode == 2 and done.stderr.count("\n") == 1
     assert "takes an acceleration recorded on the frame; this source drives the ground" in done.stderr

@@ -56,14 +56,25 @@ def _commands(ride: Path, out: Path) -> dict[str, list[str]]:
 LONG = ["transmissibility", "weighting", "profile", "analyze", "exposure", "compare", "calibrate", "study"]
 
 
+def _interpreter_start_s() -> float:
+    """How long this interpreter takes now to start and run nothing (site and the venv's .pth files included)."""
+    start = time.monotonic()
+    subprocess.run([sys.executable, "-c", "pass"], check=True)
+    return time.monotonic() - start
+
+
 @pytest.mark.parametrize("name, delay_s", [("modes", 0.2)] + [(name, d) for name in LONG for d in (0.2, 0.8)])
 def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, delay_s):
+    """The delay counts from when the interpreter is up: a SIGINT while Python itself is still starting (site,
+    before any code of the package runs: ~30 ms idle, far longer on a loaded machine) ends it inside Python's
+    own start-up, which no program can catch."""
     out = tmp_path / "out"
     out.mkdir()
+    ready_s = _interpreter_start_s()
     proc = subprocess.Popen([str(EXE), *_commands(ride, out)[name]], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        time.sleep(delay_s)
+        time.sleep(ready_s + delay_s)
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:

@@ -49,6 +49,8 @@ def accel(t_ns: int, value: float) -> AccelStamped:
 
 
 def test_calibrate_service_fits_the_measured_cushion_without_dropping_samples(rclpy_context):
+    """~/calibrate on a measured frame/seat pair fits c4 and k4 within 3 %, applies them as a custom cushion and
+    publishes the result and curves, while every excitation sample still gets its output."""
     frame, seat = measured_pair(45.0)
     with node_process(*NODE_ARGS, "-p", "calibration.apply:=true") as proc:
         node = rclpy.create_node("probe_live_calibration")
@@ -106,6 +108,8 @@ def test_calibrate_service_fits_the_measured_cushion_without_dropping_samples(rc
 
 
 def test_measurement_needs_frame_input_and_a_library_cushion_is_a_preset(tmp_path, rclpy_context):
+    """A measured seat with ground input, or a cushion library with a bad entry, is a one-line start-up error (exit
+    2); a library cushion runs as a preset with its own model curve."""
     import subprocess
 
     from ros_harness import VENV_BIN
@@ -149,6 +153,8 @@ def test_measurement_needs_frame_input_and_a_library_cushion_is_a_preset(tmp_pat
 
 
 def test_automatic_refits_report_the_drift_against_the_first_fit(rclpy_context):
+    """calibration.auto_period_s refits over the stream and reports the drift against the first fit: none for one
+    cushion throughout, k4 within 5 % of the truth, not applied by default."""
     frame, seat = measured_pair(20.0)
     with node_process(*NODE_ARGS[:-4], "-p", "calibration.window_s:=8.0", "-p", "calibration.auto_period_s:=4.0",
                       "-p", f"cushion.preset:={START}") as proc:

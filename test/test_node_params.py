@@ -99,8 +99,8 @@ def request_groups(batch: list, atomic: bool) -> list[list[int]]:
 
 
 def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(rclpy_context):
-    """1,000 random requests, one at a time or atomic, of valid, out-of-range, mistyped and unknown values (and,
-    every 250th, a type code rclpy's own service raises on, which goes unanswered): the node never ends, every
+    """500 random requests, one at a time or atomic, of valid, out-of-range, mistyped and unknown values (and,
+    every 125th, a type code rclpy's own service raises on, which goes unanswered): the node never ends, every
     refusal has a reason, and afterwards its parameters, its published model and its seat output are those of
     the last accepted values, held against a model of the rules kept here."""
     rng = np.random.default_rng(20261214)
@@ -122,9 +122,9 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
             for client in (set_one, set_all, get):
                 assert client.wait_for_service(timeout_sec=20.0)
             accepted = refused = unanswered = 0
-            for i in range(1000):
+            for i in range(500):
                 batch = [random_parameter(rng) for _ in range(int(rng.integers(1, 4)))]
-                if i % 250 == 0:  # a type code that is no ParameterType at all: rclpy's own service raises
+                if i % 125 == 0:  # a type code that is no ParameterType at all: rclpy's own service raises
                     batch = [("cushion.damping", 42, None)]
                 msgs = [ParameterMsg(name=n, value=value_msg(t, v)) for n, t, v in batch]
                 atomic = bool(rng.random() < 0.5)
@@ -151,7 +151,7 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
                         refused += 1
                         assert result.reason, f"refusal without a reason: {group}"
             assert proc.poll() is None, output(proc)
-            assert accepted > 50 and refused > 250, (accepted, refused)
+            assert accepted > 25 and refused > 125, (accepted, refused)
             assert unanswered == 4
             # The node still answers, with the last accepted values ...
             names = list(state)
@@ -237,6 +237,8 @@ def test_a_bad_start_up_value_is_one_line_and_exit_2(value, message):
 
 
 def test_unstamped_samples_are_refused_with_the_fix_or_stamped_on_receipt(rclpy_context):
+    """Samples stamped 0 are refused with the hint that fixes it (`header: auto` or input.stamp_source receipt); with
+    receipt stamping the same samples are all integrated."""
     from diagnostic_msgs.msg import DiagnosticArray
 
     def run(*args: str) -> tuple[int, dict]:

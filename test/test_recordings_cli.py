@@ -9,6 +9,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from cli_runner import run_cli
 from ros_harness import VENV_BIN
 
 EXE = VENV_BIN / "wc-vibration"
@@ -18,7 +19,7 @@ SEAT = "Seat X,Seat Y,Seat Z"
 
 
 def run(*args, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([str(EXE), *map(str, args)], capture_output=True, text=True, timeout=300, cwd=cwd)
+    return run_cli(args, cwd=cwd)
 
 
 def ok(*args) -> subprocess.CompletedProcess:
@@ -51,6 +52,8 @@ def exposure(*args) -> dict:
 
 
 def test_exposure_of_logger_and_phone_files_equals_the_bag(ride):
+    """`exposure` of the logger and phone exports equals the bag's figures (1e-6, and 1 % for the phone's jittered
+    clock, filter and noise), and the notes say how each was read: time unit, g, resampling, the 20 deg tilt."""
     bag = exposure(ride / "ride", "--topic", "/wrc/frame_imu")
     logger = exposure(ride / "logger.csv", "--columns", FRAME)
     phone = exposure(ride / "phone.csv", "--forward", "y")
@@ -72,6 +75,8 @@ def test_exposure_refuses_to_pick_a_column_silently(ride):
 
 
 def test_analyze_and_compare_on_text_files_equal_the_bag(ride):
+    """`analyze` and `compare` of the logger and phone exports of a ride give the bag's figures (1e-6 and 1 %) and
+    the same ranking."""
     def seat(*source) -> dict:
         rows = json.loads(ok("analyze", *source, "--point", "frame", "--cushion", "jay_j2_deep_contour", "--json").stdout)
         return rows[0]
@@ -90,6 +95,8 @@ def test_analyze_and_compare_on_text_files_equal_the_bag(ride):
 
 
 def test_calibrate_from_one_logger_file_recovers_the_cushion(ride, tmp_path):
+    """`calibrate` from one logger file holding frame and seat columns recovers the cushion with intervals holding
+    the truth, equal to the bag's fit to 1e-4."""
     library = tmp_path / "lib.yaml"
     done = ok("calibrate", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT, "--json",
               "--save", "from_logger", "--cushion-library", library)
@@ -108,6 +115,8 @@ def test_calibrate_from_one_logger_file_recovers_the_cushion(ride, tmp_path):
 
 
 def test_a_study_of_text_files_equals_the_same_bags(ride, tmp_path):
+    """A study of the same ride as bag, logger CSV and phone export: the logger's rows equal the bag's to 1e-6, the
+    phone's within 1 %; a file missing a column fails its own cases only."""
     spec = tmp_path / "files.yaml"
     spec.write_text(yaml.safe_dump({"name": "files", "cushions": {"names": ["roho_high_profile", "comfort_mate_foam"]},
                                     "excitations": [
@@ -136,6 +145,8 @@ def test_a_study_of_text_files_equals_the_same_bags(ride, tmp_path):
 
 
 def test_bad_files_are_one_line_and_nothing_is_written(ride, tmp_path):
+    """Malformed text exports (bad cells, unknown units, too few rows, ...) are one line, exit 2, and no output file
+    is left."""
     lines = (ride / "logger.csv").read_text().splitlines()
     truncated = tmp_path / "truncated.csv"
     truncated.write_text("\n".join(lines[:5000] + [lines[5000][:20]] + lines[5001:6000]) + "\n")
@@ -188,6 +199,8 @@ def _interrupted(args: list, scratch_parent, name: str) -> subprocess.CompletedP
 
 
 def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path):
+    """SIGINT during a long text-file command is one line, exit 130, and leaves neither the output nor a partial
+    file."""
     long_ride = run("profile", "--out", tmp_path / "long", "--speed", "0.2")  # 5 minutes at 1 kHz
     assert long_ride.returncode == 0, long_ride.stderr
     for args, name in ((["analyze", tmp_path / "long", "--topic", "/wrc/ground_accel", "--cushion", "all", "--out",

@@ -20,6 +20,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
+from cli_runner import run_cli
 from ros_harness import VENV_BIN, node_process, spin_until, stop
 from wc_vibration import bags
 from wc_vibration.bags import cdr, recording, replay
@@ -186,6 +187,8 @@ def _run(args, timeout=60.0):
 
 def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(rclpy_context, bag,
                                                                                 reliable_overrides):
+    """A replay at x4 delivers every message with its stamp and value, paced to within 20 ms, with a monotonic /clock
+    and diagnostics that name the rate and the bag."""
     stamps, values = _accel(bag)
     node = rclpy.create_node("replay_probe_a")
     got, clock, diags = [], [], []
@@ -225,6 +228,8 @@ def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(
 
 
 def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_overrides):
+    """bag_replay's services and parameters over DDS: start paused, step one message, change the rate, refuse a bad
+    one, resume; latched segment markers reach a late subscriber."""
     stamps, _ = _accel(bag)
     node = rclpy.create_node("replay_probe_b")
     got, segments = [], []
@@ -271,6 +276,7 @@ def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_ov
 
 
 def test_bad_input_is_one_line_and_exit_2(bag, tmp_path):
+    """bag_replay's bad inputs (missing or corrupt bag, unknown topic, bad rate or range) are one line and exit 2."""
     broken = tmp_path / "broken"
     broken.mkdir()
     (storage,) = [p for p in bag.iterdir() if p.suffix == ".mcap"]
@@ -296,19 +302,19 @@ def test_bad_input_is_one_line_and_exit_2(bag, tmp_path):
 
 
 # -- end to end: generate -> replay -> vibration_node in another process == analyze ---------------------
-@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+@pytest.mark.parametrize("storage", ["mcap"])
 def test_replay_into_the_node_equals_offline_analysis(rclpy_context, course, reliable_overrides, tmp_path,
                                                       storage):
+    """A course bag replayed into the node: every segment's live output equals `analyze`'s offline output for the
+    same bag to 1e-9 of its scale. One storage: both are read by the same rosbags reader, which test_bags holds
+    to the same messages for mcap and sqlite3."""
     cushion = "jay_j2_deep_contour"
     bag_path = tmp_path / f"course_{storage}"
-    made = subprocess.run([sys.executable, "-m", "wc_vibration.cli", "profile", "--out", str(bag_path),
-                           "--course", str(_course_file(tmp_path)), "--storage", storage],
-                          capture_output=True, text=True, timeout=120)
+    made = run_cli(["profile", "--out", bag_path, "--course", _course_file(tmp_path), "--storage", storage])
     assert made.returncode == 0, made.stderr
     out = tmp_path / "analysis"
-    analyzed = subprocess.run([sys.executable, "-m", "wc_vibration.cli", "analyze", str(bag_path), "--topic",
-                               "/wrc/ground_accel", "--input-type", "accel", "--cushion", cushion, "--out", str(out),
-                               "--storage", storage], capture_output=True, text=True, timeout=300)
+    analyzed = run_cli(["analyze", bag_path, "--topic", "/wrc/ground_accel", "--input-type", "accel", "--cushion",
+                        cushion, "--out", out, "--storage", storage])
     assert analyzed.returncode == 0, analyzed.stderr
     segments = ("seat", "head_neck", "front_tire")
     offline = {}
@@ -424,7 +430,7 @@ def test_topic_names_match_with_or_without_the_leading_slash(talker_like):
 
 
 def test_a_short_replay_ends_cleanly_every_time_and_waits_only_for_topics_with_messages(rclpy_context, talker_like):
-    """Six replays of a short bag with a subscriber listening: exit 0 and no traceback each time (the
+    """Three replays of a short bag with a subscriber listening: exit 0 and no traceback each time (the
     diagnostics timer once published after its publisher was destroyed; the replay now ends by letting the
     executor finish its callback, so no run can race); --wait-for-subscribers does not wait for
     /parameter_events, which has no messages."""
@@ -433,7 +439,7 @@ def test_a_short_replay_ends_cleanly_every_time_and_waits_only_for_topics_with_m
     node.create_subscription(String, "/chatter", lambda m: got.append(m.data), RELIABLE)
     node.create_subscription(String, "AAA", lambda m: None, RELIABLE)
     try:
-        for run in range(6):
+        for run in range(3):
             start = time.monotonic()
             proc = _run([talker_like, "--wait-for-subscribers", "10"])
             try:

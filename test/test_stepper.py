@@ -30,10 +30,12 @@ def lsim_outputs(ss: StateSpace, u: np.ndarray, t: np.ndarray, x0: np.ndarray) -
 
 @pytest.mark.parametrize("point", ["ground", "frame"])
 @pytest.mark.parametrize("kind", ["acceleration", "displacement"])
-def test_ten_minutes_random_input_matches_lsim(params, point, kind):
+def test_random_input_matches_lsim(params, point, kind):
+    """Two minutes of random input through the streaming integrator match scipy.signal.lsim (first-order hold) to
+    1e-6 of scale for each input kind and point (an hour against one block solution: the test below)."""
     ss = model_statespace(params, point, kind)
     rng = np.random.default_rng(7)
-    fs, n = 1000.0, 600_000
+    fs, n = 1000.0, 120_000
     u = rng.standard_normal(n) * (1.0 if kind == "acceleration" else 1e-3)
     t = np.arange(n) / fs
     integrator = StreamingIntegrator(ss)

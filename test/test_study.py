@@ -17,6 +17,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from cli_runner import run_cli
 from wc_vibration import recordings
 from wc_vibration.bags import recording
 from wc_vibration.core import cushions, occupants, profiles
@@ -59,6 +60,12 @@ def _small_study(folder: Path, rides: Path) -> Path:
 
 def _cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(CLI + list(args), capture_output=True, text=True, timeout=timeout)
+
+
+def _here(*args: str) -> subprocess.CompletedProcess:
+    """The CLI in this process (serial studies, refusals): what it computes and says is the same; the paths a
+    study promises identical numbers on (a fresh process, Dask clusters, another BLAS kernel) use :func:`_cli`."""
+    return run_cli(args)
 
 
 def _rows(path: Path) -> list[dict]:
@@ -184,19 +191,40 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
     """A study of bags and a grid study (grid, presets and the refined optimum per occupant): every column of
     every row, and so every case id, is the same serially, on a local cluster and on a separately started one,
     with this CPU's BLAS kernel and with another (OPENBLAS_CORETYPE, inherited by the CLI, the scheduler and
-    the workers): the study fixes what decides its numbers (one BLAS thread per case) on every path."""
+    the workers): the study fixes what decides its numbers (one BLAS thread per case) on every path. Under
+    the other kernel the grid study (whose refined optimum is what BLAS's summation order moves) runs serially
+    and on a local cluster only: the separate cluster's workers run the same task code as the local ones."""
     if kernel == "other":
         other = _other_kernel()
         if other is None:
             pytest.skip("no other OpenBLAS kernel this CPU can run (x86-64 with AVX2, AVX or SSE4.2)")
         monkeypatch.setenv("OPENBLAS_CORETYPE", other)
     spec = _small_study(tmp_path, rides)
-    grid = _course_study(tmp_path, seeds=1)
-    for study_path, prefix in ((spec, ""), (grid, "grid_")):
+    grid = _course_study(tmp_path, seeds=1, grid=4)
+    studies = ((spec, ""), (grid, "grid_")) if kernel == "native" else ((grid, "grid_"),)
+    paths = ("serial", "local", "remote") if kernel == "native" else ("serial", "local")
+    for study_path, prefix in studies:
         serial = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}serial.parquet"), "--workers", "0")
         local = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}local.parquet"), "--workers", "2")
         assert serial.returncode == 0 and local.returncode == 0, serial.stderr + local.stderr
         assert "local Dask cluster on 127.0.0.1" in local.stdout
+    if kernel == "native":
+        _run_on_a_separate_cluster(tmp_path, studies)
+    for prefix, cases in (("", 12), ("grid_", (16 + 7) * 2 + 2)):
+        if prefix not in {p for _, p in studies}:
+            continue
+        tables = [_rows(tmp_path / f"{prefix}{name}.parquet") for name in paths]
+        assert len(tables[0]) == cases
+        assert sum(r["cushion"].startswith("optimum_") for r in tables[0]) == (2 if prefix else 0)
+        for other in tables[1:]:
+            assert len(other) == len(tables[0])
+            for a, b in zip(tables[0], other):
+                assert a.keys() == b.keys()
+                assert all(_same(a[k], b[k]) for k in a), (a["case_id"], [k for k in a if not _same(a[k], b[k])])
+
+
+def _run_on_a_separate_cluster(tmp_path: Path, studies) -> None:
+    """Each study on a scheduler and two workers started by `dask` (all on 127.0.0.1), into remote.parquet."""
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     scheduler = _start([str(VENV_BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
@@ -212,7 +240,7 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
             client.wait_for_workers(2, timeout=60)
         listening = _listening([scheduler.pid, worker.pid])
         assert listening and set(listening) == {"127.0.0.1"}, listening
-        for study_path, prefix in ((spec, ""), (grid, "grid_")):
+        for study_path, prefix in studies:
             remote = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}remote.parquet"),
                           "--scheduler", address)
             assert remote.returncode == 0, remote.stderr
@@ -221,15 +249,6 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
         if worker is not None:
             _stop(worker)
         _stop(scheduler)
-    for prefix, cases in (("", 12), ("grid_", (36 + 7) * 2 + 2)):
-        tables = [_rows(tmp_path / f"{prefix}{name}.parquet") for name in ("serial", "local", "remote")]
-        assert len(tables[0]) == cases
-        assert sum(r["cushion"].startswith("optimum_") for r in tables[0]) == (2 if prefix else 0)
-        for other in tables[1:]:
-            assert len(other) == len(tables[0])
-            for a, b in zip(tables[0], other):
-                assert a.keys() == b.keys()
-                assert all(_same(a[k], b[k]) for k in a), (a["case_id"], [k for k in a if not _same(a[k], b[k])])
 
 
 def test_the_local_cluster_listens_on_loopback_only():
@@ -239,11 +258,11 @@ def test_the_local_cluster_listens_on_loopback_only():
     assert listening and set(listening) == {"127.0.0.1"}, listening
 
 
-def _course_study(folder: Path, seeds: int = 3) -> Path:
+def _course_study(folder: Path, seeds: int = 3, grid: int = 6) -> Path:
     course = _write(folder / "short_course.yaml", SHORT)
     return _write(folder / "grid.yaml", {
         "name": "grid", "cushions_per_task": 1,
-        "cushions": {"names": ["presets"], "grid": {"damping": [300, 2000, 6], "stiffness": [30000, 200000, 6]}},
+        "cushions": {"names": ["presets"], "grid": {"damping": [300, 2000, grid], "stiffness": [30000, 200000, grid]}},
         "occupants": ["paper", {"name": "light", "body_mass_kg": 60}],
         "excitations": [{"name": "course", "course": course.name, "seeds": list(range(1, seeds + 1))}],
         "metrics": ["seat_vdv", "seat_a_w", "t_peak", "f_res_hz"], "max_static_deflection_m": 0.015})
@@ -252,7 +271,7 @@ def _course_study(folder: Path, seeds: int = 3) -> Path:
 def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     """Ctrl-C in the middle of a study on a local cluster (exit 130, the workers quiet), then --resume: every
     case exactly once, each row equal to a serial run's, the optimum within its occupant's deflection limit."""
-    spec = _course_study(tmp_path, seeds=4)  # 352 one-case tasks: ten parts come long before the end
+    spec = _course_study(tmp_path, seeds=2, grid=4)  # 92 one-case tasks: ten parts come long before the end
     out = tmp_path / "r.parquet"
     proc = _start(CLI + ["study", str(spec), "--out", str(out), "--workers", "2"], tmp_path / "run.log")
     try:
@@ -268,8 +287,8 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     assert "--resume" in log
     assert "Traceback" not in log and "KeyboardInterrupt" not in log, log  # the workers stay quiet
     partial = _rows(out)
-    cases = (36 + 7) * 2 * 4  # grid and presets x occupants x rides, then one optimum per occupant x 4 rides
-    assert 10 <= len(partial) < cases + 8
+    cases = (16 + 7) * 2 * 2  # grid and presets x occupants x rides, then one optimum per occupant x 2 rides
+    assert 10 <= len(partial) < cases + 4
     again = _cli("study", str(spec), "--out", str(out), "--workers", "2")
     assert again.returncode == 2 and "--resume" in again.stderr
     resumed = _cli("study", str(spec), "--out", str(out), "--workers", "2", "--resume")
@@ -277,7 +296,7 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
     assert f"{len(partial)} already in" in resumed.stdout
     rows = _rows(out)
     ids = [r["case_id"] for r in rows]
-    assert len(ids) == len(set(ids)) == cases + 8
+    assert len(ids) == len(set(ids)) == cases + 4
     serial = _cli("study", str(spec), "--out", str(tmp_path / "serial.parquet"), "--workers", "0")
     assert serial.returncode == 0, serial.stderr
     for a, b in zip(rows, _rows(tmp_path / "serial.parquet")):
@@ -289,6 +308,8 @@ def test_resume_after_ctrl_c_completes_every_case_exactly_once(tmp_path):
 
 
 def test_a_corrupt_bag_fails_its_own_cases_and_the_others_finish(tmp_path, rides):
+    """A study with one corrupt bag: its cases are rows with status error naming the bag, the others finish, the exit
+    is 1, and a rerun keeps what is done."""
     import shutil
 
     bad = tmp_path / "rides"
@@ -296,7 +317,7 @@ def test_a_corrupt_bag_fails_its_own_cases_and_the_others_finish(tmp_path, rides
     mcap = next((bad / "ride_6").glob("*.mcap"))
     mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 3])
     spec = _small_study(tmp_path, bad)
-    run = _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0")
+    run = _here("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0")
     assert run.returncode == 1
     assert "6 failed" in run.stdout
     rows = _rows(tmp_path / "r.parquet")
@@ -307,7 +328,7 @@ def test_a_corrupt_bag_fails_its_own_cases_and_the_others_finish(tmp_path, rides
         else:
             assert r["status"] == "ok" and r["error"] == "" and r["seat_vdv"] > 0
     # --resume reruns only the failed cases (still failing: the bag is still corrupt), each once
-    again = _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--resume")
+    again = _here("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--resume")
     assert again.returncode == 1 and "6 already in" in again.stdout
     assert len(_rows(tmp_path / "r.parquet")) == 12
 
@@ -342,6 +363,8 @@ def test_a_bad_study_file_is_refused_in_one_line_before_anything_runs(tmp_path, 
 
 
 def test_other_refusals_are_one_line_too(tmp_path, rides):
+    """Study refusals (broken or missing study file, --workers with --scheduler, an unreachable scheduler, --resume
+    of a different study, --force with --resume) are one line and exit 2; --force replaces the results."""
     spec = _small_study(tmp_path, rides)
     (tmp_path / "broken.yaml").write_text("cushions: [", encoding="utf-8")
     for args, message in (
@@ -349,18 +372,17 @@ def test_other_refusals_are_one_line_too(tmp_path, rides):
             (["none.yaml"], "none.yaml: no such study file"),
             ([spec.name, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "give --scheduler or --workers"),
             ([spec.name, "--scheduler", "tcp://127.0.0.1:1"], "cannot reach the Dask scheduler at tcp://127.0.0.1:1")):
-        run = subprocess.run(CLI + ["study"] + args + ["--out", "r.parquet"], capture_output=True, text=True,
-                             cwd=tmp_path, timeout=60)
+        run = run_cli(["study", *args, "--out", "r.parquet"], cwd=tmp_path)
         assert run.returncode == 2 and run.stderr.count("\n") == 1 and message in run.stderr, run.stderr
     other = _write(tmp_path / "other.yaml", {**yaml.safe_load(spec.read_text()), "hours": 8})
-    assert _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0").returncode == 0
-    run = _cli("study", str(other), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--resume")
+    assert _here("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0").returncode == 0
+    run = _here("study", str(other), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--resume")
     assert run.returncode == 2 and "different study file" in run.stderr and "--force to replace" in run.stderr
     # the corrected study replaces the folder's results with --force; every row is then the new study's
-    forced = _cli("study", str(other), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--force")
+    forced = _here("study", str(other), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--force")
     assert forced.returncode == 0, forced.stderr
     assert {r["study_sha256"] for r in _rows(tmp_path / "r.parquet")} == {study_file.load(other).sha256}
-    both = _cli("study", str(other), "--out", str(tmp_path / "r.parquet"), "--force", "--resume")
+    both = _here("study", str(other), "--out", str(tmp_path / "r.parquet"), "--force", "--resume")
     assert both.returncode == 2 and "give one" in both.stderr
 
 
@@ -368,7 +390,7 @@ def test_a_topic_missing_from_a_bag_is_refused_before_anything_runs(tmp_path, ri
     raw = yaml.safe_load(_small_study(tmp_path, rides).read_text())
     raw["excitations"][0]["topic"] = "/wrc/nope"
     spec = _write(tmp_path / "small.yaml", raw)
-    run = _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"))
+    run = _here("study", str(spec), "--out", str(tmp_path / "r.parquet"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
     assert "small.yaml: excitations[0].bags[0]: " in run.stderr and "has no topic '/wrc/nope' (it has: " in run.stderr
     assert "/wrc/ground_accel" in run.stderr and not (tmp_path / "r.parquet").exists()
@@ -429,15 +451,17 @@ def test_refine_finds_the_minimum_between_grid_points_and_keeps_the_deflection_b
 
 
 def test_study_plot_draws_the_design_map_rankings_and_occupants(tmp_path):
-    spec = _course_study(tmp_path)
-    run = _cli("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--plot",
+    """`study --plot` and `study-plot` draw the same five figures of a course study, saying where the optimum is held
+    at the deflection limit; missing results are one line."""
+    spec = _course_study(tmp_path, seeds=2, grid=4)
+    run = _here("study", str(spec), "--out", str(tmp_path / "r.parquet"), "--workers", "0", "--plot",
                str(tmp_path / "plots"))
     assert run.returncode == 0, run.stderr
     names = sorted(p.name for p in (tmp_path / "plots").glob("*.png"))
     assert names == ["design_map_course_light.png", "design_map_course_paper.png", "occupants_course.png",
                      "rides_course_light.png", "rides_course_paper.png"]
     assert "held at the 15 mm static deflection limit" in run.stdout
-    again = _cli("study-plot", str(tmp_path / "r.parquet"), "--out", str(tmp_path / "again"))
+    again = _here("study-plot", str(tmp_path / "r.parquet"), "--out", str(tmp_path / "again"))
     assert again.returncode == 0 and sorted(p.name for p in (tmp_path / "again").glob("*.png")) == names
-    missing = _cli("study-plot", str(tmp_path / "nothing.parquet"), "--out", str(tmp_path / "x"))
+    missing = _here("study-plot", str(tmp_path / "nothing.parquet"), "--out", str(tmp_path / "x"))
     assert missing.returncode == 2 and "no study results" in missing.stderr

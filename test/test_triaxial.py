@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 
 import numpy as np
 import pytest
 
-from ros_harness import VENV_BIN
+from cli_runner import run_cli
 from wc_vibration.core import triaxial
 from wc_vibration.core import weighting as wt
 from wc_vibration.core.config import load_yaml
@@ -93,13 +92,14 @@ def test_one_dominant_axis_needs_no_vector_sum():
 
 
 def test_a_tri_axial_record_from_a_bag_and_from_a_text_file_give_the_same_figures(tmp_path):
-    exe = str(VENV_BIN / "wc-vibration")
-    made = subprocess.run([exe, "profile", "--out", str(tmp_path / "ride"), "--speed", "0.5", "--export", "logger",
-                           str(tmp_path / "logger.csv")], capture_output=True, text=True, timeout=300)
+    """A tri-axial IMU record read from a bag and from its text export gives the same per-axis and vector-sum ISO
+    2631-1 figures."""
+    made = run_cli(["profile", "--out", tmp_path / "ride", "--speed", "0.5", "--export", "logger",
+                    tmp_path / "logger.csv"])
     assert made.returncode == 0, made.stderr
 
     def figures(*args) -> dict:
-        done = subprocess.run([exe, "exposure", *map(str, args), "--json"], capture_output=True, text=True, timeout=300)
+        done = run_cli(["exposure", *args, "--json"])
         assert done.returncode == 0, done.stderr
         return json.loads(done.stdout)
 
@@ -114,8 +114,7 @@ def test_a_tri_axial_record_from_a_bag_and_from_a_text_file_give_the_same_figure
     # today's keys of the vertical channel stay
     assert text["a_w"] == pytest.approx(bag["a_w"], rel=1e-6) == text["axes"]["z"]["a_w"]
     plot = tmp_path / "tri.png"
-    done = subprocess.run([exe, "exposure", str(tmp_path / "logger.csv"), "--columns", "Seat X,Seat Y,Seat Z",
-                           "--plot", str(plot)], capture_output=True, text=True, timeout=300)
+    done = run_cli(["exposure", tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z", "--plot", plot])
     assert done.returncode == 0 and plot.stat().st_size > 30_000 and "dominant axis z" in done.stdout
     back = figures(tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z", "--position", "back")
     assert back["health"] is None and back["axes"]["x"]["weighting"] == "wc"
