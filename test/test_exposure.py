@@ -140,8 +140,9 @@ def test_tracker_splits_by_cushion_and_restarts_on_a_rate_change():
 
 def test_tracker_keeps_its_rate_through_jittered_stamps():
     """A 200 Hz sensor stamped on receipt (each stamp off by up to +-0.5 ms, a tenth of its interval), flushed
-    about once a second as the node does: one record of 30 s, no rate change, the rate within 0.2 %, and the
-    figures those of the same samples evenly stamped."""
+    about once a second as the node does, the first flush catching 20 samples only (the node's timer fires
+    whenever it fires): one record of 30 s, no rate change, the rate within 0.05 %, and the figures those of
+    the same samples evenly stamped."""
     fs = 200.0
     rng = np.random.default_rng(7)
     x = sine(1.0, 4.0, 30.0, fs)
@@ -150,13 +151,13 @@ def test_tracker_keeps_its_rate_through_jittered_stamps():
     figures = []
     for stamps in (jittered, even):
         tracker = ex.ExposureTracker(("seat",))
-        for lo in range(0, x.size, 200):
-            tracker.push_block(stamps[lo:lo + 200], x[lo:lo + 200, None])
+        for lo, hi in zip([0, *range(20, x.size, 200)], [*range(20, x.size, 200), x.size]):
+            tracker.push_block(stamps[lo:hi], x[lo:hi, None])
             tracker.flush()
         tracker.flush(end=True)
-        assert tracker.rate_changes == 0 and tracker.fs_hz == pytest.approx(fs, rel=2e-3)
+        assert tracker.rate_changes == 0 and tracker.fs_hz == pytest.approx(fs, rel=5e-4)
         figures.append(tracker.figures("seat"))
-    assert figures[0]["duration_s"] == pytest.approx(30.0, rel=2e-3)
+    assert figures[0]["duration_s"] == pytest.approx(30.0, rel=5e-4)
     assert figures[0]["a_w"] == pytest.approx(figures[1]["a_w"], rel=5e-3)
 
 

@@ -321,6 +321,12 @@ class RunningExposure(Accumulator):
 #: (a driver reconfigured, 200 -> 400 Hz) moves it by tens of per cent.
 RATE_TOLERANCE = 0.05
 RATE_CHANGE_FLUSHES = 2
+#: The rate is fixed on the first stamps that span this long [s] (or hold RATE_MIN_SAMPLES): the mean interval of
+#: n jittered stamps is off by up to (jitter span) / (n - 1), 2 % for the 50 samples a first flush can catch at
+#: 200 Hz with +-0.5 ms, 0.05 % for the 400 of 2 s. The figures wait for them (a record that ends sooner is
+#: weighed at once).
+RATE_MIN_SPAN_S = 2.0
+RATE_MIN_SAMPLES = 1000
 
 #: Below this rate the live weighting is the exact FIR (:class:`~wc_vibration.core.weighting.ExactStreamingWeighting`,
 #: figures 2 s late); at and above it the second-order sections (error <= 1.4 % to 80 Hz, 0.06 % to 20 Hz at
@@ -332,7 +338,8 @@ class ExposureTracker:
     """Live exposure of several body segments: cumulative and per cushion (the node's bookkeeping).
 
     Samples are buffered by :meth:`push` (cheap, per sample) and weighted in blocks by :meth:`flush`. The
-    sampling rate is taken from the stamps: the mean interval of the first flush, then kept; jittered stamps
+    sampling rate is taken from the stamps: the mean interval of the first 2 s (:data:`RATE_MIN_SPAN_S`), then
+    kept; jittered stamps
     (a sensor stamped on receipt) leave it be. Only :data:`RATE_CHANGE_FLUSHES` flushes in a row whose mean
     interval is more than :data:`RATE_TOLERANCE` off it are a change of rate: the figures restart (they are
     only defined for one rate), ``rate_changes`` counts it and ``rate_change`` says from what to what. A gap (``gap=True`` at the next flush)
@@ -446,6 +453,10 @@ class ExposureTracker:
         ends the record after the last buffered sample (the input stopped).
         """
         self._pending_block()
+        if self.fs_hz is None and not end and self._blocks:
+            first = np.concatenate([b[0] for b in self._blocks])
+            if first.size < RATE_MIN_SAMPLES and first[-1] - first[0] < RATE_MIN_SPAN_S * 1e9:
+                return  # too few stamps yet to fix the rate on: jitter would move it (see RATE_MIN_SPAN_S)
         if self._blocks:
             stamps = np.concatenate([b[0] for b in self._blocks])
             values = np.concatenate([b[1] for b in self._blocks]).reshape(stamps.size, len(self.segments))
