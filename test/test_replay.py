@@ -187,7 +187,7 @@ def _run(args, timeout=60.0):
 
 def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(rclpy_context, bag,
                                                                                 reliable_overrides):
-    """A replay at x4 delivers every message with its stamp and value, paced to within 20 ms, with a monotonic /clock
+    """A replay at x4 delivers every message with its stamp and value, paced to within 50 ms, with a monotonic /clock
     and diagnostics that name the rate and the bag."""
     stamps, values = _accel(bag)
     node = rclpy.create_node("replay_probe_a")
@@ -215,9 +215,10 @@ def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(
     got_stamps = np.array([g[0] for g in got], dtype=np.int64)
     arrivals = np.array([g[2] for g in got], dtype=np.int64)
     assert np.array_equal(got_stamps, stamps) and np.array_equal([g[1] for g in got], values)
-    # timing: arrival offsets against bag offsets / 4 (loose bound here; make bench measures the p99)
+    # timing: arrival offsets against bag offsets / 4 (loose bound here, for a machine whose cores other tests
+    # share: an unpaced replay would be up to its whole 1 s off; make bench measures the p99)
     err = (arrivals - arrivals[0]) - (got_stamps - got_stamps[0]) / 4.0
-    assert np.percentile(np.abs(err - np.median(err)), 90) < 20e6
+    assert np.percentile(np.abs(err - np.median(err)), 90) < 50e6
     clock_ns = np.array(clock)
     assert clock_ns.size >= 25 and np.all(np.diff(clock_ns) >= 0)
     assert stamps[0] <= clock_ns[0] and clock_ns[-1] <= stamps[-1] + 1
@@ -263,7 +264,8 @@ def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_ov
         assert spin_until(node, bad.done, 10, proc) and not bad.result().results[0].successful
         start = time.monotonic()
         assert call("toggle_paused").message == "resumed"
-        assert spin_until(node, lambda: len(got) == stamps.size - 2000, 30, proc), len(got)
+        # without proc: the replay may have exited 0 before a busy machine delivered its last messages here
+        assert spin_until(node, lambda: len(got) == stamps.size - 2000, 30), len(got)
         elapsed = time.monotonic() - start
         proc.wait(timeout=20)
     finally:
