@@ -12,9 +12,13 @@ MAX_GAP = 100_000_000
 
 
 def run(gate: StampGate, stamps: list[int]) -> tuple[list[int], list[int], list[str]]:
-    """Stamps taken (in the order handed over), refused, and the actions."""
+    """Stamps taken (in the order handed over), refused, and the actions: the fast path first, as the node does."""
     taken, refused, actions = [], [], []
     for t in stamps:
+        if gate.take_in_line(t):
+            taken.append(t)
+            actions.append(TAKE)
+            continue
         v = gate.offer(t, t)
         taken += [s for s, _ in v.samples]
         refused += [s for s, _ in v.refused]
@@ -78,3 +82,19 @@ def test_reset_takes_the_next_stamp_whatever_it_is():
     assert gate.offer(1).action == TAKE and gate.last_ns == 1
     with pytest.raises(ValueError, match="confirm 0"):
         StampGate(MAX_GAP, 0)
+
+
+def test_samples_held_when_the_stream_stops_are_settled():
+    """A stream that stops while samples are held: ahead of the timeline they are a gap and taken (a sensor that
+    paused and sent a few more), behind it they are refused."""
+    gate = StampGate(MAX_GAP, 10)
+    for k in range(5):
+        gate.offer(k * DT + 1)
+    ahead = [2 * 10**9 + k * DT for k in range(3)]
+    assert [gate.offer(t, t).action for t in ahead] == [HOLD] * 3
+    v = gate.settle()
+    assert v.action == GAP and [t for t, _ in v.samples] == ahead and gate.last_ns == ahead[-1]
+    gate.offer(1)  # 2 s back, then quiet
+    v = gate.settle()
+    assert v.action == HOLD and [t for t, _ in v.refused] == [1] and v.reason == "stamp_out_of_line"
+    assert gate.settle().action == HOLD and gate.held == []

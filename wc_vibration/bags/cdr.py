@@ -70,21 +70,20 @@ def header(data: bytes | memoryview) -> tuple[int, int, int]:
     return sec * 1_000_000_000 + nanosec, _aligned(end, 8), 1 if order == "<" else 0
 
 
-def frame_id_bytes(data: bytes | memoryview) -> bytes:
-    """The header's frame_id as raw bytes (without its NUL), cheaply: the node compares it per sample and decodes
-    it only when it changes.
+def frame_id_bytes(data: bytes) -> bytes:
+    """The header's frame_id as raw bytes (without its NUL), cheaply (~0.2 us): the node compares it per sample and
+    decodes it only when it changes. For a message whose layout a read here has checked (the frame_id starts at
+    byte 16, after the encapsulation, the stamp and its length).
 
     Raises
     ------
     CdrError
-        If the buffer is not plain CDR or too short for the frame_id it announces.
+        If no NUL ends a frame_id.
     """
-    order = byte_order(data)
-    (length,) = struct.unpack_from(order + "I", data, ENCAPSULATION + 8)
-    start = ENCAPSULATION + 12
-    if length == 0 or len(data) < start + length:
-        raise CdrError(f"{len(data)} bytes is too short for a frame_id of {length} bytes")
-    return bytes(data[start:start + length - 1])
+    end = data.find(b"\0", ENCAPSULATION + 12)
+    if end < 0:
+        raise CdrError(f"{len(data)} bytes hold no NUL-terminated frame_id")
+    return data[ENCAPSULATION + 12:end]
 
 
 def read_float(data: bytes | memoryview, msgtype: str, field: str) -> tuple[int, float]:

@@ -9,7 +9,9 @@ become the stream's timeline when ``confirm`` of them follow one another in line
 in order (a *jump* back, or a *gap* ahead), so that nothing of a real jump is lost. A sample in line with the
 old timeline in the meantime refuses the held ones (a glitch), and a held sample that the next one does not
 continue is refused in its turn. Two publishers interleaving two clocks therefore never make a timeline of the
-other's samples: every other sample is refused, and counted.
+other's samples: every other sample is refused, and counted. When the stream stops with samples held,
+:meth:`settle` decides them: held samples ahead of the timeline are a gap (nothing came to contradict them),
+held samples behind it are refused.
 """
 
 from __future__ import annotations
@@ -71,6 +73,15 @@ class StampGate:
         self.last_ns = None
         self.held = []
 
+    def take_in_line(self, t_ns: int) -> bool:
+        """The per-sample fast path: True (and the stamp taken) when ``t_ns`` continues the timeline and nothing
+        is held; False means nothing happened, and :meth:`offer` decides."""
+        last = self.last_ns
+        if last is not None and not self.held and last < t_ns <= last + self.max_gap_ns:
+            self.last_ns = t_ns
+            return True
+        return False
+
     def offer(self, t_ns: int, payload: Any = None) -> Verdict:
         """One sample (stamp [ns], anything to hand back); what to do now."""
         last = self.last_ns
@@ -94,3 +105,14 @@ class StampGate:
         self.last_ns = samples[-1][0]
         return Verdict(JUMP if samples[0][0] < last else GAP, samples, refused,
                        "stamp_out_of_line" if refused else "")
+
+    def settle(self) -> Verdict:
+        """Decide the held samples now (the stream has gone quiet): ahead of the timeline they are a ``gap`` and
+        taken, behind it they are refused; ``hold`` with nothing when none are held."""
+        if not self.held:
+            return Verdict(HOLD)
+        samples, self.held = self.held, []
+        if self.last_ns is None or samples[0][0] > self.last_ns:
+            self.last_ns = samples[-1][0]
+            return Verdict(GAP, samples)
+        return Verdict(HOLD, refused=samples, reason="stamp_out_of_line")

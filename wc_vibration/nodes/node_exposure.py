@@ -160,8 +160,10 @@ class ExposureMixin:
             problems.append(f"{len(publishers)} publishers on '{topic}' ({', '.join(names)}): their samples "
                             "would be merged into one signal")
             self.get_logger().warning(problems[-1], throttle_duration_sec=30.0)
-        seen = self.processed or self.rejected
         idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
+        if idle_s >= STALE_MIN_S:
+            self._settle_gate()  # the stream went quiet holding samples off its line: decide them
+        seen = self.processed or self.rejected
         expected_s = self._expected_interval_s()
         if seen and expected_s is not None and idle_s > max(STALE_INTERVALS * expected_s, STALE_MIN_S):
             problems.append(f"input stale: no sample for {idle_s:.1f} s (expected every {1000 * expected_s:.3g} ms)")

@@ -187,15 +187,32 @@ class InputMixin:
         self.frames_seen[frame] += 1
         if frame != self._frame_raw:
             self._frame_changed(frame)
+        if self.gate.take_in_line(t_ns):  # nearly every sample
+            self._integrate(t_ns, u, self._axes.get(""))
+            self._busy_ns += time.perf_counter_ns() - start
+            return
         last = self.gate.last_ns
         verdict = self.gate.offer(t_ns, (u, self._axes.get("")))
         for t_refused, _ in verdict.refused:
             self._reject(verdict.reason, self._off_line(t_refused, last))
         if verdict.action == JUMP:
+            confirmed = self.gate.last_ns
             self._new_record(last, verdict.samples[0][0])
+            self.gate.last_ns = confirmed  # the new timeline is the gate's own: the restart keeps it
         for t_ns, (u, axes) in verdict.samples:
             self._integrate(t_ns, u, axes)
         self._busy_ns += time.perf_counter_ns() - start
+
+    def _settle_gate(self) -> None:
+        """The input went quiet with samples held by the gate: decide them (core/timeline.py StampGate.settle)."""
+        if self.gate is None or not self.gate.held:
+            return
+        last = self.gate.last_ns
+        verdict = self.gate.settle()
+        for t_refused, _ in verdict.refused:
+            self._reject(verdict.reason, self._off_line(t_refused, last))
+        for t_ns, (u, axes) in verdict.samples:
+            self._integrate(t_ns, u, axes)
 
     def _off_line(self, t_ns: int, last_ns: int | None) -> str:
         """Why a sample's stamp was refused, with the numbers."""
