@@ -56,21 +56,23 @@ def _commands(ride: Path, out: Path) -> dict[str, list[str]]:
 LONG = ["transmissibility", "weighting", "profile", "analyze", "exposure", "compare", "calibrate", "study"]
 
 
-def _interpreter_start_s() -> float:
-    """How long this interpreter takes now to start and run nothing (site and the venv's .pth files included)."""
+def _entry_reached_s() -> float:
+    """How long a command takes now until its console script has imported wc_vibration.console, where its SIGINT
+    handler is installed: the interpreter's start, site, the venv's .pth files and the package lookup."""
     start = time.monotonic()
-    subprocess.run([sys.executable, "-c", "pass"], check=True)
+    subprocess.run([sys.executable, "-c", "import wc_vibration.console"], check=True)
     return time.monotonic() - start
 
 
 @pytest.mark.parametrize("name, delay_s", [("modes", 0.2)] + [(name, d) for name in LONG for d in (0.2, 0.8)])
 def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, delay_s):
-    """The delay counts from when the interpreter is up: a SIGINT while Python itself is still starting (site,
-    before any code of the package runs: ~30 ms idle, far longer on a loaded machine) ends it inside Python's
-    own start-up, which no program can catch."""
+    """The delay counts from when the command reaches the package (wc_vibration.console, which installs the
+    handler): a SIGINT while Python itself is still starting (site, the package lookup: ~40 ms idle, far longer
+    on a loaded machine) ends it inside Python's own start-up, which no program can catch. 0.2 s later the
+    command is still importing what it needs."""
     out = tmp_path / "out"
     out.mkdir()
-    ready_s = _interpreter_start_s()
+    ready_s = _entry_reached_s()
     proc = subprocess.Popen([str(EXE), *_commands(ride, out)[name]], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

@@ -1,7 +1,9 @@
 """The console scripts' entry points: Ctrl-C is one line and exit 130 from the first import on.
 
-Each entry point installs a SIGINT handler before it imports its command (numpy, rclpy, ...): a Ctrl-C while
-Python is still importing leaves at once with one line, since nothing has been opened or written yet. The
+Each console script installs a SIGINT handler when it imports this module (and each entry point again), before
+it imports its command (numpy, rclpy, ...): a Ctrl-C while Python is still importing leaves at once with one
+line, since nothing has been opened or written yet. Before this module runs, the interpreter is still starting
+(site, the package lookup): a SIGINT there is Python's own. The
 command itself then runs under Python's own handler (KeyboardInterrupt), so that what it writes under a
 temporary name is removed on the way out before its own one line (``wc_vibration.cli.main``, the nodes'
 ``main``).
@@ -32,6 +34,14 @@ def _starting(prog: str) -> None:
 
 def _started() -> None:
     signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+#: The console scripts (setup.py) and the entry point each runs.
+SCRIPTS = ("wc-vibration", "vibration_node", "bag_replay")
+if os.path.basename(sys.argv[0] if sys.argv else "") in SCRIPTS:
+    # Run as a console script, which imports this module first: Ctrl-C is ours from this import on, before the
+    # entry point is even called. (Imported from anywhere else, nothing is installed.)
+    _starting(os.path.basename(sys.argv[0]))
 
 
 def wc_vibration() -> NoReturn:
