@@ -98,3 +98,19 @@ def test_samples_held_when_the_stream_stops_are_settled():
     v = gate.settle()
     assert v.action == HOLD and [t for t, _ in v.refused] == [1] and v.reason == "stamp_out_of_line"
     assert gate.settle().action == HOLD and gate.held == []
+
+
+def test_a_burst_of_the_other_clock_is_no_timeline_when_arrival_times_are_given():
+    """A busy subscriber may take 15 samples of a second publisher in a row: with confirm_ns they must also have
+    kept coming for that long, so the stream's next sample refuses them; a real jump is taken once it has."""
+    gate = StampGate(MAX_GAP, 10, confirm_ns=250_000_000)
+    now = 0
+    for k in range(5):
+        gate.offer(10**12 + k * DT, None, now)
+    burst = [k * DT + 1 for k in range(15)]
+    assert all(gate.offer(t, t, now + k * 1000).action == HOLD for k, t in enumerate(burst))
+    v = gate.offer(10**12 + 5 * DT, None, now + 20_000)
+    assert v.action == TAKE and [t for t, _ in v.refused] == burst
+    jump = [10 * 10**9 + k * DT for k in range(60)]
+    actions = [gate.offer(t, t, now + 10**9 + k * DT).action for k, t in enumerate(jump)]
+    assert actions.count(JUMP) == 1 and actions.index(JUMP) == 50  # 0.25 s of a 200 Hz stream

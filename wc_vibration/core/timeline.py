@@ -21,6 +21,8 @@ from typing import Any
 
 #: Samples in a row, in line with each other, that make a stamp out of line a new timeline.
 CONFIRM_SAMPLES = 10
+#: ... and for how long they must have kept coming [s] (the node passes arrival times).
+CONFIRM_S = 0.25
 
 TAKE, HOLD, JUMP, GAP = "take", "hold", "jump", "gap"
 
@@ -60,13 +62,15 @@ class StampGate:
         Samples in a row that make a timeline of stamps out of line (>= 1; 1 takes every jump at once).
     """
 
-    def __init__(self, max_gap_ns: int, confirm: int = CONFIRM_SAMPLES) -> None:
+    def __init__(self, max_gap_ns: int, confirm: int = CONFIRM_SAMPLES, confirm_ns: int = 0) -> None:
         if confirm < 1:
             raise ValueError(f"confirm {confirm!r} must be >= 1")
         self.max_gap_ns = int(max_gap_ns)
         self.confirm = int(confirm)
+        self.confirm_ns = int(confirm_ns)
         self.last_ns: int | None = None
         self.held: list[tuple[int, Any]] = []
+        self._held_since: int | None = None  # arrival time [ns] of the first held sample (offer's now_ns)
 
     def reset(self) -> None:
         """Forget the timeline: the next sample is taken whatever its stamp."""
@@ -82,8 +86,12 @@ class StampGate:
             return True
         return False
 
-    def offer(self, t_ns: int, payload: Any = None) -> Verdict:
-        """One sample (stamp [ns], anything to hand back); what to do now."""
+    def offer(self, t_ns: int, payload: Any = None, now_ns: int | None = None) -> Verdict:
+        """One sample (stamp [ns], anything to hand back; ``now_ns`` its arrival on a steady clock); what to do now.
+
+        With ``confirm_ns`` and arrival times, held samples also need to have kept coming for that long, with no
+        sample of the old timeline among them: a second publisher whose samples arrive in bursts (a busy
+        subscriber takes each writer's queue in turn) does not make a timeline of a burst."""
         last = self.last_ns
         if last is None:
             self.last_ns = t_ns
@@ -99,7 +107,10 @@ class StampGate:
             self.held.append((t_ns, payload))
         else:
             refused, self.held = self.held, [(t_ns, payload)]
-        if len(self.held) < self.confirm:
+            self._held_since = now_ns
+        young = (now_ns is not None and self._held_since is not None and self.confirm_ns
+                 and now_ns - self._held_since < self.confirm_ns)
+        if len(self.held) < self.confirm or young:
             return Verdict(HOLD, refused=refused, reason="stamp_out_of_line" if refused else "")
         samples, self.held = self.held, []
         self.last_ns = samples[-1][0]
@@ -115,4 +126,7 @@ class StampGate:
         if self.last_ns is None or samples[0][0] > self.last_ns:
             self.last_ns = samples[-1][0]
             return Verdict(GAP, samples)
+        if len(samples) >= self.confirm:  # a jump back that went on long enough and nothing contradicted
+            last, self.last_ns = self.last_ns, samples[-1][0]
+            return Verdict(JUMP if samples[0][0] < last else GAP, samples)
         return Verdict(HOLD, refused=samples, reason="stamp_out_of_line")

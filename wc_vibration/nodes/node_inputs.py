@@ -19,7 +19,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from ..core import calibration as cal
 from ..core.errors import InputError
 from ..core.gravity import TrackingGravity, forward_vector, horizontal
-from ..core.timeline import JUMP, StampGate
+from ..core.timeline import CONFIRM_S, JUMP, StampGate
 from ..core.triaxial import LiveTriaxial
 from ..core.stepper import NS_PER_S
 from ..bags import cdr
@@ -75,7 +75,8 @@ class InputMixin:
                                                           10) for name in self.triaxial}
         self._gravity = self._p("input.gravity") if self._p("input.remove_gravity") else 0.0
         self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
-        self.gate = StampGate(self.integrator.max_gap_ns, self._p("input.jump_confirm_samples"))
+        self.gate = StampGate(self.integrator.max_gap_ns, self._p("input.jump_confirm_samples"),
+                              int(CONFIRM_S * NS_PER_S))
         self.subscription = self.create_subscription(MESSAGES[self.input_type], "excitation", self._on_raw, qos,
                                                      raw=True, event_callbacks=events)
         if self.measurement != "none":
@@ -192,7 +193,7 @@ class InputMixin:
             self._busy_ns += time.perf_counter_ns() - start
             return
         last = self.gate.last_ns
-        verdict = self.gate.offer(t_ns, (u, self._axes.get("")))
+        verdict = self.gate.offer(t_ns, (u, self._axes.get("")), start)
         for t_refused, _ in verdict.refused:
             self._reject(verdict.reason, self._off_line(t_refused, last))
         if verdict.action == JUMP:
@@ -211,6 +212,10 @@ class InputMixin:
         verdict = self.gate.settle()
         for t_refused, _ in verdict.refused:
             self._reject(verdict.reason, self._off_line(t_refused, last))
+        if verdict.action == JUMP:
+            confirmed = self.gate.last_ns
+            self._new_record(last, verdict.samples[0][0])
+            self.gate.last_ns = confirmed
         for t_ns, (u, axes) in verdict.samples:
             self._integrate(t_ns, u, axes)
 

@@ -78,9 +78,9 @@ PARAMETERS: tuple[Param, ...] = (
           "arrival (for sources that do not stamp)", choices=STAMP_SOURCES, read_only=True),
     Param("input.max_gap_s", 0.1, "an interval between samples longer than this restarts the model from rest", "s",
           1e-6, 3600.0),
-    Param("input.jump_confirm_samples", 10, "samples in a row, in line with each other, that make a stamp more than "
-          "input.max_gap_s off the stream a new timeline (a jump back ends the record); fewer are refused as "
-          "stamp_out_of_line and the record kept", "", 1, 10000, read_only=True),
+    Param("input.jump_confirm_samples", 10, "samples in a row, in line with each other and arriving over at least "
+          "0.25 s, that make a stamp more than input.max_gap_s off the stream a new timeline (a jump back ends "
+          "the record); fewer are refused as stamp_out_of_line and the record kept", "", 1, 10000, read_only=True),
     Param("input.qos_reliability", "best_effort", "excitation QoS reliability (best_effort: sensor data)",
           choices=RELIABILITIES, read_only=True),
     Param("input.qos_depth", 100, "excitation QoS history depth", "", 1, 100000, read_only=True),
