@@ -211,3 +211,19 @@ def test_tracker_counts_every_sample_when_the_record_ends_or_has_a_gap():
     assert got["samples"] == x.size + y.size
     assert got["a_w"] == pytest.approx(np.sqrt(np.mean(both ** 2)), rel=1e-3)
     assert got["vdv"] == pytest.approx((np.sum(both ** 4) / fs) ** 0.25, rel=1e-3)
+
+
+def test_samples_lost_on_the_way_are_no_change_of_rate():
+    """A 1 kHz best-effort stream that loses a fifth of its samples at random, flushed once a second: the rate stays
+    1 kHz (within 0.1 %) and never changes; the figures are those of the samples that came."""
+    rng = np.random.default_rng(3)
+    stamps = np.arange(30_000, dtype=np.int64) * 1_000_000
+    kept = stamps[rng.random(stamps.size) > 0.2]
+    x = np.sin(2 * np.pi * 4.0 * kept * 1e-9)
+    tracker = ex.ExposureTracker(("seat",))
+    for lo in range(0, kept.size, 800):
+        tracker.push_block(kept[lo:lo + 800], x[lo:lo + 800, None])
+        tracker.flush()
+    tracker.flush(end=True)
+    assert tracker.rate_changes == 0 and tracker.fs_hz == pytest.approx(1000.0, rel=1e-3)
+    assert tracker.figures("seat")["samples"] == kept.size

@@ -334,6 +334,16 @@ RATE_MIN_SAMPLES = 1000
 EXACT_BELOW_HZ = 999.0
 
 
+def stream_rate_hz(intervals_ns: np.ndarray, max_gap_ns: int) -> float:
+    """The sample rate [Hz] a live stream's stamp intervals (N,) show: the mean of the intervals within 1.5x their
+    median (gaps beyond ``max_gap_ns`` and intervals that miss samples, lost on the way, left out; stamp jitter
+    of up to a quarter interval averaged away)."""
+    steady = intervals_ns[intervals_ns <= max_gap_ns]
+    steady = steady if steady.size else intervals_ns
+    core = steady[steady < 1.5 * float(np.median(steady))]
+    return 1e9 / float(np.mean(core if core.size else steady))
+
+
 class ExposureTracker:
     """Live exposure of several body segments: cumulative and per cushion (the node's bookkeeping).
 
@@ -468,8 +478,7 @@ class ExposureTracker:
             offset = 0 if previous is None else 1  # d[i] ends at stamps[i + 1 - offset]
             cuts = [int(i) + 1 - offset for i in np.flatnonzero(d > self.max_gap_ns)]
             if d.size:
-                steady = d[d <= self.max_gap_ns]
-                fs = 1e9 / float(np.mean(steady if steady.size else d))
+                fs = stream_rate_hz(d, self.max_gap_ns)
                 off = self.fs_hz is not None and abs(fs / self.fs_hz - 1) > RATE_TOLERANCE
                 self._off_rate = self._off_rate + 1 if off else 0
                 if self.fs_hz is None or self._off_rate >= RATE_CHANGE_FLUSHES:
