@@ -7,7 +7,8 @@
     Real-time 8-DOF occupant-wheelchair vibration model: segment accelerations, seat
     transmissibility and ISO 2631-1 exposure from a base-excitation topic, with switchable cushions
     and rosbags-based road-course replay. rosbags and the MCAP reader are pip-only (pip install rosbags mcap zstandard lz4); studies
-    (wc-vibration study) need Dask, pyarrow and threadpoolctl (pip install 'dask[distributed]' pyarrow threadpoolctl).
+    (wc-vibration study) need Dask, pyarrow and threadpoolctl (pip install 'dask[distributed]' pyarrow threadpoolctl);
+    TDMS and Excel recordings need npTDMS and fastexcel (pip install nptdms fastexcel), also pip-only.
   </description>
   <maintainer email="maintainers@wc-vibration.org">wc_vibration maintainers</maintainer>
   <license>Apache-2.0</license>

@@ -248,7 +248,34 @@ def plot_calibration(path: str | os.PathLike[str], measured_f: np.ndarray, measu
     save_figure(fig, path)
 
 
-def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float, title: str) -> None:
+def short_name(record, width: int = 48) -> str:
+    """A record's name for a figure's title: its file's name without the folders (an export's zip and the file
+    read in it; a bag's name and topic), no columns, shortened in the middle beyond ``width`` characters."""
+    from pathlib import Path
+
+    source, base = record.source, record.path
+    text = Path(base).name + source[len(base):] if base and source.startswith(base) else source
+    text = text.split(" [")[0]
+    return text if len(text) <= width else text[:width // 2 - 2] + "..." + text[-(width // 2 - 1):]
+
+
+def provenance_lines(record, width: int = 230, most: int = 3) -> list[str]:
+    """The footer of a figure drawn from ``record``: its full source and what was read or assumed, wrapped at
+    ``width`` characters, at most ``most`` lines (the command's output has every note)."""
+    import textwrap
+
+    keep = ("export:", "layout:", "workbook:", "TDMS:", "WAV:", "time:", "acceleration unit", "resampled",
+            "gravity", "linear", "dropped")
+    text = f"source: {record.source}; " + "; ".join(n for n in record.notes if n.startswith(keep))
+    lines = textwrap.wrap(text, width)
+    if len(lines) > most:
+        lines = lines[:most]
+        lines[-1] = lines[-1][:width - 40].rstrip() + " ... (every note: the command's output)"
+    return lines
+
+
+def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float, title: str,
+                  provenance=None) -> None:
     """One figure of a tri-axial ISO 2631-1 assessment a clinician can hand over.
 
     Left: each axis weighted (x fore-aft, y lateral, z vertical), its 1 s running r.m.s. and the MTVV marked.
@@ -261,12 +288,17 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
         The weighted axes [m/s^2] at ``fs_hz``.
     three : dict
         :func:`wc_vibration.core.triaxial.assess` of them.
+    title : str
+        Where the sensor measured (``seat``, ...), or any short label.
+    provenance : Record, optional
+        The record drawn: its file's name goes in the title, its full source and notes in the footer.
     """
     from .core import exposure as ex
 
+    footer = provenance_lines(provenance) if provenance is not None else []
     fig = plt.figure(figsize=(13.0, 8.0))
     grid = fig.add_gridspec(3, 3, width_ratios=[2.2, 1.0, 1.0], hspace=0.45, wspace=0.35, left=0.06, right=0.98,
-                            top=0.9, bottom=0.08)
+                            top=0.9, bottom=0.08 + 0.016 * len(footer))
     t = np.arange(weighted.shape[0]) / fs_hz
     step = max(1, t.size // 20000)
     names = {"x": "x fore-aft", "y": "y lateral", "z": "z vertical"}
@@ -343,7 +375,10 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
     hx.grid(alpha=0.3, which="both")
     hx.legend(fontsize=7, loc="upper right")
     comfort = three["vector_sum"]["comfort"] or "n/a (under 60 s)"
-    fig.suptitle(f"ISO 2631-1 on three axes: {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
+    name = f" of {short_name(provenance)}" if provenance is not None else ""
+    fig.suptitle(f"ISO 2631-1 on three axes{name}, {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
                  f"{comfort}", fontsize=10)
+    if footer:
+        fig.text(0.01, 0.006, "\n".join(footer), fontsize=6.5, color="0.3", va="bottom", ha="left")
     save_figure(fig, path, dpi=110)
 

@@ -138,7 +138,7 @@ def rides_figure(table, set_name: str, occupant: str, path: Path, caption: str) 
     left.barh(order[::-1], [wins[n] for n in order[::-1]], color="tab:blue")
     left.set_xlabel(f"rides where the cushion has the lowest seat VDV (of {len(set(rides))})")
     left.xaxis.set_major_locator(MaxNLocator(integer=True))  # a count of rides
-    right.boxplot([vdv[names == n] for n in order[::-1]], vert=False, tick_labels=order[::-1])
+    right.boxplot([vdv[names == n] for n in order[::-1]], orientation="horizontal", tick_labels=order[::-1])
     right.set_xlabel(UNITS["seat_vdv"])
     for ax in (left, right):
         ax.tick_params(axis="y", labelsize=7)

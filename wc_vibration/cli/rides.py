@@ -119,18 +119,19 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_exposure(args: argparse.Namespace) -> int:
+def _exposure(args: argparse.Namespace, path: str) -> dict:
+    """The ISO 2631-1 figures of one source (the ``--json`` dict; ``_record``, ``_e`` and ``_three`` kept for the
+    printed report); InputError or CliError where it cannot be read or assessed."""
     from ..core import exposure as ex
     from ..core import triaxial
     from ..offline.comparison import weighted
 
-    record, = sources.records(args, args.file)
+    record, = sources.records(args, path)
     fs = record.rate_hz
     values = record.values
-    name = record.source
     duration = values.size / fs
     if duration < ex.MIN_RECORD_S:
-        raise CliError(f"{args.file}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
+        raise CliError(f"{path}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
                        f"the {ex.MIN_RECORD_S:g} s running r.m.s. window every ISO 2631-1 figure here needs")
     # the vertical channel as the position weights it: Wk at the seat and the feet, Wd at the backrest, each
     # with its comfort k; health guidance (Annex B) is defined for the seat surface only
@@ -141,29 +142,50 @@ def cmd_exposure(args: argparse.Namespace) -> int:
     e = ex.metrics(weighted(record, weighting).values, fs, weighting, args.hours if seat else None)
     note = ex.assessment(duration, fs)
     comfort = note or ex.comfort_band(k * e.a_w)
-    three = None
+    three = axes_weighted = None
     if record.axes is not None:
         axes_weighted = triaxial.weighted_axes(record.axes, fs, args.position, record.pieces())
         three = triaxial.assess(axes_weighted, fs, args.position, args.hours)
-        if args.plot:
-            from ..plots import plot_triaxial
-
-            plot_triaxial(args.plot, axes_weighted, fs, three, args.hours, f"{name}, {args.position}")
-    elif args.plot:
-        raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
     no_health = f"none: ISO 2631-1 gives health guidance for the seat surface only, not the {args.position}"
+    out = {"source": str(path), "signal": record.source, "rate_hz": fs, **e.to_dict(), "position": args.position,
+           "k": k, "k_a_w": k * e.a_w, "comfort": None if note else comfort,
+           "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
+    if note or not seat:
+        out.update(health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note if seat else no_health})
+    if three is not None:
+        out.update({k_: three[k_] for k_ in ("position", "axes", "vector_sum")},
+                   health=three.get("health"), vector_sum_health=three.get("vector_sum_health"))
+    out.update(_record=record, _e=e, _three=three, _weighted=axes_weighted, _note=note, _k=k, _no_health=no_health)
+    return out
+
+
+def _public(out: dict) -> dict:
+    return {k: v for k, v in out.items() if not k.startswith("_")}
+
+
+def cmd_exposure(args: argparse.Namespace) -> int:
+    from .many import expand, exposure_table
+
+    paths, bad = expand(args.files)
+    if bad or len(paths) != 1 or args.csv:
+        if args.plot:
+            raise CliError("--plot draws one record: give one source")
+        return exposure_table(args, paths, bad, _exposure, _public)
+    out = _exposure(args, paths[0])
+    record, e, three, note, k = out["_record"], out["_e"], out["_three"], out["_note"], out["_k"]
+    fs, values, name = record.rate_hz, record.values, record.source
+    if args.plot:
+        if three is None:
+            raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
+        from ..plots import plot_triaxial
+
+        plot_triaxial(args.plot, out["_weighted"], fs, three, args.hours, f"{args.position}", provenance=record)
+    seat = args.position == "seat"
     if args.json:
-        out = {"source": str(args.file), "signal": name, "rate_hz": fs, **e.to_dict(), "position": args.position,
-               "k": k, "k_a_w": k * e.a_w, "comfort": None if note else comfort,
-               "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
-        if note or not seat:
-            out.update(health_zone=None, daily_vdv=None,
-                       notes={"comfort": note, "health_zone": note if seat else no_health})
-        if three is not None:
-            out.update({k_: three[k_] for k_ in ("position", "axes", "vector_sum")},
-                       health=three.get("health"), vector_sum_health=three.get("vector_sum_health"))
-        print(json.dumps(out, indent=2))
+        print(json.dumps(_public(out), indent=2))
         return 0
+    comfort = note or out["comfort"]
+    no_health = out["_no_health"]
     zone = e.health_zone
     print(f"{name}: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting {e.weighting.upper()}"
           + (f", k {k:g} ({args.position})" if k != 1.0 else ""))
@@ -354,7 +376,9 @@ def add_parsers(sub) -> None:
     an.set_defaults(func=cmd_analyze)
 
     ex = sub.add_parser("exposure", help="ISO 2631-1 figures of an acceleration record (text file or bag topic)")
-    ex.add_argument("file", metavar="SOURCE", help="text file of a logger, meter or phone, or a bag with --topic")
+    ex.add_argument("files", nargs="+", metavar="SOURCE", help="a recording (a logger's, meter's or phone's file, an "
+                    "app's export folder or zip, TDMS, WAV, Excel) or a bag with --topic; several (files, folders of "
+                    "them, globs): one table, a row each")
     sources.add_source_options(ex, what="acceleration")
     ex.add_argument("--column", dest="columns", help="alias of --columns for one channel")
     ex.add_argument("--position", choices=["seat", "back", "feet"], default="seat",
@@ -365,7 +389,8 @@ def add_parsers(sub) -> None:
                     "(default the position's: Wk at the seat and the feet, Wd at the backrest, with its k)")
     ex.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the health zone "
                     "(default 8, the standard's reference)")
-    ex.add_argument("--json", action="store_true", help="print JSON")
+    ex.add_argument("--json", action="store_true", help="print JSON (several sources: a list)")
+    ex.add_argument("--csv", metavar="FILE", help="write the table of the sources (one row each) as CSV")
     ex.set_defaults(func=cmd_exposure)
 
     co = sub.add_parser("compare", help="all cushions on one excitation, ranked by ISO 2631-1 seat VDV")

@@ -11,7 +11,7 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from ..recordings.record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS
+from ..recordings.record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES
 from .common import CliError
 
 if TYPE_CHECKING:
@@ -43,8 +43,18 @@ def add_source_options(parser: argparse.ArgumentParser, roles: tuple[str, ...] =
     text.add_argument("--resample", default="auto", metavar="auto|HZ|off",
                       help="put a jittered clock on a uniform grid: auto (at the median rate when the jitter "
                       "exceeds 1 %%), a rate in Hz, or off")
-    text.add_argument("--forward", choices=FORWARD_AXES, default="x",
-                      help="the sensor axis closest to the chair's forward direction (tri-axial sources)")
+    text.add_argument("--rate", metavar="HZ", help="sampling rate of a file whose rows have no clock (default: the "
+                      "rate its header states); with a time column, the rows are taken at HZ instead")
+    text.add_argument("--forward", choices=FORWARD_AXES, default="auto",
+                      help="the sensor axis closest to the chair's forward direction (tri-axial sources; default "
+                      "auto: x, or the axis most perpendicular to gravity where x is far from horizontal)")
+    text.add_argument("--vertical", choices=VERTICAL_AXES, default="z",
+                      help="the sensor axis that is up, for linear acceleration without the export's gravity or "
+                      "orientation (default z: a phone lying flat, a seat pad)")
+    text.add_argument("--scale", metavar="FACTOR", help="raw value to --accel-unit (WAV channels of meters and DAQs: "
+                      "the calibration factor)")
+    text.add_argument("--sheet", metavar="NAME", help="the sheet of a workbook (default: the one the app's layout "
+                      "names, or the only one with a time column)")
 
 
 def spec(args: argparse.Namespace, path: str, role: str = "") -> Spec:
@@ -58,7 +68,7 @@ def spec(args: argparse.Namespace, path: str, role: str = "") -> Spec:
         raise CliError(f"give {flag}topic (a bag) or {flag}columns (a text file), not both")
     return Spec(path=str(path), topic=topic, columns=parse_columns(columns), input_type=getattr(args, "input_type", None),
                 time=args.time, time_unit=args.time_unit, accel_unit=args.accel_unit, resample=args.resample,
-                forward=args.forward)
+                forward=args.forward, vertical=args.vertical, rate=args.rate, scale=args.scale, sheet=args.sheet)
 
 
 #: Warnings of the records read by the running command: printed when it has finished, so that a command

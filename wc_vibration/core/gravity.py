@@ -172,6 +172,40 @@ def basis(up: np.ndarray, forward: str = "x") -> tuple[np.ndarray, np.ndarray, n
     return f, np.cross(u, f), u
 
 
+#: With no forward axis named, the sensor's x is taken unless another axis is this much nearer the
+#: horizontal [deg]: x is where makers and users mark forward; a phone standing on its end is not left with it.
+AUTO_FORWARD_MARGIN_DEG = 15.0
+_NEXT_AXIS = {"x": "y", "y": "z", "z": "x"}
+
+
+def auto_forward(up: np.ndarray) -> tuple[str, str]:
+    """The sensor axis to call forward when none is named, and why, from a mean up direction ``up`` (3,).
+
+    The axis most perpendicular to gravity, x preferred unless another is :data:`AUTO_FORWARD_MARGIN_DEG`
+    nearer the horizontal; always its positive direction (at the seat x and y share Wd and k, so neither the
+    health assessment nor a_v depends on which horizontal axis is called forward)."""
+    u = np.abs(np.asarray(up, dtype=float)) / float(np.linalg.norm(up))
+    elevation = np.degrees(np.arcsin(np.clip(u, 0.0, 1.0)))  # each axis's angle above the horizontal
+    best = int(np.argmin(elevation))
+    axis = "x" if elevation[0] - elevation[best] <= AUTO_FORWARD_MARGIN_DEG else "xyz"[best]
+    k = "xyz".index(axis)
+    return axis, f"chosen: {elevation[k]:.0f} deg off the horizontal" + (
+        f"; x is {elevation[0]:.0f} deg off it" if axis != "x" else "")
+
+
+def sensor_axes(readings: np.ndarray, vertical: str = "z", forward: str | None = None) -> tuple[np.ndarray, str]:
+    """Readings without gravity (N, 3) in the sensor's axes, turned into fore-aft, lateral, vertical taking the
+    sensor axis ``vertical`` (``z``, ``-y``, ...) as up and ``forward`` (default: the next axis, x after z, y
+    after x, z after y) as forward: (axes (N, 3), the forward axis)."""
+    e = forward_vector(vertical)
+    name = vertical.lstrip("+-")
+    forward = forward or _NEXT_AXIS[name]
+    if forward.lstrip("+-") == name:
+        raise InputError(f"the forward axis {forward} is the vertical axis {vertical}: name another with --forward")
+    frame = np.stack(basis(e[None, :], forward), axis=1)[0]  # (3 axes, 3 components)
+    return np.asarray(readings, dtype=float) @ frame.T, forward
+
+
 def align(readings: np.ndarray, rate_hz: float, forward: str = "x", up: np.ndarray | None = None,
           scale: float = 1.0, overwrite: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Basicentric axes without gravity from tri-axial readings.

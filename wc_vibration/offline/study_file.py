@@ -231,7 +231,8 @@ def _path(entry: Any, base: Path) -> str:
 
 #: Keys of a recorded excitation that say how to read it (the CLI's source options), by kind.
 READ_KEYS = {"bag": ("resample", "forward"),
-             "file": ("columns", "time", "time_unit", "accel_unit", "resample", "forward")}
+             "file": ("columns", "time", "time_unit", "accel_unit", "resample", "forward", "vertical", "rate", "scale",
+                      "sheet")}
 
 
 def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[tuple[str, str], ...]:

@@ -103,6 +103,11 @@ def to_ns(raw: np.ndarray, unit: str, overwrite: bool = False) -> np.ndarray:
     return np.round(raw.astype(np.float64) * (SCALE_S[unit] * 1e9)).astype(np.int64)
 
 
+def uniform_ns(n: int, rate_hz: float, start_ns: int = 0) -> np.ndarray:
+    """Stamps [ns] (n,) of ``n`` samples at ``rate_hz`` from ``start_ns`` (rows with no clock of their own)."""
+    return start_ns + np.round(np.arange(n) * (1e9 / rate_hz)).astype(np.int64)
+
+
 def clock(stamps_ns: np.ndarray, intervals: np.ndarray | None = None) -> Clock:
     """The :class:`Clock` of increasing stamps (N >= 2,) [ns]; ``intervals``: their ``np.diff`` when the caller
     has it already."""

@@ -27,7 +27,9 @@ AXES = ("x", "y", "z")
 #: acceleration columns' unit, and the sensor axis closest to the chair's forward direction.
 TIME_UNITS = ("auto", "s", "ms", "us", "ns")
 ACCEL_UNITS = ("auto", "m/s2", "g", "mg")
-FORWARD_AXES = ("x", "y", "z", "-x", "-y", "-z")
+FORWARD_AXES = ("auto", "x", "y", "z", "-x", "-y", "-z")
+#: The sensor axis that is up for readings without gravity (linear acceleration): nothing tells it otherwise.
+VERTICAL_AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
 class RecordError(InputError):

@@ -33,6 +33,8 @@ WHITESPACE = " "  # stands for "runs of spaces or tabs"
 _UNIT_IN_NAME = re.compile(r"^(?P<base>.*?)\s*[\(\[]\s*(?P<unit>[^\)\]]*?)\s*[\)\]]\s*$")
 _UNIT_SUFFIX = re.compile(r"^(?P<base>.*?)[_ ](?P<unit>s|sec|ms|us|ns|g|mg|ms2|mps2|m_s2|m_s\^2)$", re.I)
 _ISO = re.compile(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}")
+#: A date-time cell of a data row (ISO-8601, or MetaWear's ``2022-08-05T15.26.13.153`` wall clock): no header cell
+_DATE_CELL = re.compile(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}[:.]\d{2}")
 
 
 def normal_unit(text: str | None) -> str | None:
@@ -45,7 +47,8 @@ def normal_unit(text: str | None) -> str | None:
     table = {"s": "s", "sec": "s", "secs": "s", "second": "s", "seconds": "s", "ms": "ms", "msec": "ms",
              "millisecond": "ms", "milliseconds": "ms", "us": "us", "usec": "us", "microseconds": "us", "ns": "ns",
              "nanoseconds": "ns", "m/s2": "m/s2", "ms-2": "m/s2", "m/s/s": "m/s2", "mps2": "m/s2", "m_s2": "m/s2",
-             "ms2": "m/s2", "m/sec2": "m/s2", "g": "g", "gn": "g", "mg": "mg"}
+             "ms2": "m/s2", "m/sec2": "m/s2", "m/(s2)": "m/s2", "m/(s*s)": "m/s2", "m/ss": "m/s2", "g": "g",
+             "gn": "g", "mg": "mg"}
     return table.get(u)
 
 
@@ -81,6 +84,26 @@ class Layout:
     _lines: list[str] | None = field(repr=False, default=None)
     #: columns whose cells in the first data rows are all whole numbers (a hint for the parser; checked by it)
     integer_columns: frozenset[int] = frozenset()
+    #: the lines before the header row (comments, a LabVIEW header block, a meter's settings), stripped
+    preamble: tuple[str, ...] = ()
+    #: header rows after the names (Shimmer's CAL/RAW row, a unit row), as cells
+    header_rows: tuple[tuple[str, ...], ...] = ()
+    #: every row ends with a delimiter (Physics Toolbox, Shimmer): an empty last field that is no column
+    trailing: bool = False
+
+    def column_unit(self, k: int) -> str | None:
+        """The unit of column ``k`` as the header gives it, in the package's spelling (None: none given)."""
+        return self.units[k]
+
+    def read_columns(self, time_col: int | None, value_cols: list[int]) -> tuple[np.ndarray | None, np.ndarray, bool]:
+        """:func:`read_columns` of this table (``time_col`` None: the values alone)."""
+        if time_col is None:
+            return None, read_columns(self, value_cols[0], value_cols)[1], False
+        return read_columns(self, time_col, value_cols)
+
+    def where(self, row: int) -> str:
+        """``line N`` of data row ``row`` (0-based), for an error message."""
+        return f"line {data_line(self, row)}"
 
     @property
     def lines(self) -> list[str]:
@@ -95,20 +118,31 @@ class Layout:
             self._lines = text_value.splitlines()
         return self._lines
 
+    @property
+    def stem(self) -> str:
+        """The file's name without its suffix (apps name their files by sensor)."""
+        return self.path.stem
+
     def index(self, ref: str, what: str) -> int:
         """The 0-based column of ``ref``: a name (exactly, then ignoring case and unit) or a 1-based index."""
-        ref = ref.strip()
-        if ref in self.names:
-            return self.names.index(ref)
-        folded = [n.lower() for n in self.names]
-        if ref.lower() in folded:
-            return folded.index(ref.lower())
-        bases = [split_name(n)[0].lower() for n in self.names]
-        if bases.count(ref.lower()) == 1:
-            return bases.index(ref.lower())
-        if ref.isdigit() and 1 <= int(ref) <= len(self.names):
-            return int(ref) - 1
-        raise RecordError(f"{self.path}: {what}: no column {ref!r}; columns: {', '.join(self.names)}")
+        return column_index(self.path, self.names, ref, what)
+
+
+def column_index(path, names: list[str], ref: str, what: str) -> int:
+    """The 0-based column of ``ref`` among ``names``: a name (exactly, then ignoring case and unit) or a 1-based
+    index; RecordError naming ``what`` (the option) and listing the columns."""
+    ref = ref.strip()
+    if ref in names:
+        return names.index(ref)
+    folded = [n.lower() for n in names]
+    if ref.lower() in folded:
+        return folded.index(ref.lower())
+    bases = [split_name(n)[0].lower() for n in names]
+    if bases.count(ref.lower()) == 1:
+        return bases.index(ref.lower())
+    if ref.isdigit() and 1 <= int(ref) <= len(names):
+        return int(ref) - 1
+    raise RecordError(f"{path}: {what}: no column {ref!r}; columns: {', '.join(names)}")
 
 
 def _cells(line: str, delimiter: str) -> list[str]:
@@ -137,7 +171,7 @@ def _number(cell: str, decimal_comma: bool) -> float | None:
 def _numeric_row(cells: list[str], decimal_comma: bool) -> bool:
     """Whether a row is data: every cell a number or a date-time (an empty trailing cell allowed)."""
     cells = cells[:-1] if cells and not cells[-1].strip() else cells
-    return bool(cells) and all(_number(c, decimal_comma) is not None or _ISO.match(c.strip()) for c in cells)
+    return bool(cells) and all(_number(c, decimal_comma) is not None or _DATE_CELL.match(c.strip()) for c in cells)
 
 
 def _sniff(header: str, data: str) -> tuple[str, bool]:
@@ -194,10 +228,15 @@ def layout(path: str | Path) -> Layout:
     if cut:
         lines = lines[:-1]  # the last may be cut
     i, delimiter = 0, None
+    if lines and lines[0].startswith("LabVIEW Measurement"):  # LVM: a header block (and one per segment) first
+        ends = [k for k, line in enumerate(lines) if line.strip().startswith("***End_of_Header***")]
+        if not ends:
+            raise RecordError(f"{path}: a LabVIEW measurement file without '***End_of_Header***'")
+        i, delimiter = ends[-1] + 1, "\t"
     while i < len(lines) and (not lines[i].strip() or _is_comment(lines[i])):
         i += 1
-    if i < len(lines) and lines[i].strip().lower().startswith("sep="):
-        delimiter = lines[i].strip()[4:5] or None
+    if i < len(lines) and lines[i].strip().strip('"').lower().startswith("sep="):  # Excel's hint, maybe quoted
+        delimiter = lines[i].strip().strip('"')[4:5] or ("\t" if "\t" in lines[i] else None)
         delimiter = "\t" if delimiter == "\\" else delimiter
         i += 1
     while i < len(lines) and (not lines[i].strip() or _is_comment(lines[i])):
@@ -228,18 +267,26 @@ def layout(path: str | Path) -> Layout:
         raise RecordError(f"{path}: line {header_at + 1}: expected a header row 'time, <acceleration columns...>', "
                           f"got {lines[header_at][:60]!r}")
     units = [split_name(n)[1] for n in names]
-    if not _numeric_row(_cells(lines[j], delimiter), comma):  # a second header row: units
+    extra: list[tuple[str, ...]] = []
+    while not _numeric_row(_cells(lines[j], delimiter), comma):  # more header rows: units, CAL/RAW (Shimmer)
+        if len(extra) == 3:
+            raise RecordError(f"{path}: line {j + 1}: four rows after the header that are not numbers: "
+                              f"{lines[j][:60]!r} is no data row")
         row = [c.strip().strip('"') for c in _cells(lines[j], delimiter)]
+        extra.append(tuple(row))
         units = [normal_unit(row[k].strip("()[] ")) if k < len(row) and normal_unit(row[k].strip("()[] "))
                  else units[k] for k in range(len(names))]
         j += 1
         while j < len(lines) and (not lines[j].strip() or _is_comment(lines[j])):
             j += 1
         if j >= len(lines):
-            raise RecordError(f"{path}: line {header_at + 2}: a header and a unit row but no data rows")
+            raise RecordError(f"{path}: line {header_at + 2}: header rows but no data rows")
     rows = [_cells(line, delimiter) for line in lines[j:j + INTEGER_SAMPLE_ROWS] if line.strip() and not _is_comment(line)]
     whole = frozenset(k for k in range(len(names)) if rows and all(k < len(r) and _INTEGER.match(r[k]) for r in rows))
-    return Layout(path, names, units, delimiter, comma, encoding, j + 1, None if cut else lines, whole)
+    trailing = bool(rows) and all(len(r) == len(names) + 1 and not r[-1].strip() for r in rows[:20])
+    preamble = tuple(line.strip() for line in lines[:header_at] if line.strip())
+    return Layout(path, names, units, delimiter, comma, encoding, j + 1, None if cut else lines, whole, preamble,
+                  tuple(extra), trailing)
 
 
 def _iso_ns(cell: str) -> int:
@@ -277,12 +324,13 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
         import pyarrow.csv as pc
     except ImportError:
         return None
-    names = [f"c{k}" for k in range(len(lay.names))]
+    names = [f"c{k}" for k in range(len(lay.names))] + (["trailing"] if lay.trailing else [])
     wanted = [names[time_col]] + [names[k] for k in value_cols]
+    include = list(dict.fromkeys(wanted))  # the time may be a value column too (rows without a clock)
     types = {names[k]: pa.float64() for k in value_cols}
     # A time column of whole numbers in the first rows is parsed as int64 without inference (10 % of the parse
     # of an hour at 1 kHz); if a later cell is not one, the parse fails and runs again with inference.
-    hints = [{names[time_col]: pa.int64()}] if time_col in lay.integer_columns else []
+    hints = [{names[time_col]: pa.int64()}] if time_col in lay.integer_columns and time_col not in value_cols else []
     for hint in hints + [{}]:
         try:
             table = pc.read_csv(
@@ -290,7 +338,7 @@ def _read_fast(lay: Layout, time_col: int, value_cols: list[int]):
                 read_options=pc.ReadOptions(skip_rows=lay.first_data_line - 1, column_names=names,
                                             encoding="utf8" if lay.encoding == "utf-8" else "latin1"),
                 parse_options=pc.ParseOptions(delimiter=lay.delimiter, ignore_empty_lines=True),
-                convert_options=pc.ConvertOptions(include_columns=wanted, column_types={**types, **hint},
+                convert_options=pc.ConvertOptions(include_columns=include, column_types={**types, **hint},
                                                   decimal_point="," if lay.decimal_comma else ".",
                                                   strings_can_be_null=False, quoted_strings_can_be_null=False))
             break

@@ -1,0 +1,136 @@
+"""Several recordings at once: the sources of the arguments (files, export folders and zips, folders of them,
+globs), one row each, a failure a row with its one line."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import glob
+import json
+import sys
+from pathlib import Path
+from typing import Callable
+
+from ..core.errors import InputError
+from .common import CliError, print_table
+
+_GLOB = set("*?[")
+
+
+def expand(arguments: list[str]) -> tuple[list[str], list[tuple[str, str]]]:
+    """(sources, failures): each argument a source, a glob's matches, or a folder that is no bag and no export
+    taken entry by entry (its hidden files left out); a glob matching nothing or a missing path a failure."""
+    from ..recordings import detect, exports
+
+    paths: list[str] = []
+    bad: list[tuple[str, str]] = []
+    for arg in arguments:
+        if not Path(arg).exists() and _GLOB & set(arg):
+            matches = sorted(glob.glob(arg))
+            if not matches:
+                bad.append((arg, "no file matches the pattern"))
+            paths.extend(matches)
+        elif Path(arg).is_dir() and detect.kind(arg) == "export" and not exports.is_export(Path(arg)):
+            entries = sorted(str(p) for p in Path(arg).iterdir() if not p.name.startswith("."))
+            if not entries:
+                bad.append((arg, "an empty folder"))
+            paths.extend(entries)
+        else:
+            paths.append(arg)
+    return paths, bad
+
+
+def _read_what(record) -> str:
+    """What was read, in a few words: the export's file, the app's layout, the sheet, or the columns."""
+    for note in record.notes:
+        for lead in ("export: ", "layout: ", "workbook: ", "TDMS: ", "WAV: "):
+            if note.startswith(lead):
+                text = note[len(lead):].split(";")[0].split(" (")[0]
+                if lead == "export: ":
+                    text = note[len(lead):].split(";")[0] + ": " + note.split("read ", 1)[1].split(" (")[0].split(";")[0]
+                return text if len(text) <= 40 else text[:37] + "..."
+    return "columns " + record.source.rsplit("[", 1)[-1].rstrip("]") if "[" in record.source else "topic"
+
+
+def row_of(out: dict) -> dict:
+    """The table row of one source's exposure figures (:func:`wc_vibration.cli.rides._exposure`)."""
+    record, e, three = out["_record"], out["_e"], out["_three"]
+    health = three.get("health") if three is not None else None
+    zone = (health["zone"] if health else e.health_zone["zone"] if e.health_zone else
+            "n/a" if out["_note"] or out["position"] != "seat" else "-")
+    return {"source": out["source"], "read": _read_what(record), "duration_s": e.duration_s, "rate_hz": record.rate_hz,
+            "tilt_deg": record.tilt_deg, "a_w_z": e.a_w, "vdv_z": e.vdv, "mtvv_z": e.mtvv,
+            "a_v": three["vector_sum"]["a_v"] if three else None,
+            "vdv_total": three["vector_sum"]["vdv"] if three else None, "health": zone,
+            "warnings": len(record.warnings), "error": "", "note": out["_note"] or ""}
+
+
+def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[str, str]],
+                   figures: Callable[[argparse.Namespace, str], dict], public: Callable[[dict], dict]) -> int:
+    """One row per source (its figures or its failure); exit 1 when any failed."""
+    from . import sources
+
+    rows, outs = [], []
+    failures = list(bad)
+    for path in paths:
+        try:
+            out = figures(args, path)
+        except (InputError, CliError, OSError) as err:
+            reason = str(err).split("\n")[0]
+            failures.append((path, reason[len(path) + 2:] if reason.startswith(f"{path}: ") else reason))
+            sources.PENDING.clear()
+            continue
+        rows.append(row_of(out))
+        outs.append(public(out))
+    order = {p: k for k, p in enumerate(paths)}
+    for source, reason in failures:
+        rows.append({"source": source, "read": "-", "duration_s": None, "rate_hz": None, "tilt_deg": None,
+                     "a_w_z": None, "vdv_z": None, "mtvv_z": None, "a_v": None, "vdv_total": None, "health": "-",
+                     "warnings": 0, "error": reason, "note": ""})
+        outs.append({"source": source, "error": reason})
+    rows.sort(key=lambda r: order.get(r["source"], -1))
+    outs.sort(key=lambda o: order.get(o["source"], -1))
+    if args.csv:
+        from ..bags.io import atomic_file
+
+        with atomic_file(Path(args.csv)) as tmp, open(tmp, "w", newline="", encoding="utf-8") as stream:
+            writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["source", "error"])
+            writer.writeheader()
+            writer.writerows(rows)
+    if args.json:
+        print(json.dumps(outs, indent=2))
+    else:
+        shown = [{**r, **{k: ("-" if r[k] is None else r[k]) for k in r},
+                  "name": _short(r["source"])} for r in rows]
+        numeric = lambda key, fmt: (lambda r: "-" if r[key] is None else format(r[key], fmt))  # noqa: E731
+        for r in shown:
+            for key, fmt in (("duration_s", ".1f"), ("rate_hz", ".4g"), ("tilt_deg", ".1f"), ("a_w_z", ".3f"),
+                             ("vdv_z", ".3f"), ("a_v", ".3f")):
+                r[key] = numeric(key, fmt)(next(x for x in rows if x["source"] == r["source"]))
+        ok = [r for r in shown if not r["error"]]
+        print(f"{len(paths) + len(bad)} source(s): {len(ok)} read, {len(failures)} failed; ISO 2631-1 at the "
+              f"{args.position}, {args.hours:g} h/day (a_w and VDV of the vertical, Wk; a_v of the three axes)")
+        if ok:
+            print_table(ok, [("source", "name", "s"), ("read", "read", "s"), ("s", "duration_s", "s"),
+                             ("Hz", "rate_hz", "s"), ("tilt", "tilt_deg", "s"), ("a_w z", "a_w_z", "s"),
+                             ("VDV z", "vdv_z", "s"), ("a_v", "a_v", "s"), ("health guidance", "health", "s")])
+        notes = sorted({r["note"] for r in ok if r["note"]})
+        for note in notes:
+            print(f"  {note}")
+        if args.position != "seat":
+            print(f"  n/a: ISO 2631-1 gives health guidance for the seat surface only, not the {args.position}")
+        if failures:
+            print("failed:")
+            for source, reason in failures:
+                print(f"  {source}: {reason}")
+        if args.csv:
+            print(f"wrote {args.csv}")
+    sources.flush()
+    return 1 if failures else 0
+
+
+def _short(path: str, width: int = 40) -> str:
+    """A source's name for a table column: its last parts, shortened in the middle beyond ``width``."""
+    parts = Path(path).parts
+    text = str(Path(*parts[-2:])) if len(parts) > 1 else path
+    return text if len(text) <= width else text[:12] + "..." + text[-(width - 15):]
