@@ -248,7 +248,7 @@ def plot_calibration(path: str | os.PathLike[str], measured_f: np.ndarray, measu
     save_figure(fig, path)
 
 
-def short_name(record, width: int = 48) -> str:
+def short_name(record, width: int = 72) -> str:
     """A record's name for a figure's title: its file's name without the folders (an export's zip and the file
     read in it; a bag's name and topic), no columns, shortened in the middle beyond ``width`` characters."""
     from pathlib import Path

@@ -141,12 +141,12 @@ def recorded(readings: np.ndarray, scale: float, names: list[str], where: str) -
 #: A rate that changes by more than this between parts of a record is worth a word (a phone's screen lock).
 RATE_CHANGE = 0.2
 #: Samples per part the rate is compared over.
-RATE_PART_SAMPLES = 2_000
+RATE_PART_SAMPLES = 500
 
 
 def rate_changes(stamps_ns: np.ndarray, rate_hz: float, where: str, intervals: np.ndarray | None = None) -> list[str]:
-    """A warning where the median rate of one part of the record differs from the whole's by more than
-    :data:`RATE_CHANGE` (gaps aside)."""
+    """A warning where the median rate of parts of the record differs from the whole's by more than
+    :data:`RATE_CHANGE` (gaps aside): their rate, their share of the record and where they begin."""
     d = np.diff(stamps_ns) if intervals is None else intervals
     parts = d.size // RATE_PART_SAMPLES
     if parts < 2 or d.min() == d.max():
@@ -157,7 +157,7 @@ def rate_changes(stamps_ns: np.ndarray, rate_hz: float, where: str, intervals: n
     if not off.size:
         return []
     k = int(off[0])
-    return [f"{where}: the rate changes within the file: {rates.min():.4g} to {rates.max():.4g} Hz (median "
-            f"{rate_hz:.4g} Hz; first off at {(stamps_ns[k * RATE_PART_SAMPLES] - stamps_ns[0]) * 1e-9:.1f} s; phones "
-            "slow down when the screen locks): the record is resampled at the median rate, and its slower parts "
-            f"hold content to 0.4 x their rate only"]
+    return [f"{where}: the rate changes within the file: {float(np.median(rates[off])):.4g} Hz in {off.size} of "
+            f"{parts} parts (from {(stamps_ns[k * RATE_PART_SAMPLES] - stamps_ns[0]) * 1e-9:.1f} s), {rate_hz:.4g} Hz "
+            "elsewhere (phones slow down when the screen locks): the record is resampled at the median rate, and "
+            "its slower parts hold content to 0.4 x their rate only"]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import zipfile
 from pathlib import Path
 
+EXCEL_SUFFIXES = (".xlsx", ".xlsm", ".xlsb", ".xls", ".ods")
 KINDS = ("bag", "export", "tdms", "wav", "excel", "text")
 _MAGIC = ((b"\x89MCAP", "bag"), (b"SQLite format 3\0", "bag"), (b"TDSm", "tdms"), (b"TDSh", "tdms"),
           (b"\xd0\xcf\x11\xe0", "excel"))
@@ -43,8 +44,8 @@ def kind(path: str | Path) -> str:
         try:
             with zipfile.ZipFile(p) as z:
                 members = set(z.namelist())
-        except (zipfile.BadZipFile, OSError):
-            return "export"  # the export reader says the zip is damaged
+        except (zipfile.BadZipFile, OSError):  # the reader says the zip is damaged
+            return "excel" if p.suffix.lower() in EXCEL_SUFFIXES else "export"
         if "xl/workbook.xml" in members or "content.xml" in members and "mimetype" in members:
             return "excel"
         return "export"

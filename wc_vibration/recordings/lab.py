@@ -79,8 +79,24 @@ def _open(path: Path, module: str, name: str, what: str, opener):
 # -- TDMS ------------------------------------------------------------------------------------------------
 def read_tdms(spec) -> Record:
     """The record of a TDMS file's channels."""
+    import logging
+
     path = Path(spec.path)
-    tdms = _open(path, "nptdms", "npTDMS", "TDMS file", lambda lib: lib.TdmsFile.read(path))
+    heard: list[str] = []
+
+    class _Heard(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            heard.append(record.getMessage())
+
+    logger = logging.getLogger("nptdms")
+    handler, propagate = _Heard(logging.WARNING), logger.propagate
+    logger.addHandler(handler)
+    logger.propagate = False  # npTDMS's warnings become the record's, not lines on stderr
+    try:
+        tdms = _open(path, "nptdms", "npTDMS", "TDMS file", lambda lib: lib.TdmsFile.read(path))
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = propagate
     channels = [c for g in tdms.groups() for c in g.channels()
                 if len(c) and c.data.dtype.kind in "fiu" and not _is_time(c.name)]
     if not channels:
@@ -92,6 +108,8 @@ def read_tdms(spec) -> Record:
     n = len(chosen[0])
     if any(len(c) != n for c in chosen):
         raise RecordError(f"{path}: the chosen channels differ in length ({', '.join(f'{c.name} {len(c)}' for c in chosen)})")
+    if heard:  # npTDMS reads a cut file on as best it can: what it fills in is no measurement
+        raise RecordError(f"{path}: a truncated or damaged TDMS file (npTDMS: {heard[0]})")
     notes = [f"TDMS: channels {', '.join(full[k] for k in picked)}"]
     warnings: list[str] = []
     props = chosen[0].properties
