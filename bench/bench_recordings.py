@@ -78,6 +78,48 @@ def resampling_error(seconds: float = 300.0) -> tuple[float, float, float]:
     return got.a_w / uniform.a_w - 1, got.vdv / uniform.vdv - 1, float(np.sqrt(np.mean(residual ** 2))) / uniform.a_w
 
 
+def lab_formats(tmp: Path) -> list[tuple[str, str, str]]:
+    """An hour of 1 kHz tri-axial TDMS (float64, wf_increment, m/s^2) and WAV (int16, 3 channels): the record
+    against the library's read of the three channels alone."""
+    import scipy.io.wavfile
+    from nptdms import ChannelObject, TdmsFile, TdmsWriter
+
+    from wc_vibration import recordings
+    from wc_vibration.recordings.export import rotation
+
+    n = 3_600_000
+    rng = np.random.default_rng(3)
+    chair = np.column_stack([rng.normal(0, 0.1, n), rng.normal(0, 0.1, n), G + rng.normal(0, 0.8, n)])
+    sensor = chair @ rotation((-4.0, 12.0, 0.0))
+    tdms = tmp / "hour.tdms"
+    start = np.datetime64(EPOCH_MS, "ms").astype("datetime64[us]")
+    with TdmsWriter(tdms) as writer:
+        writer.write_segment([ChannelObject("Accelerometer", f"Acc {a}", np.ascontiguousarray(sensor[:, j]), properties={
+            "wf_increment": 0.001, "wf_start_time": start, "unit_string": "m/s^2"}) for j, a in enumerate("XYZ")])
+    wav = tmp / "hour.wav"
+    scipy.io.wavfile.write(wav, 1000, np.round(sensor / G * 1000).astype(np.int16))
+
+    def tdms_alone():
+        f = TdmsFile.read(tdms)
+        return [f["Accelerometer"][f"Acc {a}"][:] for a in "XYZ"]
+
+    spec_t = recordings.Spec(str(tdms))
+    spec_w = recordings.Spec(str(wav), scale="0.001", accel_unit="g")
+    from wc_vibration.recordings import lab
+
+    alone_t, readings_t, read_t, alone_w, readings_w, read_w = best_of_three(
+        tdms_alone, lambda: lab.tdms_readings(spec_t), lambda: recordings.read(spec_t),
+        lambda: scipy.io.wavfile.read(wav), lambda: lab.wav_readings(spec_w), lambda: recordings.read(spec_w))
+    return [(f"an hour of 1 kHz tri-axial TDMS ({n:,} samples x 3): npTDMS alone / the reader's readings",
+             f"{alone_t:.2f} / {readings_t:.2f} s = {readings_t / alone_t:.2f}x", "<= 1.3x"),
+            ("  ... / the record (+ clock, checks, gravity alignment)",
+             f"{alone_t:.2f} / {read_t:.2f} s = {read_t / alone_t:.2f}x", ""),
+            ("an hour of 1 kHz 3-channel int16 WAV: scipy.io.wavfile.read alone / the reader's readings",
+             f"{alone_w:.2f} / {readings_w:.2f} s = {readings_w / alone_w:.2f}x", "<= 1.3x"),
+            ("  ... / the record (+ clock, checks, gravity alignment)",
+             f"{alone_w:.2f} / {read_w:.2f} s = {read_w / alone_w:.2f}x", "")]
+
+
 def best_of_three(*tasks):
     """The best time of each task over three interleaved rounds (the page cache and the other core move all)."""
     best = [float("inf")] * len(tasks)
@@ -117,6 +159,7 @@ def main() -> None:
                      f"{parse:.2f} / {resample:.2f} s = {resample / parse:.2f}x", "<= 1x"))
         whole = best_of_three(lambda: recordings.read(recordings.Spec(str(phone))))[0]
         rows.append(("  the whole phone record (parse, resample, gravity)", f"{whole:.2f} s", ""))
+        rows.extend(lab_formats(Path(tmp)))
     a_w, vdv, residual = resampling_error()
     rows.append(("resampling error, 0.5-80 Hz broadband at 200 Hz +-20 %: a_w, VDV, Wk residual / a_w",
                  f"{100 * a_w:+.3f} %, {100 * vdv:+.3f} %, {100 * residual:.2f} %", "within 1 %"))

@@ -329,3 +329,25 @@ def test_zip_members_are_read_from_a_temporary_copy_that_is_removed(motion, tmp_
     with zipfile.ZipFile(tmp_path / "p.zip") as z:
         assert "Raw Data.csv" in z.namelist()
     shutil.rmtree(tmp_path / "tmp")
+
+
+def test_compare_over_several_recordings_ranks_each_and_lists_failures(motion, tmp_path):
+    """`compare A B C`: each recording's cushions ranked as `compare A` alone ranks them, a row per source and
+    cushion, the one that fails listed with its reason and exit 1; --csv writes the same rows."""
+    ins.xsens(tmp_path / "xs.txt", motion)
+    ins.tdms(tmp_path / "ride.tdms", motion)
+    ins.wav(tmp_path / "meter.wav", motion)
+    cushions = ["--cushions", "jay_j2_deep_contour", "meridian_wave"]
+    code, out, err = _run(["compare", "xs.txt", "ride.tdms", "meter.wav", *cushions, "--csv", "c.csv"], tmp_path)
+    assert code == 1, err
+    assert "3 source(s): 2 compared, 1 failed" in out and "meter.wav: a WAV holds raw values" in out
+    code, alone, err = _run(["compare", "ride.tdms", *cushions, "--json"], tmp_path)
+    assert code == 0, err
+    single = {r["cushion"]: r for r in json.loads(alone)}
+    rows = (tmp_path / "c.csv").read_text().splitlines()
+    assert rows[0] == "source,driven_at,cushion,rank,seat_a_w,seat_vdv,head_a_w,seat_percent,error" and len(rows) == 6
+    for line in rows[1:]:
+        source, driven, cushion, rank, seat_a_w, *_ = line.split(",")
+        if source == "ride.tdms":
+            assert driven == "frame" and int(rank) == single[cushion]["rank"]
+            assert float(seat_a_w) == pytest.approx(single[cushion]["seat_a_w"], rel=1e-12)

@@ -40,6 +40,21 @@ def expand(arguments: list[str]) -> tuple[list[str], list[tuple[str, str]]]:
     return paths, bad
 
 
+def _failure(path: str, err: Exception) -> tuple[str, str]:
+    """(source, its one-line reason without the path it starts with)."""
+    reason = str(err).split("\n")[0]
+    return path, reason[len(path) + 2:] if reason.startswith(f"{path}: ") else reason
+
+
+def _write_csv(path: Path, rows: list[dict]) -> None:
+    from ..bags.io import atomic_file
+
+    with atomic_file(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["source", "error"])
+        writer.writeheader()
+        writer.writerows(rows)
+
+
 def _read_what(record) -> str:
     """What was read, in a few words: the export's file, the app's layout, the sheet, or the columns."""
     for note in record.notes:
@@ -76,8 +91,7 @@ def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[s
         try:
             out = figures(args, path)
         except (InputError, CliError, OSError) as err:
-            reason = str(err).split("\n")[0]
-            failures.append((path, reason[len(path) + 2:] if reason.startswith(f"{path}: ") else reason))
+            failures.append(_failure(path, err))
             sources.PENDING.clear()
             continue
         rows.append(row_of(out))
@@ -91,12 +105,7 @@ def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[s
     rows.sort(key=lambda r: order.get(r["source"], -1))
     outs.sort(key=lambda o: order.get(o["source"], -1))
     if args.csv:
-        from ..bags.io import atomic_file
-
-        with atomic_file(Path(args.csv)) as tmp, open(tmp, "w", newline="", encoding="utf-8") as stream:
-            writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["source", "error"])
-            writer.writeheader()
-            writer.writerows(rows)
+        _write_csv(Path(args.csv), rows)
     if args.json:
         print(json.dumps(outs, indent=2))
     else:
@@ -134,3 +143,53 @@ def _short(path: str, width: int = 40) -> str:
     parts = Path(path).parts
     text = str(Path(*parts[-2:])) if len(parts) > 1 else path
     return text if len(text) <= width else text[:12] + "..." + text[-(width - 15):]
+
+
+def compare_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[str, str]],
+                  ranked: Callable[[str], list[dict]]) -> int:
+    """Every cushion on each source: a row per source and cushion; a failed source one row with its reason;
+    exit 1 when any failed."""
+    from . import sources
+
+    rows: list[dict] = []
+    failures = list(bad)
+    listed = []
+    for path in paths:
+        try:
+            ranking = ranked(path)
+        except (InputError, CliError, OSError) as err:
+            failures.append(_failure(path, err))
+            sources.PENDING.clear()
+            continue
+        listed.append({"source": path, "cushions": [{k: v for k, v in r.items() if k not in ("seat", "head")}
+                                                     for r in ranking]})
+        for r in ranking:
+            rows.append({"source": path, "driven_at": r["driven_at"], "cushion": r["cushion"], "rank": r["rank"],
+                         "seat_a_w": r["seat_a_w"],
+                         "seat_vdv": r["seat_vdv"], "head_a_w": r["head_a_w"], "seat_percent": r["seat_percent"],
+                         "error": ""})
+    for source, reason in failures:
+        rows.append({"source": source, "driven_at": "-", "cushion": "-", "rank": None, "seat_a_w": None, "seat_vdv": None,
+                     "head_a_w": None, "seat_percent": None, "error": reason})
+        listed.append({"source": source, "error": reason})
+    if args.csv:
+        _write_csv(Path(args.csv), rows)
+    if args.json:
+        print(json.dumps(listed, indent=2))
+    else:
+        ok = [{**r, "name": _short(r["source"])} for r in rows if not r["error"]]
+        print(f"{len(paths) + len(bad)} source(s): {len(paths) + len(bad) - len(failures)} compared, {len(failures)} "
+              f"failed; every cushion on each recording, ranked by seat VDV (Wk; a_w in m/s^2, VDV in m/s^1.75)")
+        if ok:
+            print_table(ok, [("source", "name", "s"), ("input at", "driven_at", "s"), ("cushion", "cushion", "s"),
+                             ("rank", "rank", "d"),
+                             ("seat a_w", "seat_a_w", ".3f"), ("seat VDV", "seat_vdv", ".2f"),
+                             ("head a_w", "head_a_w", ".3f"), ("SEAT %", "seat_percent", ".1f")])
+        if failures:
+            print("failed:")
+            for source, reason in failures:
+                print(f"  {source}: {reason}")
+        if args.csv:
+            print(f"wrote {args.csv}")
+    sources.flush()
+    return 1 if failures else 0

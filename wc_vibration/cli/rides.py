@@ -298,6 +298,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from ..offline import comparison
 
     names = chosen(args, args.cushions)
+    args.source = None
+    if args.sources:
+        from .many import compare_table, expand
+
+        paths, bad = expand(args.sources)
+        if bad or len(paths) != 1 or args.csv:
+            if args.plot or args.course:
+                raise CliError("--plot and --course take one source; several are compared as a table")
+            return compare_table(args, paths, bad, lambda path: _compare_rows(args, path, names))
+        args.source = paths[0]
     recorded, source = _comparison_excitation(args)
     how = comparison.drive(recorded, args.point, args.input_type, _recorded_on(args))
     rows = comparison.compare(how.excitation, names, how.point, how.input_type, args.hours)
@@ -332,6 +342,18 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.plot:
         print(f"wrote plot: {args.plot}")
     return 0
+
+
+def _compare_rows(args: argparse.Namespace, path: str, names) -> list[dict]:
+    """The ranked rows of every cushion on the recording at ``path`` (as ``compare SOURCE`` prints them)."""
+    from ..offline import comparison
+
+    recorded, = sources.records(args, path)
+    args.input_type = recorded.input_type
+    how = comparison.drive(recorded, args.point, recorded.input_type, _recorded_on(args))
+    driven = f"ground (recorded on {how.recorded_on})" if how.recorded_on else how.point
+    return [{**r, "driven_at": driven} for r in comparison.compare(how.excitation, names, how.point, how.input_type,
+                                                                   args.hours)]
 
 
 def _point_options(parser: argparse.ArgumentParser) -> None:
@@ -394,14 +416,15 @@ def add_parsers(sub) -> None:
     ex.set_defaults(func=cmd_exposure)
 
     co = sub.add_parser("compare", help="all cushions on one excitation, ranked by ISO 2631-1 seat VDV")
-    co.add_argument("source", nargs="?", metavar="SOURCE", help="bag or text file with the excitation (default: the "
-                    "default course)")
+    co.add_argument("sources", nargs="*", metavar="SOURCE", help="recording or bag with the excitation (default: the "
+                    "default course); several (files, folders, globs): a table, a row per source and cushion")
     sources.add_source_options(co)
     _point_options(co)
     co.add_argument("--course", metavar="FILE", help="course YAML to generate instead of a bag")
     co.add_argument("--cushions", nargs="+", default=["all"], help="preset names or 'all' (default all)")
     co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
     co.add_argument("--json", action="store_true", help="print JSON")
-    co.add_argument("--plot", metavar="FILE.png", help="write the ranking and T_seat curves")
+    co.add_argument("--plot", metavar="FILE.png", help="write the ranking and T_seat curves (one source)")
+    co.add_argument("--csv", metavar="FILE", help="several sources: write their table (a row per source and cushion)")
     library_option(co)
     co.set_defaults(func=cmd_compare)

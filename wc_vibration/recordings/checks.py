@@ -130,6 +130,11 @@ def recorded(readings: np.ndarray, scale: float, names: list[str], where: str) -
                            f"noise {noise * scale:.3g} m/s^2 r.m.s. is {100 * noise / std:.0f} % of the channel's "
                            "variation and adds to every r.m.s. figure: record with a finer resolution")
     if n > 1:
+        first = readings[:, 0]
+        # a row equal to the one before repeats its first channel too: that count bounds the whole rows' count
+        repeats = int(np.count_nonzero(first[1:] == first[:-1]))
+        if repeats <= HELD_FRACTION * (n - 1):
+            return out
         same = ~np.any(readings[1:] != readings[:-1], axis=1)
         fraction = float(np.count_nonzero(same)) / (n - 1)
         if fraction > HELD_FRACTION:

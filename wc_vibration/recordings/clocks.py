@@ -105,7 +105,13 @@ def to_ns(raw: np.ndarray, unit: str, overwrite: bool = False) -> np.ndarray:
 
 def uniform_ns(n: int, rate_hz: float, start_ns: int = 0) -> np.ndarray:
     """Stamps [ns] (n,) of ``n`` samples at ``rate_hz`` from ``start_ns`` (rows with no clock of their own)."""
-    return start_ns + np.round(np.arange(n) * (1e9 / rate_hz)).astype(np.int64)
+    step = 1e9 / rate_hz
+    if step == round(step):  # a whole number of ns (1 kHz, 2 kHz, 100 Hz ...): integer arithmetic, no rounding
+        out = np.arange(n, dtype=np.int64)
+        out *= int(step)
+        out += start_ns
+        return out
+    return start_ns + np.round(np.arange(n) * step).astype(np.int64)
 
 
 def clock(stamps_ns: np.ndarray, intervals: np.ndarray | None = None) -> Clock:

@@ -79,6 +79,12 @@ def _open(path: Path, module: str, name: str, what: str, opener):
 # -- TDMS ------------------------------------------------------------------------------------------------
 def read_tdms(spec) -> Record:
     """The record of a TDMS file's channels."""
+    return _finish(spec, *tdms_readings(spec))
+
+
+def tdms_readings(spec) -> tuple:
+    """(source, stamps (N,) [ns], readings (N, k) in the file's unit, channel names, notes, warnings, scale to
+    m/s^2) of a TDMS file: what the record's common steps (:func:`_finish`) take."""
     import logging
 
     path = Path(spec.path)
@@ -151,7 +157,7 @@ def read_tdms(spec) -> Record:
     scale = stated_scale(spec, units, str(path), notes)
     if scale is None:
         scale = gravity_scale(readings, str(path), notes, warnings)
-    return _finish(spec, source, stamps, readings, [names[k] for k in picked], notes, warnings, scale)
+    return source, stamps, readings, [names[k] for k in picked], notes, warnings, scale
 
 
 def _is_time(name: str) -> bool:
@@ -163,6 +169,11 @@ def _is_time(name: str) -> bool:
 # -- WAV -------------------------------------------------------------------------------------------------
 def read_wav(spec) -> Record:
     """The record of a WAV file's channels times ``--scale``."""
+    return _finish(spec, *wav_readings(spec))
+
+
+def wav_readings(spec) -> tuple:
+    """What :func:`tdms_readings` gives, of a WAV file."""
     import scipy.io.wavfile
 
     path = Path(spec.path)
@@ -196,7 +207,7 @@ def read_wav(spec) -> Record:
              f"acceleration: raw x {spec.scale_factor:g} in {unit} (--scale)"]
     stamps = clocks.uniform_ns(n, rate)
     source = f"{path} [{','.join(names[c] for c in picked)}]"
-    return _finish(spec, source, stamps, readings, [names[c] for c in picked], notes, [], scale)
+    return source, stamps, readings, [names[c] for c in picked], notes, [], scale
 
 
 def _channel(path: Path, ref: str, k: int) -> int:

@@ -483,6 +483,7 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
     ``vertical``: the sensor axis taken as up for readings without gravity)."""
     if stamps.size < 4:
         raise RecordError(f"{source}: {stamps.size} samples; a record needs at least 4")
+    intervals = np.diff(stamps) if intervals is None else intervals
     c = clocks.clock(stamps, intervals)
     notes.append(f"clock: {c.describe()}")
     if kind != "displacement":
