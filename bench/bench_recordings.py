@@ -96,16 +96,26 @@ def lab_formats(tmp: Path) -> list[tuple[str, str, str]]:
     with TdmsWriter(tdms) as writer:
         writer.write_segment([ChannelObject("Accelerometer", f"Acc {a}", np.ascontiguousarray(sensor[:, j]), properties={
             "wf_increment": 0.001, "wf_start_time": start, "unit_string": "m/s^2"}) for j, a in enumerate("XYZ")])
+    looped = tmp / "hour_looped.tdms"  # as a logging loop writes it: a segment per second's buffer
+    with TdmsWriter(looped) as writer:
+        for k in range(0, n, 1000):
+            writer.write_segment([ChannelObject("Accelerometer", f"Acc {a}", np.ascontiguousarray(sensor[k:k + 1000, j]),
+                                                properties={"wf_increment": 0.001, "wf_start_time": start,
+                                                            "unit_string": "m/s^2"} if k == 0 else {})
+                                  for j, a in enumerate("XYZ")])
     wav = tmp / "hour.wav"
     scipy.io.wavfile.write(wav, 1000, np.round(sensor / G * 1000).astype(np.int16))
 
-    def tdms_alone():
-        f = TdmsFile.read(tdms)
+    def tdms_alone(path=tdms):
+        f = TdmsFile.read(path)
         return [f["Accelerometer"][f"Acc {a}"][:] for a in "XYZ"]
 
     spec_t = recordings.Spec(str(tdms))
     spec_w = recordings.Spec(str(wav), scale="0.001", accel_unit="g")
     from wc_vibration.recordings import lab
+
+    spec_l = recordings.Spec(str(looped))
+    alone_l, read_l = best_of_three(lambda: tdms_alone(looped), lambda: recordings.read(spec_l))
 
     alone_t, readings_t, read_t, alone_w, readings_w, read_w = best_of_three(
         tdms_alone, lambda: lab.tdms_readings(spec_t), lambda: recordings.read(spec_t),
@@ -114,6 +124,8 @@ def lab_formats(tmp: Path) -> list[tuple[str, str, str]]:
              f"{alone_t:.2f} / {readings_t:.2f} s = {readings_t / alone_t:.2f}x", "<= 1.3x"),
             ("  ... / the record (+ clock, checks, gravity alignment)",
              f"{alone_t:.2f} / {read_t:.2f} s = {read_t / alone_t:.2f}x", ""),
+            ("  the same hour written a second at a time (3,600 segments): npTDMS alone / the record",
+             f"{alone_l:.2f} / {read_l:.2f} s = {read_l / alone_l:.2f}x", "<= 1.3x"),
             ("an hour of 1 kHz 3-channel int16 WAV: scipy.io.wavfile.read alone / the reader's readings",
              f"{alone_w:.2f} / {readings_w:.2f} s = {readings_w / alone_w:.2f}x", "<= 1.3x"),
             ("  ... / the record (+ clock, checks, gravity alignment)",

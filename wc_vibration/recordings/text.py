@@ -184,7 +184,8 @@ def _sniff(header: str, data: str) -> tuple[str, bool]:
     if n > 1 and n == len(header.split()):
         return WHITESPACE, "," in data
     raise RecordError("cannot tell the delimiter: the header and the first data row split into different "
-                      "numbers of fields by ',', ';', tab and spaces")
+                      "numbers of fields by ',', ';', tab and spaces: give the file one header cell per data column "
+                      "(e.g. 'time_s,a_x,a_y,a_z'), or a first line 'sep=;' naming the delimiter")
 
 
 def _read(path: Path, size: int | None) -> bytes:
