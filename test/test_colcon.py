@@ -141,3 +141,12 @@ def test_launch_file_is_installed_and_names_installed_things(workspace):
     from wc_vibration.nodes import cushion_params, node_parameters
     declared = {p.name for p in node_parameters.PARAMETERS} | cushion_params.OWNED
     assert {v.value for v in mapping.values} <= declared
+
+
+def test_the_report_templates_are_installed_with_the_package(workspace):
+    """`wc-vibration report` loads its page from the installed package's templates/ (package data)."""
+    found = sorted((workspace / "install" / "wc_vibration").rglob("templates/*.j2"))
+    assert {p.name for p in found} == {"report.html.j2", "index.html.j2"}, found
+    result = sourced(workspace, "python -c 'import jinja2; print(jinja2.PackageLoader(\"wc_vibration\", "
+                                "\"templates\").list_templates())'")
+    assert result.returncode == 0 and "report.html.j2" in result.stdout, result.stderr

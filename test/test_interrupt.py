@@ -48,12 +48,14 @@ def _commands(ride: Path, out: Path) -> dict[str, list[str]]:
         "compare": ["compare", "--plot", str(out / "compare.png")],
         "calibrate": ["calibrate", str(ride), "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu",
                       "--save", "mine", "--cushion-library", str(out / "lib.yaml"), "--plot", str(out / "cal.png")],
+        "report": ["report", str(ride), "--topic", "/wrc/frame_imu", "--cushions", "roho_high_profile", "meridian_wave",
+                   "--out", str(out / "report.html")],
         "study": ["study", str(Path(__file__).resolve().parents[1] / "config" / "study.yaml"), "--out",
                   str(out / "study.parquet"), "--workers", "0"],
     }
 
 
-LONG = ["transmissibility", "weighting", "profile", "analyze", "exposure", "compare", "calibrate", "study"]
+LONG = ["transmissibility", "weighting", "profile", "analyze", "exposure", "compare", "calibrate", "report", "study"]
 
 
 def _entry_reached_s() -> float:

@@ -207,9 +207,14 @@ def plot_replay(path, t: np.ndarray, seat: np.ndarray, head: np.ndarray, switch_
     save_figure(fig, path, dpi=110)
 
 
-def plot_calibration(path: str | os.PathLike[str], measured_f: np.ndarray, measured_t: np.ndarray,
-                     coherence: np.ndarray | None, model_f: np.ndarray, start: tuple[str, np.ndarray],
-                     fitted: tuple[str, np.ndarray], title: str, min_coherence: float | None = None) -> None:
+def plot_calibration(path: str | os.PathLike[str], *curves, **options) -> None:
+    """:func:`calibration_figure` written to ``path``."""
+    save_figure(calibration_figure(*curves, **options), path)
+
+
+def calibration_figure(measured_f: np.ndarray, measured_t: np.ndarray,
+                       coherence: np.ndarray | None, model_f: np.ndarray, start: tuple[str, np.ndarray],
+                       fitted: tuple[str, np.ndarray], title: str, min_coherence: float | None = None):
     """Measured T_seat (markers, dotted line) against the starting and the fitted model (solid lines), with
     the coherence below, in the manner of the paper's Figures 3-6.
 
@@ -245,7 +250,7 @@ def plot_calibration(path: str | os.PathLike[str], measured_f: np.ndarray, measu
         cx.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("frequency [Hz]")
     fig.tight_layout()
-    save_figure(fig, path)
+    return fig
 
 
 def short_name(record, width: int = 72) -> str:
@@ -274,8 +279,13 @@ def provenance_lines(record, width: int = 230, most: int = 3) -> list[str]:
     return lines
 
 
-def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float, title: str,
-                  provenance=None) -> None:
+def plot_triaxial(path, *figures, **options) -> None:
+    """:func:`triaxial_figure` written to ``path``."""
+    save_figure(triaxial_figure(*figures, **options), path, dpi=110)
+
+
+def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float, title: str,
+                    provenance=None):
     """One figure of a tri-axial ISO 2631-1 assessment a clinician can hand over.
 
     Left: each axis weighted (x fore-aft, y lateral, z vertical), its 1 s running r.m.s. and the MTVV marked.
@@ -355,6 +365,9 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
                     label=f"vector sum (axes comparable): {both['a_v']:.2f} m/s²: {both['zone']}")
         hx.set_title(f"Annex B health guidance, {daily_hours:g} h/day: {health['zone']} (seated adults; not "
                      "established for wheelchair users)", fontsize=8)
+    elif three.get("note") == ex.NOT_A_SUPPORT:  # a frame sensor: the seat base, which nobody sits on
+        hx.set_title("Annex B health guidance: n/a, the sensor is on the frame (the seat base), no support of the "
+                     "body", fontsize=8.5)
     elif three["position"] == "seat" and three.get("note"):  # the 60 s rule: no day from a short record
         hx.set_title(f"Annex B health guidance: n/a, the record ({three['duration_s']:.0f} s) is shorter than 60 s",
                      fontsize=8.5)
@@ -374,11 +387,12 @@ def plot_triaxial(path, weighted: np.ndarray, fs_hz: float, three: dict, daily_h
     hx.set_xlim(hours[0], hours[-1])
     hx.grid(alpha=0.3, which="both")
     hx.legend(fontsize=7, loc="upper right")
-    comfort = three["vector_sum"]["comfort"] or "n/a (under 60 s)"
+    comfort = three["vector_sum"]["comfort"] or ("n/a (the seat base)" if three.get("note") == ex.NOT_A_SUPPORT
+                                                 else "n/a (under 60 s)")
     name = f" of {short_name(provenance)}" if provenance is not None else ""
     fig.suptitle(f"ISO 2631-1 on three axes{name}, {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
                  f"{comfort}", fontsize=10)
     if footer:
         fig.text(0.01, 0.006, "\n".join(footer), fontsize=6.5, color="0.3", va="bottom", ha="left")
-    save_figure(fig, path, dpi=110)
+    return fig
 

@@ -1,0 +1,228 @@
+"""The ride report: its numbers are those of `exposure --json` and `compare --json` of the same input (the page
+parsed), it asks for nothing when opened, bad input writes nothing, several recordings give a page each and an
+index, and in a real browser (headless Chromium) it fits 1280 px and prints on at most 4 A4 pages."""
+
+from __future__ import annotations
+
+import base64
+import html.parser
+import io
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from cli_runner import run_cli
+
+CUSHIONS = ["--cushions", "jay_j2_deep_contour", "roho_high_profile", "meridian_wave"]
+FRAME = "Frame X,Frame Y,Frame Z"
+SEAT = "Seat X,Seat Y,Seat Z"
+
+
+def _run(args, cwd):
+    done = run_cli([str(a) for a in args], cwd)
+    return done.returncode, done.stdout, done.stderr
+
+
+@pytest.fixture(scope="module")
+def ride(tmp_path_factory) -> Path:
+    """The default course (60 s) exported as a logger (frame and seat pad on one clock) and a phone would."""
+    folder = tmp_path_factory.mktemp("ride")
+    code, out, err = _run(["profile", "--export", "logger", "logger.csv", "--export", "phone", "phone.csv"], folder)
+    assert code == 0, err
+    return folder
+
+
+class _Page(html.parser.HTMLParser):
+    """The values of a report page: ``data-value`` of each cell by table id, row key and column; image sources;
+    every URL the page names."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tables: dict[str, list[tuple[str, list[str]]]] = {}
+        self.spans: list[str] = []
+        self.images: list[str] = []
+        self.urls: list[str] = []
+        self.tags: set[str] = set()
+        self._table = None
+        self._row = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.add(tag)
+        for key in ("src", "href", "action", "data", "poster"):
+            if key in a:
+                self.urls.append(a[key])
+        if tag == "img":
+            self.images.append(a.get("src", ""))
+        if tag == "table":
+            self._table = a.get("id")
+            self.tables.setdefault(self._table, [])
+        if tag == "tr" and self._table is not None:
+            self._row = (a.get("data-axis") or a.get("data-cushion"), [])
+            self.tables[self._table].append(self._row)
+        if tag in ("td", "span") and "data-value" in a:
+            if tag == "td" and self._row is not None:
+                self._row[1].append(a["data-value"])
+            elif tag == "span":
+                self.spans.append(a["data-value"])
+
+    def handle_endtag(self, tag):
+        if tag == "table":
+            self._table = None
+        if tag == "tr":
+            self._row = None
+
+
+def parse(path: Path) -> _Page:
+    page = _Page()
+    page.feed(path.read_text(encoding="utf-8"))
+    return page
+
+
+def rows(page: _Page, table: str) -> dict[str, list[float | None]]:
+    return {key: [float(v) if v not in ("", "None") else None for v in values]
+            for key, values in page.tables[table] if key}
+
+
+def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
+    """A logger with frame and seat pad: the measured table is `exposure --json` of the seat pad, the predicted
+    table `compare --json --recorded-on` of the frame (rank, seat a_w, seat VDV, daily VDV, head a_w, SEAT %),
+    to the digits carried in the page; --json gives the same figures."""
+    code, out, err = _run(["report", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT,
+                           "--current", "roho_high_profile", *CUSHIONS, "--out", tmp_path / "r.html", "--json"], ride)
+    assert code == 0, err
+    data = json.loads(out)
+    code, out, err = _run(["exposure", ride / "logger.csv", "--columns", SEAT, "--json"], ride)
+    assert code == 0, err
+    exposure = json.loads(out)
+    code, out, err = _run(["compare", ride / "logger.csv", "--columns", FRAME, "--recorded-on", "roho_high_profile",
+                           *CUSHIONS, "--json"], ride)
+    assert code == 0, err
+    compare = {r["cushion"]: r for r in json.loads(out)}
+    page = parse(tmp_path / "r.html")
+    measured = rows(page, "measured-axes")
+    for axis in "xyz":
+        k_health, k_comfort, a_w, vdv, mtvv, crest = measured[axis]
+        want = exposure["axes"][axis]
+        assert (a_w, vdv, mtvv, crest) == pytest.approx((want["a_w"], want["vdv"], want["mtvv"], want["crest_factor"]),
+                                                        rel=1e-12)
+    assert float(page.spans[0]) == pytest.approx(exposure["vector_sum"]["a_v"], rel=1e-12)
+    predicted = rows(page, "predicted-cushions")
+    assert set(predicted) == set(compare)
+    for name, (rank, seat_a_w, seat_vdv, daily_vdv, head_a_w, seat_percent, change, t_peak, f_res) in predicted.items():
+        want = compare[name]
+        assert rank == want["rank"]
+        assert (seat_a_w, seat_vdv, daily_vdv, head_a_w, seat_percent) == pytest.approx(
+            (want["seat_a_w"], want["seat_vdv"], want["daily_vdv"], want["head_a_w"], want["seat_percent"]), rel=1e-12)
+        assert change == pytest.approx(100 * (want["seat_vdv"] / compare["roho_high_profile"]["seat_vdv"] - 1), rel=1e-9)
+    assert {r["cushion"]: r["seat_vdv"] for r in data["predicted"]["rows"]} == pytest.approx(
+        {k: v["seat_vdv"] for k, v in compare.items()}, rel=1e-12)
+    pad = data["seat_pad"]
+    assert pad["start"] == "roho_high_profile" and set(pad["fit"]["fitted"]) == {"damping", "stiffness"}
+    text = (tmp_path / "r.html").read_text(encoding="utf-8")
+    assert "Deviation" in text and "95 % interval" in text and "The model is vertical" in text
+    assert "wc-vibration report" in text and data["package"]["version"] in text
+
+
+def test_a_phone_under_the_chair_for_a_heavier_occupant(ride, tmp_path):
+    """A frame recording alone: measured at the frame (no band, no zone, said), every cushion predicted for an
+    85 kg occupant through the cushion it was recorded on; the occupant's figures differ from the paper's."""
+    code, out, err = _run(["report", "phone.csv", "--current", "roho_high_profile", *CUSHIONS, "--occupant-mass",
+                           "85", "--json"], ride)
+    assert code == 0, err
+    heavy = json.loads(out)
+    code, out, err = _run(["report", "phone.csv", "--current", "roho_high_profile", *CUSHIONS, "--json"], ride)
+    paper = json.loads(out)
+    from wc_vibration.core.exposure import NOT_A_SUPPORT
+
+    three = heavy["measured"]["three"]
+    assert heavy["measured"]["at"] == "frame" and three["note"] == NOT_A_SUPPORT
+    assert three.get("health") is None and three["vector_sum"]["comfort"] is None
+    assert any("seat base" in line for line in heavy["limits"])
+    assert heavy["settings"]["occupant"]["body_mass_kg"] == pytest.approx(85.0)
+    mine = {r["cushion"]: r["seat_vdv"] for r in heavy["predicted"]["rows"]}
+    theirs = {r["cushion"]: r["seat_vdv"] for r in paper["predicted"]["rows"]}
+    assert all(abs(mine[k] / theirs[k] - 1) > 1e-3 for k in mine)
+
+
+def test_the_page_asks_for_nothing_when_opened(ride, tmp_path):
+    """No script, no style sheet or font to fetch, no URL but the figures' own data: the page opens offline."""
+    code, _, err = _run(["report", "phone.csv", *CUSHIONS, "--out", tmp_path / "r.html"], ride)
+    assert code == 0, err
+    page = parse(tmp_path / "r.html")
+    assert not page.tags & {"script", "link", "iframe", "object", "embed"}
+    assert page.urls and all(u.startswith("data:image/png;base64,") for u in page.urls), page.urls
+    text = (tmp_path / "r.html").read_text(encoding="utf-8")
+    assert not re.search(r"(https?:)?//[a-z0-9]", text.split("<style>")[1].split("</style>")[0])
+    assert "@import" not in text and "url(" not in text
+    for src in page.images:
+        data = base64.b64decode(src.split(",", 1)[1])
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["missing.csv", "--out", "r.html"], "missing.csv: no such file"),
+    (["phone.csv", "--current", "no_such_cushion", "--out", "r.html"], "no_such_cushion"),
+    (["phone.csv"], "give --out FILE.html"),
+    (["phone.csv", "--occupant-mass", "400", "--out", "r.html"], "--occupant-mass 400"),
+])
+def test_bad_input_is_one_line_exit_2_and_nothing_written(ride, tmp_path, args, message):
+    code, out, err = _run(["report", *[str(ride / a) if a.endswith(".csv") else a for a in args]], tmp_path)
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_several_recordings_give_a_page_each_and_an_index(ride, tmp_path):
+    """Two recordings and one that fails: two pages, an index linking them and naming the failure, exit 1."""
+    shutil.copy(ride / "phone.csv", tmp_path / "second phone.csv")
+    (tmp_path / "broken.csv").write_text("time,x\n1,2\n")
+    code, out, err = _run(["report", ride / "phone.csv", tmp_path / "second phone.csv", tmp_path / "broken.csv",
+                           "--cushions", "roho_high_profile", "meridian_wave", "--out", tmp_path / "reports"], tmp_path)
+    assert code == 1, err
+    pages = sorted(p.name for p in (tmp_path / "reports").iterdir())
+    assert pages == ["01_phone.html", "02_second phone.html", "index.html"], pages
+    index = parse(tmp_path / "reports" / "index.html")
+    assert index.urls == ["01_phone.html", "02_second phone.html"]
+    assert "broken.csv" in (tmp_path / "reports" / "index.html").read_text() and "broken.csv" in out
+
+
+def _chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(_chromium() is None or shutil.which("pdftoppm") is None,
+                    reason="chromium and poppler-utils are not on PATH (Debian: apt-get install chromium poppler-utils)")
+def test_the_page_in_a_real_browser_fits_the_screen_and_prints_on_four_pages(ride, tmp_path):
+    """Headless Chromium, network resolving nowhere: at 1280 px nothing overflows to the right (no scrollbar
+    row, the right margin blank), and the printed PDF has at most 4 A4 pages whose right margins are blank."""
+    from PIL import Image
+
+    code, _, err = _run(["report", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT,
+                         "--current", "roho_high_profile", "--out", tmp_path / "r.html"], ride)
+    assert code == 0, err
+    browser = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--host-resolver-rules=MAP * ~NOTFOUND",
+               f"--user-data-dir={tmp_path / 'profile'}"]
+    url = (tmp_path / "r.html").as_uri()
+    subprocess.run([*browser, f"--screenshot={tmp_path / 'shot.png'}", "--window-size=1280,5000", url],
+                   check=True, capture_output=True, timeout=180, start_new_session=True)
+    shot = Image.open(tmp_path / "shot.png").convert("L")
+    assert shot.size[0] == 1280
+    right = shot.crop((1280 - 40, 0, 1280, shot.size[1]))
+    assert right.getextrema()[0] > 240, "something reaches the right edge at 1280 px"
+    subprocess.run([*browser, f"--print-to-pdf={tmp_path / 'r.pdf'}", "--no-pdf-header-footer", url],
+                   check=True, capture_output=True, timeout=180, start_new_session=True)
+    info = subprocess.run(["pdfinfo", str(tmp_path / "r.pdf")], check=True, capture_output=True, text=True).stdout
+    pages = int(re.search(r"Pages:\s+(\d+)", info).group(1))
+    assert 1 <= pages <= 4, info
+    assert "(A4)" in info, info  # pdfinfo names the paper size
+    subprocess.run(["pdftoppm", "-png", "-r", "40", str(tmp_path / "r.pdf"), str(tmp_path / "page")], check=True,
+                   timeout=120)
+    for png in sorted(tmp_path.glob("page-*.png")):
+        image = Image.open(png).convert("L")
+        width = image.size[0]
+        margin = image.crop((width - 12, 0, width, image.size[1]))
+        assert margin.getextrema()[0] > 240, f"{png.name}: content in the right margin"

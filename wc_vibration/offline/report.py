@@ -1,0 +1,289 @@
+"""A ride report to hand over: one person's recording in; what was read, their measured exposure, and what each
+cushion would have done to their seat on that same ride, as one self-contained HTML page (and the same
+figures as JSON).
+
+:func:`ride` gathers the figures (no ROS; the offline modules only): the measured three-axis ISO 2631-1
+assessment of the recording, the predicted seat exposure of every cushion for the occupant, driven as
+``compare`` drives them (through the cushion the ride was recorded on, where it is named), and, with a seat
+pad recorded beside the frame sensor, the measured transmissibility and the cushion calibrated to it.
+:func:`render` writes the page from ``templates/report.html.j2`` (Jinja2): figures embedded as PNG data, one
+inline style sheet with a print style, nothing fetched when it is opened.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as dt
+import io
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..core import cushions, occupants
+from ..core import triaxial
+from ..recordings.record import Record
+
+#: Resolution of the embedded figures [dpi]: sharp on a laptop and on A4 at the page's width.
+FIGURE_DPI = 96
+
+
+@dataclass
+class Settings:
+    """What the report was asked: daily hours, the cushions, the one recorded on, the occupant, the input point,
+    and the command line that made it."""
+
+    hours: float = 8.0
+    cushions: Sequence[cushions.Cushion] = ()
+    current: cushions.Cushion | None = None
+    occupant: occupants.Occupant | None = None
+    point: str = "auto"
+    command: str = ""
+    fit: tuple[str, ...] = ("damping", "stiffness")
+    figures: dict = field(default_factory=dict)
+
+
+def recording_date(record: Record) -> str | None:
+    """The UTC date and time of the record's first sample where its stamps are since the epoch (after 1973)."""
+    first = int(record.stamps_ns[0])
+    if first < 10 ** 17:
+        return None
+    return dt.datetime.fromtimestamp(first / 1e9, dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
+def _finite(value):
+    """JSON-safe: NaN and infinities as None, numpy scalars as Python numbers, containers walked."""
+    if isinstance(value, Mapping):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def measured(record: Record, hours: float, at_support: bool) -> dict:
+    """The three-axis ISO 2631-1 assessment of a tri-axial record at the seat position (``at_support`` False for
+    a frame sensor: the seat base, weighted as the seat, no band or zone), or of its vertical alone."""
+    from ..core import exposure as ex
+    from .comparison import weighted
+
+    fs = record.rate_hz
+    e = ex.metrics(weighted(record, "wk").values, fs, "wk", hours if at_support else None, at_support=at_support)
+    out = {"vertical": e.to_dict(), "three": None}
+    if record.axes is not None:
+        out["three"] = triaxial.exposure(record.axes, fs, "seat", hours, record.pieces(), at_support=at_support)
+    return out
+
+
+def predicted(record: Record, settings: Settings) -> dict:
+    """Every cushion's seat exposure on the ride for the occupant, ranked by seat VDV (1 = lowest), with the
+    change of seat VDV and a_w from the current cushion; driven through it where it is named."""
+    from . import comparison
+
+    overrides = settings.occupant.overrides() if settings.occupant is not None else {}
+    how = comparison.drive(record, settings.point, record.input_type, settings.current, overrides or None)
+    names = list(settings.cushions)
+    if settings.current is not None and settings.current.name not in {c.name for c in names}:
+        names.append(settings.current)
+    rows = [comparison.figures(how.excitation, c, how.point, how.input_type, settings.hours, overrides=overrides or None)
+            for c in names]
+    rows.sort(key=lambda r: (r["seat_vdv"], r["seat_a_w"]))
+    base = next((r for r in rows if settings.current is not None and r["cushion"] == settings.current.name), None)
+    for rank, row in enumerate(rows, start=1):
+        row["rank"] = rank
+        row["vdv_change_percent"] = None if base is None else 100.0 * (row["seat_vdv"] / base["seat_vdv"] - 1.0)
+        row["a_w_change_percent"] = None if base is None else 100.0 * (row["seat_a_w"] / base["seat_a_w"] - 1.0)
+    return {"point": how.point, "recorded_on": how.recorded_on, "notes": list(how.notes), "rows": rows}
+
+
+def seat_pad(frame: Record, seat: Record, settings: Settings) -> dict:
+    """The measured transmissibility (seat pad over frame), the current (or default) cushion calibrated to it
+    with its 95 % intervals and Deviation, and where it sits among the presets (model f_res, T_peak)."""
+    from ..core.frequency import find_peak
+    from ..core.transfer_fit import fit_records
+    from . import calibration as offline
+
+    start = settings.current or cushions.get(cushions.default_preset())
+    measured_curve = offline.measured_from_records(frame, seat)
+    others = [c.parameters() for c in cushions.presets().values() if c.name != start.name]
+    result = fit_records(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(),
+                         start_name=start.name, fit=list(settings.fit), other_starts=others, measured=measured_curve)
+    fitted = {**start.as_mapping(), **result.fitted}
+    peak = find_peak(result.params)
+    presets = sorted(({"cushion": c.name, "f_res_hz": c.f_res_hz, "t_peak": c.t_peak, "damping": c.damping,
+                       "stiffness": c.stiffness} for c in (_with_peak(p) for p in cushions.presets().values())),
+                     key=lambda r: r["t_peak"])
+    return {"start": start.name, "fit": result.to_dict(), "damping": fitted["damping"],
+            "stiffness": fitted["stiffness"], "f_res_hz": peak.f_res_hz, "t_peak": peak.t_peak,
+            "presets": presets, "_curve": measured_curve, "_result": result, "_start": start}
+
+
+@dataclass
+class _Peaked:
+    name: str
+    damping: float
+    stiffness: float
+    f_res_hz: float
+    t_peak: float
+
+
+def _with_peak(cushion: cushions.Cushion) -> _Peaked:
+    from ..core.frequency import find_peak
+
+    peak = find_peak(cushion.parameters())
+    return _Peaked(cushion.name, cushion.damping, cushion.stiffness, peak.f_res_hz, peak.t_peak)
+
+
+def limits(record: Record, data: dict) -> list[str]:
+    """What the reader of the page must know, where it applies."""
+    from ..core import exposure as ex
+    from ..recordings import checks
+
+    out = ["The model is vertical: its predicted seat and head figures are of the vertical (z) alone; the fore-aft "
+           "and lateral figures come from the measurement only.",
+           "The comfort bands (Annex C) and the health guidance zones (Annex B) of ISO 2631-1 are for healthy seated "
+           "adults; they are not established for wheelchair users."]
+    duration = record.values.size / record.rate_hz
+    if not ex.assessable(duration, record.rate_hz):
+        out.append(f"The record is {duration:.0f} s long: under the 60 s that a comfort band or a health zone "
+                   "needs here, so none is given (docs/exposure.md).")
+    if record.rate_hz < checks.FULL_BAND_RATE_HZ:
+        top, lost = checks.band_lost(record.rate_hz)
+        out.append(f"The rate {record.rate_hz:.4g} Hz keeps content to ~{top:.0f} Hz of the 0.5-80 Hz band: a "
+                   f"broadband record's Wk-weighted r.m.s. would read {100 * lost:.1f} % low.")
+    if data["settings"]["measured_at"] == "frame":
+        out.append("The measurement is of the frame under the cushion (the seat base): weighted as the seat for "
+                   "comparison, with no band or zone, since nobody sits on it; the seat's exposure is predicted "
+                   "per cushion.")
+    return out
+
+
+def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
+    """The figures of one report (JSON-able but for the ``_`` keys, which carry what the figures are drawn from)."""
+    from .. import __version__
+
+    at = "seat pad" if seat is not None else "frame"
+    shown = seat if seat is not None else frame
+    data = {
+        "title": f"Ride report: {Path(frame.path or frame.source).name}",
+        "generated": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "package": {"name": "wc_vibration", "version": __version__},
+        "command": settings.command,
+        "settings": {"hours": settings.hours, "cushions": [c.name for c in settings.cushions],
+                     "current": settings.current.name if settings.current is not None else None,
+                     "occupant": None if settings.occupant is None else
+                     {"name": settings.occupant.name, "seated_mass_kg": settings.occupant.seated_mass_kg,
+                      "body_mass_kg": settings.occupant.body_mass_kg, "scale": settings.occupant.scale},
+                     "point": settings.point, "measured_at": "seat" if seat is not None else "frame"},
+        "read": [_read(r, role) for r, role in ((frame, "frame"), (seat, "seat pad")) if r is not None],
+        "measured": {"at": at, **measured(shown, settings.hours, at_support=seat is not None)},
+        "predicted": predicted(frame, settings),
+        "seat_pad": seat_pad(frame, seat, settings) if seat is not None else None,
+    }
+    data["limits"] = limits(shown, data)
+    data["_records"] = (frame, seat)
+    data["_cushions"] = {c.name: c for c in [*settings.cushions, *([settings.current] if settings.current else [])]}
+    return data
+
+
+def _read(record: Record, role: str) -> dict:
+    return {"role": role, "source": record.source, "path": record.path, "notes": list(record.notes),
+            "warnings": list(record.warnings), "samples": int(record.values.size), "rate_hz": record.rate_hz,
+            "duration_s": record.values.size / record.rate_hz, "tilt_deg": record.tilt_deg,
+            "date": recording_date(record), "tri_axial": record.axes is not None}
+
+
+def public(data: dict) -> dict:
+    """The report's figures without what is only there to draw them (the ``--json`` output)."""
+    def strip(value):
+        if isinstance(value, Mapping):
+            return {k: strip(v) for k, v in value.items() if not str(k).startswith("_") and k not in ("seat", "head")}
+        if isinstance(value, list):
+            return [strip(v) for v in value]
+        return value
+
+    return _finite(strip(data))
+
+
+def _png(fig) -> str:
+    from matplotlib import pyplot as plt
+
+    buffer = io.BytesIO()
+    try:
+        fig.savefig(buffer, format="png", dpi=FIGURE_DPI)
+    finally:
+        plt.close(fig)
+    return base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def figures(data: dict) -> dict[str, str]:
+    """The page's figures as base64 PNG: the measured tri-axial figure, the cushions' ranking and T_seat curves,
+    and the seat pad's measured and calibrated transmissibility."""
+    from ..core.frequency import seat_transmissibility
+    from ..plots import calibration_figure, comparison_figure, triaxial_figure
+
+    frame, seat = data["_records"]
+    shown = seat if seat is not None else frame
+    out = {}
+    three = data["measured"]["three"]
+    if three is not None:
+        axes = triaxial.weighted_axes(shown.axes, shown.rate_hz, "seat", shown.pieces())
+        where = "seat pad" if seat is not None else "frame (seat base)"
+        out["measured"] = _png(triaxial_figure(axes, shown.rate_hz, three, data["settings"]["hours"], where,
+                                               provenance=shown))
+    rows = data["predicted"]["rows"]
+    by_name = data["_cushions"]
+    objects = [{**r, "cushion_object": by_name[r["cushion"]]} for r in rows]
+    driven = (f"ground from the frame, recorded on {data['predicted']['recorded_on']}"
+              if data["predicted"]["recorded_on"] else f"acceleration at the {data['predicted']['point']}")
+    out["cushions"] = _png(comparison_figure(objects, f"{Path(frame.path or frame.source).name}, input {driven}; "
+                                                      f"ISO 2631-1 Wk; {data['settings']['hours']:g} h/day"))
+    pad = data["seat_pad"]
+    if pad is not None:
+        curve, result, start = pad["_curve"], pad["_result"], pad["_start"]
+        model_f = np.linspace(0.0, 20.0, 401)
+        out["seat_pad"] = _png(calibration_figure(
+            curve.frequency_hz, curve.magnitude, curve.coherence, model_f,
+            (start.label, seat_transmissibility(start.parameters(), model_f)),
+            ("calibrated: " + ", ".join(f"{k} {v:.4g}" for k, v in result.fitted.items()),
+             seat_transmissibility(result.params, model_f)),
+            f"seat pad / frame: Deviation {result.deviation_percent_before:.1f} % -> "
+            f"{result.deviation_percent_after:.1f} %"))
+    return out
+
+
+def render(data: dict, images: Mapping[str, str]) -> str:
+    """The page (HTML text) of one report from the template."""
+    return _environment().get_template("report.html.j2").render(r=public(data), images=images)
+
+
+def render_index(pages: Sequence[tuple[str, dict | None, str | None]], command: str) -> str:
+    """The index page of several reports: (page file, figures or None, the failure's reason or None) each."""
+    from .. import __version__
+
+    rows = [{"page": page, "r": None if data is None else public(data), "error": error} for page, data, error in pages]
+    return _environment().get_template("index.html.j2").render(rows=rows, command=command, version=__version__)
+
+
+def _environment():
+    """The templates' Jinja2 environment: the package's ``templates/`` (installed as package data), HTML
+    escaped, an undefined name an error, and the ``num`` filter."""
+    import jinja2
+
+    env = jinja2.Environment(loader=jinja2.PackageLoader("wc_vibration", "templates"),
+                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined,
+                             trim_blocks=True, lstrip_blocks=True)
+    env.filters["num"] = _num
+    return env
+
+
+def _num(value, fmt: str = ".3f", missing: str = "–") -> str:
+    """A number for the page (``missing`` for None)."""
+    if value is None:
+        return missing
+    return format(value, fmt)
