@@ -30,6 +30,10 @@
       overlap: 0.5
       period_s: 1.0
       fmax_hz: 20.0
+    report:
+      dir: ""                # ~/report's folder (empty: $ROS_HOME/wc_vibration/reports); read-only
+      window_s: 3600.0       # the record so far, at most its last hour
+      cushions: all          # the cushions the page predicts
     diagnostics:
       window_s: 10.0         # the model status reports rejections and time jumps of the last this many seconds
       no_input_after_s: 5.0  # WARN when no sample has come this long after start-up

@@ -486,7 +486,8 @@ def fit_peak(f_res_hz: float, t_peak: float, base: ModelParameters, starts: Mapp
 
 
 class SampleWindow:
-    """The last ``window_s`` of a sampled stream, in blocks of numpy arrays: O(1) per sample, cheap snapshots.
+    """The last ``window_s`` of a sampled stream of ``channels`` values, in blocks of numpy arrays: O(1) per
+    sample, one stamp per sample, cheap snapshots.
 
     Parameters
     ----------
@@ -494,40 +495,43 @@ class SampleWindow:
         How much of the stream to keep [s] (older blocks are dropped as new ones fill).
     block : int
         Samples per block.
+    channels : int
+        Values per sample (1: :meth:`snapshot` gives them as (N,)).
     """
 
-    def __init__(self, window_s: float, block: int = 1024) -> None:
+    def __init__(self, window_s: float, block: int = 1024, channels: int = 1) -> None:
         if not window_s > 0:
             raise CalibrationError(f"window_s {window_s!r} must be > 0")
         self.window_ns = int(window_s * 1e9)
         self._size = block
+        self.channels = channels
         self.clear()
 
     def clear(self) -> None:
         """Forget every sample."""
         self._blocks: list[tuple[np.ndarray, np.ndarray]] = []
         self._t = np.empty(self._size, dtype=np.int64)
-        self._v = np.empty(self._size)
+        self._v = np.empty((self._size, self.channels))
         self._n = 0
 
-    def push(self, t_ns: int, value: float) -> None:
-        """Add one sample (stamp [ns], value)."""
+    def push(self, t_ns: int, *values: float) -> None:
+        """Add one sample (stamp [ns], its ``channels`` values)."""
         self._t[self._n] = t_ns
-        self._v[self._n] = value
+        self._v[self._n] = values
         self._n += 1
         if self._n == self._size:
             self._blocks.append((self._t, self._v))
-            self._t, self._v = np.empty(self._size, dtype=np.int64), np.empty(self._size)
+            self._t, self._v = np.empty(self._size, dtype=np.int64), np.empty((self._size, self.channels))
             self._n = 0
             while len(self._blocks) > 1 and self._blocks[1][0][0] < t_ns - self.window_ns:
                 self._blocks.pop(0)
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
-        """Copies of the stamps [ns] (N,) and values (N,) within the window (oldest first)."""
+        """Copies of the stamps [ns] (N,) and values (N,) or (N, channels) within the window (oldest first)."""
         parts = self._blocks + [(self._t[:self._n], self._v[:self._n])]
         t = np.concatenate([p[0] for p in parts])
         v = np.concatenate([p[1] for p in parts])
         if t.size:
             keep = t >= t[-1] - self.window_ns
             t, v = t[keep], v[keep]
-        return t, v
+        return t, (v[:, 0] if self.channels == 1 else v)

@@ -125,6 +125,7 @@ class ExposureMixin:
         self.exposure.reset()
         for live in self.triaxial.values():
             live.reset()
+        self._report_clear()  # ~/report covers the exposure record: it restarts with it
 
     def _publish_diagnostics(self) -> None:
         """The node's health on /diagnostics (one status: input, rejections, jumps, publishers, rate); the

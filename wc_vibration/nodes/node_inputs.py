@@ -244,6 +244,7 @@ class InputMixin:
             self.triaxial["input"].push(t_ns, *axes)
         if self.frame_window is not None:
             self.frame_window.push(t_ns, u)
+        self._report_push(t_ns, u, axes)
         sec, nanosec = divmod(t_ns, NS_PER_S)
         for segment, encoder in self.accel_encoders.items():
             row = self._rows.get(segment)
@@ -309,6 +310,7 @@ class InputMixin:
         for window in (self.frame_window, self.seat_window):
             if window is not None:
                 window.clear()
+        self._report_clear()
 
     def _reset_model(self) -> None:
         """``~/reset``: the model state from rest; the exposure record ends there, its figures go on

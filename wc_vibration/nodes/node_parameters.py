@@ -121,6 +121,12 @@ PARAMETERS: tuple[Param, ...] = (
           "%", 0.0, 1000.0),
     Param("calibration.apply", False, "apply a successful fit as a custom cushion (through the same checks as ros2 "
           "param set)"),
+    Param("report.dir", "", "the folder ~/report writes its pages into, given at start-up (empty: "
+          "$ROS_HOME/wc_vibration/reports, ~/.ros by default); each page is named after the node and the time, and "
+          "none is overwritten", read_only=True),
+    Param("report.window_s", 3600.0, "~/report covers the record so far, at most its last this many seconds (kept in "
+          "memory: 16 bytes a sample, 40 with the three axes: 144 MB for an hour of three axes at 1 kHz)", "s", 1.0, 86400.0, read_only=True),
+    Param("report.cushions", "all", "the cushions ~/report predicts: all, or comma-separated names", read_only=True),
     Param("calibration.auto_period_s", 0.0, "refit every this many seconds and report the drift against the first "
           "fit; 0 = off", "s", 0.0, 86400.0, read_only=True),
 )

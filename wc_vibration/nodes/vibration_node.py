@@ -44,6 +44,7 @@ from . import node_parameters
 from .node_calibration import CalibrationMixin
 from .node_exposure import EXPOSURE_SEGMENTS, ExposureMixin
 from .node_inputs import InputMixin
+from .node_report import ReportMixin
 from .parameter_requests import GroupingParameterService
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
@@ -75,10 +76,11 @@ def as_declared_types(parameters: list[Parameter], doubles: set[str]) -> list[Pa
             else p for p in parameters]
 
 
-class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
+class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, Node):
     """The streaming 8-DOF model node (default name ``wc_vibration``): parameters and wiring here; the
-    input path (:mod:`.node_inputs`), exposure and diagnostics (:mod:`.node_exposure`) and transmissibility
-    and live calibration (:mod:`.node_calibration`) in their own modules."""
+    input path (:mod:`.node_inputs`), exposure and diagnostics (:mod:`.node_exposure`), transmissibility
+    and live calibration (:mod:`.node_calibration`) and the ride report (:mod:`.node_report`) in their own
+    modules."""
 
     def __init__(self, **kwargs: Any) -> None:
         kwargs["start_parameter_services"] = False  # GroupingParameterService below instead
@@ -128,6 +130,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, Node):
         self._setup_publishers()
         self._setup_subscription()
         self._setup_calibration()
+        self._setup_report()
         self._trigger("reset_exposure", self._reset_exposure, "exposure figures reset")
         self._trigger("reset", self._reset_model,
                       "model state reset: the next sample starts from rest, whatever its stamp")
@@ -466,6 +469,7 @@ def main(args: list[str] | None = None) -> None:
             worker = getattr(node, "_worker", None)
             if worker is not None:
                 worker.shutdown(wait=True, cancel_futures=True)
+            node._report_shutdown()
             node.destroy_node()
         rclpy.try_shutdown()
 

@@ -86,7 +86,10 @@ def predicted(record: Record, settings: Settings) -> dict:
     from . import comparison
 
     overrides = settings.occupant.overrides() if settings.occupant is not None else {}
-    how = comparison.drive(record, settings.point, record.input_type, settings.current, overrides or None)
+    where, _ = comparison.resolve_point(record, settings.point)
+    # a frame recording goes through the cushion it was recorded on; a ground excitation drives every cushion as is
+    through = settings.current if where == "frame" and record.input_type != "displacement" else None
+    how = comparison.drive(record, settings.point, record.input_type, through, overrides or None)
     names = list(settings.cushions)
     if settings.current is not None and settings.current.name not in {c.name for c in names}:
         names.append(settings.current)
@@ -170,7 +173,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
     at = "seat pad" if seat is not None else "frame"
     shown = seat if seat is not None else frame
     data = {
-        "title": f"Ride report: {Path(frame.path or frame.source).name}",
+        "title": f"Ride report: {_name(frame)}",
         "generated": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "package": {"name": "wc_vibration", "version": __version__},
         "command": settings.command,
@@ -189,6 +192,11 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
     data["_records"] = (frame, seat)
     data["_cushions"] = {c.name: c for c in [*settings.cushions, *([settings.current] if settings.current else [])]}
     return data
+
+
+def _name(record: Record) -> str:
+    """A record's name for the title: its file's name, or the whole source where it is no file (a topic)."""
+    return Path(record.path).name if record.path and Path(record.path).exists() else record.source
 
 
 def _read(record: Record, role: str) -> dict:
@@ -241,7 +249,7 @@ def figures(data: dict) -> dict[str, str]:
     objects = [{**r, "cushion_object": by_name[r["cushion"]]} for r in rows]
     driven = (f"ground from the frame, recorded on {data['predicted']['recorded_on']}"
               if data["predicted"]["recorded_on"] else f"acceleration at the {data['predicted']['point']}")
-    out["cushions"] = _png(comparison_figure(objects, f"{Path(frame.path or frame.source).name}, input {driven}; "
+    out["cushions"] = _png(comparison_figure(objects, f"{_name(frame)}, input {driven}; "
                                                       f"ISO 2631-1 Wk; {data['settings']['hours']:g} h/day"))
     pad = data["seat_pad"]
     if pad is not None:
