@@ -75,7 +75,7 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
     as it was; both predict the two cushions of report.cushions through roho_high_profile; every sample sent got
     its output; report.dir cannot be set at run time."""
     folder = tmp_path / "reports"
-    motion = frame_motion(20.0)
+    motion = frame_motion(8.0)
     with node_process(*NODE_ARGS, "-p", f"report.dir:={folder}") as proc:
         node, excitation, outputs, report = probe("probe_report", proc)
         setter = node.create_client(SetParameters, "/wc_vibration/set_parameters")
@@ -89,7 +89,7 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
                 excitation.publish(accel(t0 + k * DT_NS, motion[k]))
                 if k % 100 == 99:
                     assert spin_until(node, lambda: len(outputs) >= k - 300, 30, proc)
-                if k == int(12 * FS):
+                if k == int(4 * FS):
                     first = report.call_async(Trigger.Request())  # rendered while the ride streams on
             assert spin_until(node, lambda: len(outputs) == motion.size, 60, proc), (len(outputs), motion.size)
             assert spin_until(node, first.done, 120, proc), output(proc)[-3000:]

@@ -112,16 +112,22 @@ def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
                                                         rel=1e-12)
     assert float(page.spans[0]) == pytest.approx(exposure["vector_sum"]["a_v"], rel=1e-12)
     predicted = rows(page, "predicted-cushions")
-    assert set(predicted) == set(compare)
+    assert set(predicted) == set(compare) | {"calibrated"}  # the seat pad's cushion predicted beside them
+    calibrated = predicted.pop("calibrated")
+    assert {r["cushion"]: r["rank"] for r in data["predicted"]["rows"]}["calibrated"] == calibrated[0]
+    by_rank = sorted(predicted, key=lambda k: predicted[k][0])
+    assert by_rank == sorted(compare, key=lambda k: compare[k]["rank"])  # the same order, one more among them
     for name, (rank, seat_a_w, seat_vdv, daily_vdv, head_a_w, seat_percent, change, t_peak, f_res) in predicted.items():
         want = compare[name]
-        assert rank == want["rank"]
         assert (seat_a_w, seat_vdv, daily_vdv, head_a_w, seat_percent) == pytest.approx(
             (want["seat_a_w"], want["seat_vdv"], want["daily_vdv"], want["head_a_w"], want["seat_percent"]), rel=1e-12)
         assert change == pytest.approx(100 * (want["seat_vdv"] / compare["roho_high_profile"]["seat_vdv"] - 1), rel=1e-9)
-    assert {r["cushion"]: r["seat_vdv"] for r in data["predicted"]["rows"]} == pytest.approx(
-        {k: v["seat_vdv"] for k, v in compare.items()}, rel=1e-12)
+    assert {r["cushion"]: r["seat_vdv"] for r in data["predicted"]["rows"] if r["cushion"] != "calibrated"} == \
+        pytest.approx({k: v["seat_vdv"] for k, v in compare.items()}, rel=1e-12)
     pad = data["seat_pad"]
+    row = next(r for r in data["predicted"]["rows"] if r["cushion"] == "calibrated")
+    assert row["t_peak"] == pytest.approx(pad["t_peak"], rel=1e-9) and row["f_res_hz"] == pytest.approx(pad["f_res_hz"],
+                                                                                                      rel=1e-9)
     assert pad["start"] == "roho_high_profile" and set(pad["fit"]["fitted"]) == {"damping", "stiffness"}
     text = (tmp_path / "r.html").read_text(encoding="utf-8")
     assert "Deviation" in text and "95 % interval" in text and "The model is vertical" in text

@@ -170,8 +170,17 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
     """The figures of one report (JSON-able but for the ``_`` keys, which carry what the figures are drawn from)."""
     from .. import __version__
 
+    import dataclasses
+
     at = "seat pad" if seat is not None else "frame"
     shown = seat if seat is not None else frame
+    pad = seat_pad(frame, seat, settings) if seat is not None else None
+    if pad is not None:  # the cushion this ride's seat pad calibrates is predicted beside the others
+        start = pad["_start"]
+        calibrated = cushions.Cushion(name="calibrated", label=f"{start.label}, calibrated to this seat pad",
+                                      damping=pad["damping"], stiffness=pad["stiffness"], mass=start.mass,
+                                      source="this ride's seat pad")
+        settings = dataclasses.replace(settings, cushions=[*settings.cushions, calibrated])
     data = {
         "title": f"Ride report: {_name(frame)}",
         "generated": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -186,7 +195,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
         "read": [_read(r, role) for r, role in ((frame, "frame"), (seat, "seat pad")) if r is not None],
         "measured": {"at": at, **measured(shown, settings.hours, at_support=seat is not None)},
         "predicted": predicted(frame, settings),
-        "seat_pad": seat_pad(frame, seat, settings) if seat is not None else None,
+        "seat_pad": pad,
     }
     data["limits"] = limits(shown, data)
     data["_records"] = (frame, seat)
