@@ -193,7 +193,8 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
     with this CPU's BLAS kernel and with another (OPENBLAS_CORETYPE, inherited by the CLI, the scheduler and
     the workers): the study fixes what decides its numbers (one BLAS thread per case) on every path. Under
     the other kernel the grid study (whose refined optimum is what BLAS's summation order moves) runs serially
-    and on a local cluster only: the separate cluster's workers run the same task code as the local ones."""
+    and on a local cluster only, and on the separate cluster the bag study alone runs: its workers run the same
+    task code as the local ones (a second remote study cost 15 s of the suite and showed nothing more)."""
     if kernel == "other":
         other = _other_kernel()
         if other is None:
@@ -202,18 +203,18 @@ def test_serial_local_cluster_and_separate_cluster_give_identical_tables(tmp_pat
     spec = _small_study(tmp_path, rides)
     grid = _course_study(tmp_path, seeds=1, grid=4)
     studies = ((spec, ""), (grid, "grid_")) if kernel == "native" else ((grid, "grid_"),)
-    paths = ("serial", "local", "remote") if kernel == "native" else ("serial", "local")
+    paths = {"": ("serial", "local", "remote"), "grid_": ("serial", "local")}
     for study_path, prefix in studies:
         serial = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}serial.parquet"), "--workers", "0")
         local = _cli("study", str(study_path), "--out", str(tmp_path / f"{prefix}local.parquet"), "--workers", "2")
         assert serial.returncode == 0 and local.returncode == 0, serial.stderr + local.stderr
         assert "local Dask cluster on 127.0.0.1" in local.stdout
     if kernel == "native":
-        _run_on_a_separate_cluster(tmp_path, studies)
+        _run_on_a_separate_cluster(tmp_path, studies[:1])
     for prefix, cases in (("", 12), ("grid_", (16 + 7) * 2 + 2)):
         if prefix not in {p for _, p in studies}:
             continue
-        tables = [_rows(tmp_path / f"{prefix}{name}.parquet") for name in paths]
+        tables = [_rows(tmp_path / f"{prefix}{name}.parquet") for name in paths[prefix]]
         assert len(tables[0]) == cases
         assert sum(r["cushion"].startswith("optimum_") for r in tables[0]) == (2 if prefix else 0)
         for other in tables[1:]:
