@@ -232,3 +232,31 @@ def test_the_page_in_a_real_browser_fits_the_screen_and_prints_on_four_pages(rid
         width = image.size[0]
         margin = image.crop((width - 12, 0, width, image.size[1]))
         assert margin.getextrema()[0] > 240, f"{png.name}: content in the right margin"
+
+
+def test_the_cushion_curves_are_the_occupants(ride, tmp_path):
+    """With --occupant-mass the page's T_seat curves are those of the scaled body (the table's T_peak is): the
+    figure's line for a cushion is its seat transmissibility with the occupant's Table 1 values."""
+    import numpy as np
+
+    from wc_vibration.core import cushions, occupants
+    from wc_vibration.core.frequency import seat_transmissibility
+    from wc_vibration.offline import report
+    from wc_vibration.plots import comparison_figure
+    from wc_vibration.recordings import Spec, read
+
+    person = occupants.occupant(body_mass_kg=110.0)
+    settings = report.Settings(cushions=[cushions.get("meridian_wave")], current=cushions.get("roho_high_profile"),
+                               occupant=person)
+    data = report.ride(read(Spec(str(ride / "phone.csv"))), None, settings)
+    body = person.overrides()
+    rows = [{**r, "cushion_object": data["_cushions"][r["cushion"]], "model_overrides": body}
+            for r in data["predicted"]["rows"]]
+    fig = comparison_figure(rows, "occupant")
+    curves = [line for line in fig.axes[-1].get_lines() if line.get_xdata().size == 400]
+    f = curves[0].get_xdata()
+    for row, line in zip(rows, curves):
+        want = seat_transmissibility(row["cushion_object"].parameters(body), f)
+        np.testing.assert_allclose(line.get_ydata(), want, rtol=1e-12)
+        assert float(np.max(want)) == pytest.approx(row["t_peak"], rel=1e-3)
+        assert not np.allclose(want, seat_transmissibility(row["cushion_object"].parameters(), f), rtol=1e-3)

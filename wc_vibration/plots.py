@@ -165,7 +165,8 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
     for n, (r, colour, label) in enumerate(zip(rows, colours, labels)):
         cushion = r.get("cushion_object") or cu.get(r["cushion"])
-        bx.plot(f, seat_transmissibility(cushion.parameters(), f), color=colour, lw=1.4, ls=styles[n % 4],
+        body = r.get("model_overrides")  # an occupant's Table 1 values, where the rows are for one
+        bx.plot(f, seat_transmissibility(cushion.parameters(body), f), color=colour, lw=1.4, ls=styles[n % 4],
                 marker=markers[n % 8], markevery=(n * 7, 50), markersize=4, label=label)
     bx.set_xlim(0, 20.0)
     bx.set_title("Model seat transmissibility of each cushion (shaded: 3-4 Hz, the paper's resonance band)",

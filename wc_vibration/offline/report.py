@@ -199,6 +199,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
     }
     data["limits"] = limits(shown, data)
     data["_records"] = (frame, seat)
+    data["_occupant"] = settings.occupant
     data["_cushions"] = {c.name: c for c in [*settings.cushions, *([settings.current] if settings.current else [])]}
     return data
 
@@ -255,7 +256,9 @@ def figures(data: dict) -> dict[str, str]:
                                                provenance=shown))
     rows = data["predicted"]["rows"]
     by_name = data["_cushions"]
-    objects = [{**r, "cushion_object": by_name[r["cushion"]]} for r in rows]
+    occupant = data["_occupant"]
+    body = occupant.overrides() if occupant is not None else None
+    objects = [{**r, "cushion_object": by_name[r["cushion"]], "model_overrides": body or None} for r in rows]
     driven = (f"ground from the frame, recorded on {data['predicted']['recorded_on']}"
               if data["predicted"]["recorded_on"] else f"acceleration at the {data['predicted']['point']}")
     out["cushions"] = _png(comparison_figure(objects, f"{_name(frame)}, input {driven}; "
