@@ -131,7 +131,7 @@ def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
     assert pad["start"] == "roho_high_profile" and set(pad["fit"]["fitted"]) == {"damping", "stiffness"}
     text = (tmp_path / "r.html").read_text(encoding="utf-8")
     assert "Deviation" in text and "95 % interval" in text and "The model is vertical" in text
-    assert "wc-vibration report" in text and data["package"]["version"] in text
+    assert f"wc-vibration report {ride / 'logger.csv'} --frame-columns" in text and data["package"]["version"] in text
 
 
 def test_a_phone_under_the_chair_for_a_heavier_occupant(ride, tmp_path):

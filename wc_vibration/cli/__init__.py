@@ -41,6 +41,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
+        args.argv = list(sys.argv[1:] if argv is None else argv)  # the command line as given (report shows it)
         if getattr(args, "command", None) == "transmissibility" and args.cushion is None:
             if args.damping is None and args.stiffness is None and args.mass is None:
                 args.cushion = "all"

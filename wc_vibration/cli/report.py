@@ -25,7 +25,7 @@ def _settings(args: argparse.Namespace):
             occupant = occupants.occupant(body_mass_kg=args.occupant_mass)
         except ConfigError as err:
             raise CliError(f"--occupant-mass {args.occupant_mass:g}: {err}") from None
-    command = "wc-vibration " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "wc-vibration report"
+    command = "wc-vibration " + " ".join(shlex.quote(str(a)) for a in getattr(args, "argv", ["report"]))
     return Settings(hours=args.hours, cushions=chosen(args, args.cushions), current=current, occupant=occupant,
                     point=args.point, command=command)
 
