@@ -9,10 +9,7 @@ file's rounding), from which a plain CSV of the same samples is made (:func:`pla
 
 from __future__ import annotations
 
-import csv
 import datetime as dt
-import io
-import math
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import base64
 import html.parser
-import io
 import json
 import re
 import shutil

@@ -7,7 +7,6 @@ import argparse
 import csv
 import glob
 import json
-import sys
 from pathlib import Path
 from typing import Callable
 
@@ -38,6 +37,21 @@ def expand(arguments: list[str]) -> tuple[list[str], list[tuple[str, str]]]:
         else:
             paths.append(arg)
     return paths, bad
+
+
+def _print_failures(failures: list[tuple[str, str]]) -> None:
+    if failures:
+        print("failed:")
+        for source, reason in failures:
+            print(f"  {source}: {reason}")
+
+
+def _done(failures: list[tuple[str, str]]) -> int:
+    """The pending warnings printed; the exit status: 1 when any source failed."""
+    from . import sources
+
+    sources.flush()
+    return 1 if failures else 0
 
 
 def _failure(path: str, err: Exception) -> tuple[str, str]:
@@ -128,14 +142,10 @@ def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[s
             print(f"  {note}")
         if args.position != "seat":
             print(f"  n/a: ISO 2631-1 gives health guidance for the seat surface only, not the {args.position}")
-        if failures:
-            print("failed:")
-            for source, reason in failures:
-                print(f"  {source}: {reason}")
+        _print_failures(failures)
         if args.csv:
             print(f"wrote {args.csv}")
-    sources.flush()
-    return 1 if failures else 0
+    return _done(failures)
 
 
 def _short(path: str, width: int = 40) -> str:
@@ -185,11 +195,7 @@ def compare_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[st
                              ("rank", "rank", "d"),
                              ("seat a_w", "seat_a_w", ".3f"), ("seat VDV", "seat_vdv", ".2f"),
                              ("head a_w", "head_a_w", ".3f"), ("SEAT %", "seat_percent", ".1f")])
-        if failures:
-            print("failed:")
-            for source, reason in failures:
-                print(f"  {source}: {reason}")
+        _print_failures(failures)
         if args.csv:
             print(f"wrote {args.csv}")
-    sources.flush()
-    return 1 if failures else 0
+    return _done(failures)

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from . import apps, clocks, text
-from .record import AXES, Record, RecordError
+from .record import Record, RecordError
 
 
 def _pick(spec, path: Path, names: list[str], aliases: list[str] | None = None) -> list[int]:
