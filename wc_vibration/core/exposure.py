@@ -506,6 +506,9 @@ class ExposureTracker:
         """End the record after the last sample pushed whatever stamp comes next (the model was reset): the
         buffered samples are weighted and the weighting drained; the figures go on."""
         self.flush(end=True)
+        end = self._newest_stamp()
+        if end >= 0:  # the record's last stamp stays known (newest_stamp_ns) after its samples are gone
+            self._record_end_ns = end
         self._last_stamp = None
         self._switches = [(-1, self.cushion)]
 

@@ -58,11 +58,12 @@ class ExposureMixin:
             status = triaxial_status(self.get_fully_qualified_name(), name, live, hours)
             self.triaxial_pubs[name].publish(self._stamped([status], stamp))
 
-    def _publish_previous(self, tracker: ExposureTracker, reason: str) -> str:
+    def _publish_previous(self, tracker: ExposureTracker, reason: str, last_ns: int | None = None) -> str:
         """The final figures of a record that ended (``tracker`` a snapshot of it) on the latched
-        ``~/exposure/previous/<segment>``, ``record_ended`` saying why; a summary for the log ('' if empty)."""
+        ``~/exposure/previous/<segment>``, ``record_ended`` saying why, stamped with the record's last sample
+        (``last_ns`` where the caller knows it); a summary for the log ('' if empty)."""
         hours = self._p("exposure.daily_hours")
-        stamp = tracker.newest_stamp_ns
+        stamp = tracker.newest_stamp_ns if last_ns is None else last_ns
         summary = ""
         for segment in EXPOSURE_SEGMENTS:
             figures = tracker.figures(segment, hours, at_support=segment in SUPPORTS)
@@ -78,11 +79,11 @@ class ExposureMixin:
                            "m/s^2 (on ~/exposure/previous/seat)")
         return summary
 
-    def _end_exposure_record(self, reason: str) -> str:
+    def _end_exposure_record(self, reason: str, last_ns: int | None = None) -> str:
         """End the exposure record here (its last samples weighted) and publish its final figures (see
         :meth:`_publish_previous`); the summary for the log."""
         self.exposure.end_record()
-        return self._publish_previous(self.exposure.snapshot(), reason)
+        return self._publish_previous(self.exposure.snapshot(), reason, last_ns)
 
     def _publish_cushion(self, model: cp.Candidate) -> None:
         """The latched ``~/cushion``: the cushion and model in use, for a subscriber that joins at any time."""

@@ -288,7 +288,7 @@ class InputMixin:
         (throttled) and reported in /diagnostics for ``diagnostics.window_s``."""
         jump = (f"stamp {t_ns / NS_PER_S:.3f} s after {last_ns / NS_PER_S:.3f} s "
                 f"({(t_ns - last_ns) / NS_PER_S:+.3f} s)")
-        summary = self._end_exposure_record(f"time jumped back: {jump}")
+        summary = self._end_exposure_record(f"time jumped back: {jump}", last_ns)
         self.time_jumps += 1
         self._last_jump = (time.monotonic(), jump)
         self._restart_state()
