@@ -99,3 +99,28 @@ def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, de
         return
     assert len(lines) == 1 and lines[0].startswith("wc-vibration: interrupted"), err
     assert left == [], "left behind"
+
+
+def test_ctrl_c_inside_an_extensions_initialisation_is_still_one_line(monkeypatch, capsys):
+    """A SIGINT while a C extension initialises (scipy's, imported by a command) reaches Python as an ImportError
+    caused by the KeyboardInterrupt (seen once in a fresh-clone run, at 0.8 s into calibrate): exit 130, one line."""
+    from wc_vibration import cli
+    from wc_vibration.cli import model
+
+    def interrupted_import(_args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as err:
+            raise ImportError("initialization failed") from err
+
+    monkeypatch.setattr(model, "cmd_cushions", interrupted_import)
+    assert cli.main(["cushions"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("wc-vibration: interrupted")
+
+    def broken_import(_args):
+        raise ImportError("no module named 'nothing'")
+
+    monkeypatch.setattr(model, "cmd_cushions", broken_import)
+    with pytest.raises(ImportError, match="nothing"):  # a real missing module is no interrupt
+        cli.main(["cushions"])

@@ -54,6 +54,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         sources.flush(False)
         sys.stderr.write(interrupted_line(PROG))
         return EXIT_INTERRUPTED
+    except ImportError as err:
+        if not _interrupted(err):
+            raise
+        # Ctrl-C inside a C extension's initialisation (scipy's, while a command imports it) surfaces as an
+        # ImportError caused by the KeyboardInterrupt: still an interrupt, one line
+        sources.flush(False)
+        sys.stderr.write(interrupted_line(PROG))
+        return EXIT_INTERRUPTED
     except BrokenPipeError:
         raise  # console_main exits quietly
     except OSError as err:
@@ -62,6 +70,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     sources.flush()
     return code
+
+
+def _interrupted(err: BaseException) -> bool:
+    """Whether ``err`` was caused by a KeyboardInterrupt (somewhere along its causes or contexts)."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return False
 
 
 def console_main() -> NoReturn:
