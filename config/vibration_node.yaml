@@ -13,6 +13,8 @@
       remove_gravity: true
       gravity: 9.80665
       sample_rate_hz: 1000.0 # accel_array only
+      clock: recovered       # recovered: the sensor's sample clock from the stamps (bursts, jitter) | stamps
+      clock_settle_s: 1.0    # arrivals a bursty or jittered stream is held for while its clock is fitted
       max_gap_s: 0.1
       jump_confirm_samples: 10 # a stamp off the stream starts a new timeline only when this many follow it
       qos_reliability: best_effort

@@ -190,7 +190,7 @@ class ExposureMixin:
             "samples_rejected_recent": str(sum(recent.values())),
             "rejected_per_s_recent": f"{sum(recent.values()) / window_s:.3g}",
             "recent_window_s": f"{window_s:g}",
-            "samples_missed": str(self.missed_samples), "intervals_with_missed_samples": str(self.missed_intervals),
+            **self._clock_values(),
             "gap_restarts": str(self.integrator.restarts),
             "time_jumps": str(self.time_jumps),
             "last_time_jump": self._last_jump[1] if self._last_jump else "none",
@@ -230,6 +230,20 @@ class ExposureMixin:
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
+
+    def _clock_values(self) -> dict[str, str]:
+        """Missed samples (counted against the recovered clock, or by the stamp intervals with input.clock
+        stamps) and the clock's state."""
+        clock = self.clock
+        if clock is None:
+            return {"samples_missed": str(self.missed_samples),
+                    "intervals_with_missed_samples": str(self.missed_intervals), "clock": "stamps"}
+        return {"samples_missed": str(clock.lost), "intervals_with_missed_samples": str(clock.losses),
+                "clock": "recovered" if clock.settled else "settling",
+                "clock_rate_hz": f"{NS_PER_S / clock.period_ns:.4f}" if clock.period_ns else "nan",
+                "clock_stamps": "timely" if clock.timely else "bursty or jittered",
+                "clock_phase_steps": str(clock.phase_steps), "clock_rate_changes": str(clock.rate_changes),
+                "clock_held_samples": str(clock.held)}
 
     def _recent_rejections(self, now: float, window_s: float) -> Counter:
         """Samples rejected (by reason) within about the last ``window_s`` of the steady clock: the counts now

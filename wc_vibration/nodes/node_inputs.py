@@ -17,9 +17,10 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..core import calibration as cal
+from ..core.clock import SampleClock
 from ..core.errors import InputError
 from ..core.gravity import TrackingGravity, forward_vector, horizontal
-from ..core.timeline import CONFIRM_S, JUMP, StampGate
+from ..core.timeline import CONFIRM_S, GAP, JUMP, StampGate
 from ..core.triaxial import LiveTriaxial
 from ..core.stepper import NS_PER_S
 from ..bags import cdr
@@ -43,6 +44,7 @@ class InputMixin:
     def _setup_subscription(self) -> None:
         self.triaxial = {}  # the measured channels on three axes, with imu input and input.axis gravity
         self.gate = None  # stamped input: which samples continue the timeline (core/timeline.py)
+        self.clock = None  # stamped input: the sensor's sample clock recovered from the stamps (core/clock.py)
         self._first_intervals: list[int] = []
         self.frames_seen: Counter[bytes] = Counter()  # input frame_ids since the last diagnostics tick
         self.incompatible_qos: Counter[str] = Counter()  # {policy: events} of publishers the subscription refused
@@ -77,6 +79,8 @@ class InputMixin:
         self._stamp_on_receipt = self._p("input.stamp_source") == "receipt"
         self.gate = StampGate(self.integrator.max_gap_ns, self._p("input.jump_confirm_samples"),
                               int(CONFIRM_S * NS_PER_S))
+        if self._p("input.clock") == "recovered":
+            self.clock = SampleClock(self._p("input.clock_settle_s"))
         self.subscription = self.create_subscription(MESSAGES[self.input_type], "excitation", self._on_raw, qos,
                                                      raw=True, event_callbacks=events)
         if self.measurement != "none":
@@ -189,35 +193,52 @@ class InputMixin:
         if frame != self._frame_raw:
             self._frame_changed(frame)
         if self.gate.take_in_line(t_ns):  # nearly every sample
-            self._integrate(t_ns, u, self._axes.get(""))
+            clock = self.clock
+            if clock is None:
+                self._integrate(t_ns, u, self._axes.get(""))
+            else:
+                for t_ns, (u, axes) in clock.push(t_ns, (u, self._axes.get(""))):
+                    self._integrate(t_ns, u, axes)
             self._busy_ns += time.perf_counter_ns() - start
             return
         last = self.gate.last_ns
-        verdict = self.gate.offer(t_ns, (u, self._axes.get("")), start)
-        for t_refused, _ in verdict.refused:
-            self._reject(verdict.reason, self._off_line(t_refused, last))
-        if verdict.action == JUMP:
-            confirmed = self.gate.last_ns
-            self._new_record(last, verdict.samples[0][0])
-            self.gate.last_ns = confirmed  # the new timeline is the gate's own: the restart keeps it
-        for t_ns, (u, axes) in verdict.samples:
-            self._integrate(t_ns, u, axes)
+        self._apply_verdict(self.gate.offer(t_ns, (u, self._axes.get("")), start), last)
         self._busy_ns += time.perf_counter_ns() - start
 
-    def _settle_gate(self) -> None:
-        """The input went quiet with samples held by the gate: decide them (core/timeline.py StampGate.settle)."""
-        if self.gate is None or not self.gate.held:
-            return
-        last = self.gate.last_ns
-        verdict = self.gate.settle()
+    def _apply_verdict(self, verdict, last: int | None) -> None:
+        """What the stamp gate decided (core/timeline.py): refusals counted, a jump ends the record, a gap
+        keeps the clock's period and takes its phase anew; the samples it hands over are integrated."""
         for t_refused, _ in verdict.refused:
             self._reject(verdict.reason, self._off_line(t_refused, last))
         if verdict.action == JUMP:
             confirmed = self.gate.last_ns
+            if self.clock is not None:
+                self._integrate_released(self.clock.restart())  # the old timeline's last sample first
             self._new_record(last, verdict.samples[0][0])
-            self.gate.last_ns = confirmed
-        for t_ns, (u, axes) in verdict.samples:
+            self.gate.last_ns = confirmed  # the new timeline is the gate's own: the restart keeps it
+        elif verdict.action == GAP and self.clock is not None:
+            self._integrate_released(self.clock.resume())
+        if self.clock is None:
+            for t_ns, (u, axes) in verdict.samples:
+                self._integrate(t_ns, u, axes)
+            return
+        for t_ns, payload in verdict.samples:
+            self._integrate_released(self.clock.push(t_ns, payload))
+
+    def _integrate_released(self, released: list) -> None:
+        for t_ns, (u, axes) in released:
             self._integrate(t_ns, u, axes)
+
+    def _settle_gate(self) -> None:
+        """The input went quiet: the samples the gate holds decided (core/timeline.py StampGate.settle), then the
+        ones the clock holds released at their places (core/clock.py SampleClock.flush)."""
+        if self.gate is None:
+            return
+        if self.gate.held:
+            last = self.gate.last_ns
+            self._apply_verdict(self.gate.settle(), last)
+        if self.clock is not None and self.clock.held:
+            self._integrate_released(self.clock.flush())
 
     def _off_line(self, t_ns: int, last_ns: int | None) -> str:
         """Why a sample's stamp was refused, with the numbers."""
@@ -238,7 +259,7 @@ class InputMixin:
         except InputError as err:
             self._reject("non_finite" if "finite" in str(err) else "stamp_not_increasing", str(err))
             return
-        if previous is not None and 0 < t_ns - previous <= self.integrator.max_gap_ns:
+        if self.clock is None and previous is not None and 0 < t_ns - previous <= self.integrator.max_gap_ns:
             self._count_missed(t_ns - previous)
         if self.triaxial and axes is not None:
             self.triaxial["input"].push(t_ns, *axes)
@@ -304,6 +325,8 @@ class InputMixin:
         self.integrator.reset()
         if getattr(self, "gate", None) is not None:
             self.gate.reset()
+        if getattr(self, "clock", None) is not None:
+            self.clock.restart()
         self.window.reset()
         self._estimate_peak = None
         self._seat_last_ns = -1

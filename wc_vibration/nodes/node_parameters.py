@@ -25,6 +25,8 @@ AXES = ("x", "y", "z", GRAVITY)
 MEASUREMENT_TYPES = ("none", "imu", "accel")
 #: ``input.stamp_source`` values: the message's header stamp, or the node's clock when the sample arrives.
 STAMP_SOURCES = ("header", "receipt")
+#: ``input.clock`` values: the sensor's sample clock recovered from the stamps (core/clock.py), or the stamps.
+CLOCKS = ("recovered", "stamps")
 RELIABILITIES = ("best_effort", "reliable")
 POINTS = ("auto", "ground", "frame")
 
@@ -76,6 +78,13 @@ PARAMETERS: tuple[Param, ...] = (
     Param("input.sample_rate_hz", 1000.0, "accel_array: sample rate of the blocks", "Hz", 1.0, 1e6, read_only=True),
     Param("input.stamp_source", "header", "sample time: the message's header.stamp, or the node's clock on "
           "arrival (for sources that do not stamp)", choices=STAMP_SOURCES, read_only=True),
+    Param("input.clock", "recovered", "the times the model is integrated on and ~/accel/* are stamped with: the "
+          "sensor's sample clock recovered from the stamps (receipt stamps, USB bursts and jitter absorbed; "
+          "docs/node.md, The sample clock), or the stamps as they come (a source that does not sample on a "
+          "steady clock)", choices=CLOCKS, read_only=True),
+    Param("input.clock_settle_s", 1.0, "input.clock recovered: the arrivals a stream whose stamps are not already "
+          "on one period is held for while its clock is fitted (at start and after a time jump or a change of "
+          "rate); stamps on one period settle after 10 samples", "s", 0.1, 60.0, read_only=True),
     Param("input.max_gap_s", 0.1, "an interval between samples longer than this restarts the model from rest", "s",
           1e-6, 3600.0),
     Param("input.jump_confirm_samples", 10, "samples in a row, in line with each other and arriving over at least "

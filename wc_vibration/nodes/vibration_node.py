@@ -202,7 +202,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
         self.input_type = self._p("input.type")
         self.point = self._p("input.point")
         for name in ("input.type", "input.point", "input.axis", "input.forward", "input.stamp_source",
-                     "input.qos_reliability", "measurement.type", "exposure.weighting"):
+                     "input.clock", "input.qos_reliability", "measurement.type", "exposure.weighting"):
             choices = node_parameters.get(name).choices
             if self._p(name) not in choices:
                 raise WcVibrationError(f"{name} {self._p(name)!r} unknown; valid: {', '.join(choices)}")
