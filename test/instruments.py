@@ -419,3 +419,40 @@ def researcher_xlsx(path: Path, m: Motion, rate_hz: float = 500.0) -> tuple[Writ
         ws.append([float(t[k]), float(z[k])])
     wb.save(path)
     return Written(np.round(t * 1e9).astype(np.int64), z[:, None], True, (0.0, 0.0, 0.0)), t
+
+
+# -- a driver's stamps: what a host sees of a sensor that samples on its own steady clock ----------------------
+def usb_bursts(sampled_ns: np.ndarray, per_burst: int = 3, seed: int = 3) -> np.ndarray:
+    """Receipt stamps [ns] of samples made at ``sampled_ns`` and handed over by a USB serial adapter's latency
+    timer in bursts of ``per_burst`` (FIELD_NOTES "Real drivers' clocks"): each burst arrives 0.05-0.3 ms
+    after its last sample was made, its samples stamped microseconds apart as the driver reads them."""
+    rng = np.random.default_rng(seed)
+    n = sampled_ns.size
+    k = np.arange(n)
+    last = np.minimum((k // per_burst) * per_burst + per_burst - 1, n - 1)
+    latency = rng.integers(50_000, 300_000, n // per_burst + 1)[k // per_burst]
+    return sampled_ns[last] + latency + (k % per_burst) * 2_000
+
+
+def receipt_jitter(sampled_ns: np.ndarray, jitter_ns: int = 500_000, seed: int = 4) -> np.ndarray:
+    """Receipt stamps [ns]: each sample's time off by up to +-``jitter_ns`` (a polling driver), in order."""
+    rng = np.random.default_rng(seed)
+    stamps = sampled_ns + rng.integers(-jitter_ns, jitter_ns + 1, sampled_ns.size)
+    return np.maximum.accumulate(stamps) + np.arange(sampled_ns.size)  # a host clock never repeats a stamp
+
+
+def receipt_stalls(sampled_ns: np.ndarray, stalls_per_s: float = 2.0, longest_ns: int = 80_000_000,
+                   seed: int = 5) -> np.ndarray:
+    """Receipt stamps [ns] on a loaded machine: 0.05-0.2 ms of latency, and ``stalls_per_s`` callbacks delayed by
+    up to ``longest_ns``, the samples queued behind each then taken at once, microseconds apart."""
+    rng = np.random.default_rng(seed)
+    n = sampled_ns.size
+    stamps = sampled_ns + rng.integers(50_000, 200_000, n)
+    period = int(np.median(np.diff(sampled_ns)))
+    duration_s = (sampled_ns[-1] - sampled_ns[0]) / 1e9
+    for start in rng.choice(n - 1, int(stalls_per_s * duration_s), replace=False):
+        held = int(rng.integers(2, longest_ns // period + 1))
+        end = min(start + held, n - 1)
+        released = sampled_ns[end] + 100_000
+        stamps[start:end] = np.maximum(stamps[start:end], released + np.arange(end - start) * 3_000)
+    return np.maximum.accumulate(stamps) + np.arange(n)

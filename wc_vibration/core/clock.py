@@ -66,8 +66,12 @@ SETTLE_EARLY_SPREAD = 0.02
 #: Timely stamps: at most this many samples lost in a row, and at least TIMELY_SINGLE of the intervals single.
 TIMELY_MAX_SKIP = 4
 TIMELY_SINGLE = 0.9
+#: A stamp within this [ns] of its place is its own place (the ns rounding of a grid, e.g. 300 Hz, kept exact).
+SNAP_NS = 1
 #: The shortest period [ns] a fit may give (100 kHz); a shorter one is stamps that do not advance.
 PERIOD_MIN_NS = 10_000
+#: Envelope [s] a refit needs at least.
+REFIT_MIN_S = 1.0
 #: A refitted period further than this from the one in use is not taken (the rate-change rule decides).
 REFIT_LIMIT = 0.05
 
@@ -234,7 +238,18 @@ class SampleClock:
         self._anchor_k, self._anchor_t = 0, float(r[0]) + a
         self._k = int(k[-1])
         self._clear_envelope()
-        return [(self._after_last(int(round(self._place(int(i))))), payload) for (_, payload), i in zip(held, k)]
+        # the settle window's envelope seeds the refits: each block's earliest arrival against the line
+        residual = r - r[0] - (a + period * k)
+        block = (r - r[0]) // self.block_ns
+        for b in np.unique(block):
+            i = np.flatnonzero(block == b)
+            i = int(i[np.argmin(residual[i])])
+            self._history.append((int(k[i]), int(r[i])))
+        out = []
+        for (stamp, payload), i in zip(held, k):
+            place = int(round(self._place(int(i))))
+            out.append((self._after_last(stamp if abs(stamp - place) <= SNAP_NS else place), payload))
+        return out
 
     # -- running ----------------------------------------------------------------------------------------
     def _clear_envelope(self) -> None:
@@ -296,7 +311,8 @@ class SampleClock:
         if self.timely and residual > 0.5 * period:  # the next sample tells a loss from a late one
             self._pending = (r, payload, residual)
             return out
-        out.append((self._after_last(int(round(self._place(k)))), payload))
+        place = int(round(self._place(k)))
+        out.append((self._after_last(r if abs(r - place) <= SNAP_NS else place), payload))
         return out
 
     def _release_pending(self) -> list[tuple[int, Any]]:
@@ -345,12 +361,17 @@ class SampleClock:
         if full and floor > PHASE_TOLERANCE * period:  # the envelope drifted up: so does the phase
             self._anchor_k, self._anchor_t = self._k, self._place(self._k) + floor
             self.phase_steps += 1
-        if len(self._history) >= 4 and self._history[-1][0] - self._history[0][0] >= 2.0 * 1e9 / period:
+        if len(self._history) >= 4 and self._history[-1][0] - self._history[0][0] >= REFIT_MIN_S * 1e9 / period:
             k = np.array([kk for kk, _ in self._history], dtype=np.int64)
             rr = np.array([x for _, x in self._history], dtype=np.int64)
-            _, slope = lower_support_line(k - k[0], rr - rr[0])
-            if abs(slope / period - 1) <= REFIT_LIMIT:
-                self._anchor_t, self._anchor_k = self._place(self._k), self._k
+            a, slope = lower_support_line(k - k[0], rr - rr[0])
+            if abs(slope / period - 1) <= REFIT_LIMIT:  # the line of the last window_s: period and phase
+                fitted = rr[0] + a + slope * (self._k - k[0])
+                if abs(fitted - self._place(self._k)) <= PHASE_TOLERANCE * period:
+                    self._anchor_t = fitted
+                else:  # a larger move is the envelope rules' to make
+                    self._anchor_t = self._place(self._k)
+                self._anchor_k = self._k
                 self.period_ns = slope
         return out
 
