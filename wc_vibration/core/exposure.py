@@ -244,6 +244,7 @@ class Accumulator:
 
     def reset(self) -> None:
         self.n = 0
+        self.missed = 0  # samples lost on the way within the record (counted by the feeder); in the span
         self.sum2 = self.sum4 = 0.0
         self.peak = 0.0
         self.mtvv = 0.0
@@ -278,11 +279,12 @@ class Accumulator:
         apply (:func:`assessment`: ``comfort`` None and ``note`` why not), as a dict."""
         if self.n == 0:
             return {"samples": 0}
-        duration = self.n / self.fs_hz
+        duration = (self.n + self.missed) / self.fs_hz  # the span: lost samples take their time too
         a_w = float(np.sqrt(self.sum2 / self.n))
         vdv = float((self.sum4 / self.fs_hz) ** 0.25)
         note = assessment(duration, self.fs_hz, at_support)
-        out = {"samples": self.n, "duration_s": duration, "running_a_w": self.running, "a_w": a_w,
+        out = {"samples": self.n, "samples_missed": self.missed, "duration_s": duration,
+               "running_a_w": self.running, "a_w": a_w,
                "mtvv": self.mtvv, "vdv": vdv, "crest_factor": self.peak / a_w if a_w > 0 else float("nan"),
                "comfort": None if note else comfort_band(a_w), "note": note}
         if daily_hours is not None and note is None:
@@ -477,8 +479,11 @@ class ExposureTracker:
             self._last_stamp = self._record_end_ns = int(stamps[-1])
             offset = 0 if previous is None else 1  # d[i] ends at stamps[i + 1 - offset]
             cuts = [int(i) + 1 - offset for i in np.flatnonzero(d > self.max_gap_ns)]
+            missed = 0
             if d.size:
                 fs = stream_rate_hz(d, self.max_gap_ns)
+                within = d[d <= self.max_gap_ns]
+                missed = int(np.maximum(np.rint(within * fs / 1e9) - 1, 0).sum())
                 off = self.fs_hz is not None and abs(fs / self.fs_hz - 1) > RATE_TOLERANCE
                 self._off_rate = self._off_rate + 1 if off else 0
                 if self.fs_hz is None or self._off_rate >= RATE_CHANGE_FLUSHES:
@@ -492,6 +497,8 @@ class ExposureTracker:
                     self._switches = switches
             if self.fs_hz is None:
                 return  # one sample so far: the rate is not known yet (it is dropped)
+            for acc in self.total.values():
+                acc.missed += missed
             lo = 0
             for cut in cuts + [stamps.size]:
                 if cut > lo:

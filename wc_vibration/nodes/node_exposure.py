@@ -302,7 +302,8 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
     none = "n/a"
     values = {
         "weighting": tracker.weighting, "cushion": cushion, "samples": str(figures["samples"]),
-        "duration_s": f"{figures['duration_s']:.1f}", "sample_rate_hz": f"{tracker.fs_hz:.1f}",
+        "samples_missed": str(figures["samples_missed"]),
+        "duration_s": f"{figures['duration_s']:.3f}", "sample_rate_hz": f"{tracker.fs_hz:.4f}",
         "running_a_w_1s [m/s^2]": _fmt(figures["running_a_w"]), "a_w [m/s^2]": _fmt(figures["a_w"]),
         "mtvv [m/s^2]": _fmt(figures["mtvv"]), "vdv [m/s^1.75]": _fmt(figures["vdv"]),
         "crest_factor": _fmt(figures["crest_factor"]), "comfort": figures["comfort"] or none,

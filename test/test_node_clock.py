@@ -1,0 +1,185 @@
+"""vibration_node on a real driver's clock, over DDS: a 200 Hz IMU stamped on receipt, in USB bursts, with jitter,
+and on a loaded machine; the sample clock recovered (core/clock.py) against an independent integration on the
+sensor's uniform grid.
+
+The driver stand-in publishes in real time from this process: sample k is made at k / 200 s on the sensor's
+clock and handed over when a USB adapter or a polling driver would hand it over (test/instruments.py), stamped
+with this host's clock as it is published, as receipt-stamping drivers do. The node's seat output is compared,
+sample for sample, with scipy.signal.lsim of the same state space on the uniform grid.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+import scipy.signal
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu
+from std_srvs.srv import Trigger
+
+from instruments import motion, receipt_jitter, usb_bursts
+from ros_harness import node_process, spin_until, wait_for_publisher, wait_for_subscriber
+from wc_vibration.core import cushions
+from wc_vibration.core.statespace import model_statespace
+
+G = 9.80665
+FS = 200.0
+T_NS = 5_000_000
+DURATION_S = 10.0
+RELIABLE = QoSProfile(depth=3000, reliability=ReliabilityPolicy.RELIABLE)
+NODE_ARGS = ("-p", "input.type:=imu", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=3000",
+             "-p", "output.qos_depth:=3000", "-p", "cushion.preset:=roho_high_profile")
+
+
+def excitation(n: int) -> np.ndarray:
+    """A wheelchair frame's vertical acceleration [m/s^2] at 200 Hz (0.5-25 Hz, 0.6 m/s^2 r.m.s.)."""
+    m = motion(duration_s=n / FS + 1.0, seed=21)
+    return m.at(np.arange(n) / FS)[:, 2]
+
+
+def uniform_seat(u: np.ndarray) -> np.ndarray:
+    """The seat acceleration for ``u`` at the frame on the sensor's uniform 200 Hz grid, from rest: scipy's
+    lsim (first-order hold), independent of the node's integrator."""
+    ss = model_statespace(cushions.get("roho_high_profile").parameters(), "frame", "acceleration")
+    row = ss.output_index("acceleration", "seat")
+    _, y, _ = scipy.signal.lsim((ss.A, ss.B[:, None], ss.C[row:row + 1], ss.D[row:row + 1, None]), u,
+                                np.arange(u.size) / FS, X0=np.zeros(ss.n_states))
+    return np.asarray(y).ravel()
+
+
+class Driver:
+    """This process as the IMU driver and the listener: publishes, collects the seat output and the statuses."""
+
+    def __init__(self) -> None:
+        self.node = rclpy.create_node(f"imu_driver_{time.monotonic_ns()}")
+        self.pub = self.node.create_publisher(Imu, "excitation", RELIABLE)
+        self.seat: list[tuple[int, float]] = []
+        self.sub = self.node.create_subscription(
+            AccelStamped, "wc_vibration/accel/seat",
+            lambda m: self.seat.append((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.accel.linear.z)),
+            RELIABLE)
+        self.exposure: dict = {}
+        self.health: dict = {}
+        self.node.create_subscription(DiagnosticArray, "wc_vibration/exposure/seat", self._on_exposure, 10)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_health, 10)
+
+    def _on_exposure(self, msg: DiagnosticArray) -> None:
+        self.exposure = {kv.key: kv.value for kv in msg.status[0].values}
+
+    def _on_health(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.endswith(": model"):
+                self.health = {kv.key: kv.value for kv in status.values}
+
+    def connect(self, proc) -> None:
+        wait_for_subscriber(self.node, self.pub, proc)
+        wait_for_publisher(self.node, self.sub, proc)
+
+    def play(self, u: np.ndarray, arrivals_ns: np.ndarray, stamp_on_publish: bool = True) -> None:
+        """Publish sample k at ``arrivals_ns[k]`` (relative, on this host's steady clock), stamped with this
+        host's clock when it goes out (``stamp_on_publish``) or left 0 for the node to stamp on receipt."""
+        start = time.monotonic_ns() + 200_000_000
+        for k, value in enumerate(u):
+            wait = (start + int(arrivals_ns[k]) - time.monotonic_ns()) / 1e9
+            if wait > 0.002:
+                rclpy.spin_once(self.node, timeout_sec=0.0)
+                time.sleep(max((start + int(arrivals_ns[k]) - time.monotonic_ns()) / 1e9 - 0.0005, 0.0))
+            while time.monotonic_ns() < start + int(arrivals_ns[k]):
+                pass
+            msg = Imu()
+            msg.linear_acceleration.z = float(value) + G
+            if stamp_on_publish:
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
+            self.pub.publish(msg)
+
+    def wait_for(self, n: int, proc) -> None:
+        assert spin_until(self.node, lambda: len(self.seat) >= n, 60, proc), f"{len(self.seat)} of {n} outputs"
+        assert spin_until(self.node, lambda: self.exposure.get("samples") == str(n), 30, proc), self.exposure
+
+    def call(self, name: str, proc) -> None:
+        client = self.node.create_client(Trigger, f"wc_vibration/{name}")
+        assert client.wait_for_service(timeout_sec=20.0)
+        future = client.call_async(Trigger.Request())
+        assert spin_until(self.node, future.done, 20, proc) and future.result().success
+        self.node.destroy_client(client)
+
+
+def check_stream(driver: Driver, u: np.ndarray, label: str) -> None:
+    """The seat output within 1 % r.m.s. of the uniform-grid integration; the record spans the stream at 200 Hz
+    within 0.1 %, with no change of rate and nothing missed."""
+    seat = np.array([v for _, v in sorted(driver.seat)])
+    stamps = np.array(sorted(t for t, _ in driver.seat))
+    assert seat.size == u.size
+    expected = uniform_seat(u)
+    error = np.sqrt(np.mean((seat - expected) ** 2)) / np.sqrt(np.mean(expected ** 2))
+    assert error < 0.01, f"{label}: seat output {100 * error:.2f} % r.m.s. off the uniform grid"
+    assert np.diff(stamps).mean() == pytest.approx(T_NS, rel=1e-3)
+    v, h = driver.exposure, driver.health
+    assert float(v["duration_s"]) == pytest.approx(u.size / FS, rel=1e-3), (label, v)
+    assert float(v["sample_rate_hz"]) == pytest.approx(FS, rel=1e-3), (label, v)
+    assert v["rate_changes"] == "0" and v["samples_missed"] == "0", (label, v)
+    assert h["samples_missed"] == "0" and float(h["clock_rate_hz"]) == pytest.approx(FS, rel=1e-3), (label, h)
+
+
+def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors_clock(rclpy_context):
+    """Bursts of 3 every 15 ms, then (after ~/reset and ~/reset_exposure) +-0.5 ms of jitter: 10 s each. The
+    stamps alone would squeeze the input in time within each burst (the seat output was 10 % r.m.s. off, the
+    rate read 6,712 Hz); on the recovered clock the seat is within 1 % of the uniform grid's."""
+    n = int(DURATION_S * FS)
+    u = excitation(n)
+    sampled = np.arange(n, dtype=np.int64) * T_NS
+    with node_process(*NODE_ARGS) as proc:
+        driver = Driver()
+        try:
+            driver.connect(proc)
+            driver.play(u, usb_bursts(sampled))
+            driver.wait_for(n, proc)
+            check_stream(driver, u, "usb bursts")
+            assert "bursty" in driver.health["clock_stamps"]
+            driver.call("reset", proc)
+            driver.call("reset_exposure", proc)
+            driver.seat.clear()
+            driver.play(u, receipt_jitter(sampled) - receipt_jitter(sampled)[0])
+            driver.wait_for(n, proc)
+            check_stream(driver, u, "jitter")
+        finally:
+            driver.node.destroy_node()
+
+
+def _burner() -> subprocess.Popen:
+    """A process that keeps one core busy for at most 60 s (ended by pid by the test)."""
+    return subprocess.Popen([sys.executable, "-c", "import time\nend = time.monotonic() + 60\n"
+                             "while time.monotonic() < end: pass"], start_new_session=True)
+
+
+def test_receipt_stamps_taken_by_the_node_on_a_loaded_machine_keep_the_sensors_clock(rclpy_context):
+    """The node stamps on receipt (input.stamp_source receipt) while three processes keep both cores busy, so
+    its callbacks are delayed and taken in runs: the clock, the seat output and the record hold as above."""
+    n = int(DURATION_S * FS)
+    u = excitation(n)
+    burners = [_burner() for _ in range(3)]
+    try:
+        with node_process(*NODE_ARGS, "-p", "input.stamp_source:=receipt") as proc:
+            driver = Driver()
+            try:
+                driver.connect(proc)
+                driver.play(u, np.arange(n, dtype=np.int64) * T_NS, stamp_on_publish=False)
+                driver.wait_for(n, proc)
+                stamps_seen = driver.health
+                check_stream(driver, u, "loaded machine")
+                assert int(stamps_seen["samples_processed"]) == n
+            finally:
+                driver.node.destroy_node()
+    finally:
+        for burner in burners:
+            os.killpg(burner.pid, signal.SIGKILL)
+            burner.wait()
