@@ -10,7 +10,13 @@ Every figure is measured in this run, side by side with its baseline where it ha
   (set to the wall clock when it was published);
 - ``accel_array`` throughput [samples/s] (target >= 100,000);
 - parameter-switch latency: from the SetParameters request to the republished model transmissibility and to
-  the first seat output after it (target < 50 ms).
+  the first seat output after it (target < 50 ms);
+- CPU per sample of a 200 Hz IMU stream (the process's user + system time over the stream, from /proc; the
+  smaller of two interleaved rounds): delivered in USB bursts of 3 every 15 ms or one every 5 ms, stamped on
+  receipt or with the sensor's grid. The stamps' cost is receipt against sensor stamps for the same delivery
+  (target: equal within 10 %); the node against a bare rclpy relay that publishes the same 8 outputs per
+  sample (target <= 1.5x). Bursts cost less per sample than a sample every 5 ms whoever stamps them: one
+  executor wake-up takes three.
 
 Three processes: this driver (publishes), the node under test, and a sink that counts outputs (raw CDR, no
 deserialisation, so the sink is not the bottleneck). All stay on loopback in a domain claimed for this run.
@@ -45,6 +51,78 @@ def _qos(reliable: bool, depth: int = 1000):
 
 
 # -- child roles ---------------------------------------------------------------------------------------
+def run_relay8() -> None:
+    """A bare rclpy relay with the node's outputs: Imu in on ``excitation``, one AccelStamped per segment out
+    on ``relay/<segment>`` (header copied, the vertical reading less g), typed messages."""
+    import rclpy
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.executors import ExternalShutdownException
+    from sensor_msgs.msg import Imu
+
+    rclpy.init()
+    node = rclpy.create_node("bench_relay8")
+    pubs = [node.create_publisher(AccelStamped, f"relay/{s}", 1000) for s in SEGMENTS]
+    out = AccelStamped()
+
+    def relay(msg: Imu) -> None:
+        out.header = msg.header
+        out.accel.linear.z = msg.linear_acceleration.z - G
+        for pub in pubs:
+            pub.publish(out)
+
+    node.create_subscription(Imu, "excitation", relay, _qos(False, 100))
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def cpu_s(pid: int) -> float:
+    """User + system CPU time [s] of process ``pid`` so far (/proc/<pid>/stat, clock ticks)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def cpu_per_sample_200hz(node, target: str, bursts: bool, receipt: bool, seconds: float) -> dict:
+    """A 200 Hz IMU for ``seconds`` into ``target`` (node or relay8): CPU [us] per sample of its process, and
+    outputs received on every topic. ``bursts``: samples handed over 3 at a time every 15 ms (a USB serial
+    adapter), else one every 5 ms; ``receipt``: each stamped with this host's clock as it goes out (a driver
+    stamping on receipt), else with the sensor's own 5 ms grid."""
+    from sensor_msgs.msg import Imu
+
+    topics = ([f"relay/{s}" for s in SEGMENTS] if target == "relay8"
+              else [f"wc_vibration/accel/{s}" for s in SEGMENTS])
+    pub = node.create_publisher(Imu, "excitation", _qos(False, 100))
+    command = [sys.executable, __file__, "--role", "relay8"] if target == "relay8" else None
+    with node_process("-p", "input.point:=ground", command=command) as proc:
+        sink = Sink(topics)
+        try:
+            wait_matched(node, pub, 1)
+            sink.wait_matched()
+            n = int(200 * seconds)
+            msg = Imu()
+            t_sensor = time.time_ns()
+            start_cpu = cpu_s(proc.pid)
+            t0 = time.monotonic_ns()
+            for k in range(n):
+                due = t0 + ((k // 3) * 3 + 2) * 5_000_000 if bursts else t0 + k * 5_000_000
+                wait_until(due)
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(
+                    time.time_ns() if receipt else t_sensor + k * 5_000_000, 1_000_000_000)
+                msg.linear_acceleration.z = G + 0.5 * ((k * 7919) % 1000 / 500.0 - 1.0)
+                pub.publish(msg)
+            time.sleep(2.0)  # the clock's last held samples go out when the input is quiet
+            used = cpu_s(proc.pid) - start_cpu
+            got = min(sink.result()["counts"].values())
+        finally:
+            sink.kill()
+        alive = proc.poll() is None
+    node.destroy_publisher(pub)
+    return {"us_per_sample": used / n * 1e6, "sent": n, "received_min": got, "alive": alive}
+
 def run_relay() -> None:
     """A bare rclpy relay: AccelStamped in on ``excitation``, the same message out on ``relay/out``."""
     import rclpy
@@ -366,15 +444,20 @@ def switch_latency(node, repeats: int = 10) -> dict:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--role", choices=["driver", "relay", "sink"], default="driver")
+    parser.add_argument("--role", choices=["driver", "relay", "relay8", "sink"], default="driver")
     parser.add_argument("--msgtype", default="geometry_msgs/msg/AccelStamped")
     parser.add_argument("--latency-topic")
     parser.add_argument("--stream-s", type=float, default=60.0, help="length of the 1 kHz imu stream [s]")
     parser.add_argument("--trial-s", type=float, default=3.0, help="length of each throughput trial [s]")
+    parser.add_argument("--cpu-s", type=float, default=20.0, help="length of each 200 Hz CPU stream [s]")
+    parser.add_argument("--only-cpu", action="store_true", help="only the 200 Hz CPU comparison")
     parser.add_argument("topics", nargs="*")
     args = parser.parse_args()
     if args.role == "relay":
         run_relay()
+        return 0
+    if args.role == "relay8":
+        run_relay8()
         return 0
     if args.role == "sink":
         run_sink(args.topics, args.msgtype, args.latency_topic)
@@ -388,7 +471,33 @@ def main() -> int:
     node = rclpy.create_node("bench_driver")
     rates = [500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0, 3500.0, 4000.0, 5000.0]
     rows = []
+    relay_trials = node_trials = None
     try:
+        runs = (("bursts, receipt stamps", "node", True, True), ("bursts, sensor stamps", "node", True, False),
+                ("5 ms, sensor stamps", "node", False, False), ("5 ms, receipt stamps", "node", False, True),
+                ("relay, 5 ms", "relay8", False, False), ("relay, bursts", "relay8", True, True))
+        cpu: dict = {}
+        for _round in range(2):  # interleaved rounds; each run's least disturbed reading (a shared machine)
+            for name, target, bursts, receipt in runs:
+                run = cpu_per_sample_200hz(node, target, bursts, receipt, args.cpu_s)
+                if name not in cpu or run["us_per_sample"] < cpu[name]["us_per_sample"]:
+                    cpu[name] = run
+        us = {name: c["us_per_sample"] for name, c in cpu.items()}
+        for name in us:
+            rows.append((f"imu 200 Hz CPU per sample: {'vibration_node' if 'relay' not in name else 'bare rclpy relay (8 outputs)'}, {name.replace('relay, ', '')}",
+                         f"{us[name]:.0f} us", ""))
+        ratio = us["bursts, receipt stamps"] / us["bursts, sensor stamps"]
+        rows.append(("  the stamps' cost: receipt / sensor stamps, same bursts", f"{ratio:.2f}", "0.90 - 1.10"))
+        ratio = us["5 ms, receipt stamps"] / us["5 ms, sensor stamps"]
+        rows.append(("  the stamps' cost: receipt / sensor stamps, every 5 ms", f"{ratio:.2f}", "0.90 - 1.10"))
+        ratio = us["bursts, receipt stamps"] / us["5 ms, sensor stamps"]
+        rows.append(("  receipt-stamped bursts / a sensor clock every 5 ms", f"{ratio:.2f}", "(fewer wake-ups)"))
+        rows.append(("  node / relay, every 5 ms", f"{us['5 ms, sensor stamps'] / us['relay, 5 ms']:.2f}", "<= 1.5"))
+        rows.append(("  node / relay, bursts", f"{us['bursts, receipt stamps'] / us['relay, bursts']:.2f}", "<= 1.5"))
+        rows.append(("  sent / received on all 8, each run",
+                     " ".join(f"{c['sent']}/{c['received_min']}" for c in cpu.values()), "0 drops"))
+        if args.only_cpu:
+            return 0
         relay_best, relay_trials = delivered_rate(node, "relay", rates, args.trial_s)
         node_best, node_trials = delivered_rate(node, "node", rates, args.trial_s)
         ratio = node_best / relay_best if relay_best else float("nan")
@@ -412,7 +521,9 @@ def main() -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    print_table(rows)
+        print_table(rows)
+    if relay_trials is None:
+        return 0
     print("\nthroughput trials (rate, sent, received on every topic; a rate holds if one of two tries loses nothing):")
     print("  relay:", relay_trials)
     print("  node: ", node_trials)
