@@ -38,4 +38,6 @@
       cushions: all          # the cushions the page predicts
     diagnostics:
       window_s: 10.0         # the model status reports rejections and time jumps of the last this many seconds
-      no_input_after_s: 5.0  # WARN when no sample has come this long after start-up
+      no_input_after_s: 5.0  # ERROR when no sample has come this long after start-up
+      lost_warn_percent: 1.0 # WARN when more of the last window_s's samples were lost on the way
+      use_fqn: false         # status names '/ns/wc_vibration: model' instead of 'wc_vibration: model' 

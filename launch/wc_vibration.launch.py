@@ -32,6 +32,8 @@ def _node(context):
         if sim_time not in ("true", "false"):
             raise RuntimeError(f"use_sim_time:={sim_time!r}: expected true or false")
         overrides["use_sim_time"] = sim_time == "true"
+    if given("namespace"):  # two chairs on one graph: status names that an aggregator keeps apart
+        overrides.setdefault("diagnostics.use_fqn", True)
     if overrides:
         parameters.append(overrides)
     return [Node(package="wc_vibration", executable="vibration_node", name="wc_vibration", output="screen",

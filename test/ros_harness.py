@@ -17,6 +17,7 @@ import rclpy
 from rclpy.node import Node
 
 VENV_BIN = Path(sys.executable).parent
+REPO = Path(__file__).resolve().parents[1]
 _LOCK_DIR = Path(tempfile.gettempdir()) / "wc_vibration_domains"
 _held_locks: list = []
 
@@ -103,3 +104,23 @@ def wait_for_subscriber(node: Node, publisher, proc: subprocess.Popen, timeout: 
 
 def wait_for_publisher(node: Node, subscription, proc: subprocess.Popen, timeout: float = 20.0) -> None:
     assert spin_until(node, lambda: subscription.get_publisher_count() > 0, timeout, proc), "node never published"
+
+
+def analyzer_paths(name: str) -> list[str]:
+    """The paths of the shipped diagnostic_aggregator analyzers (config/diagnostic_aggregator.yaml) that take a
+    status called ``name``, by GenericAnalyzer's rules: ``name`` equal, ``startswith``, ``contains``, ``regex``."""
+    import re
+
+    import yaml
+
+    config = yaml.safe_load((REPO / "config" / "diagnostic_aggregator.yaml").read_text())["analyzers"]
+    paths = []
+    for key, analyzer in config["ros__parameters"].items():
+        if not isinstance(analyzer, dict):
+            continue
+        assert analyzer["type"] == "diagnostic_aggregator/GenericAnalyzer", key
+        if (name in analyzer.get("name", []) or any(name.startswith(p) for p in analyzer.get("startswith", []))
+                or any(p in name for p in analyzer.get("contains", []))
+                or any(re.search(p, name) for p in analyzer.get("regex", []))):
+            paths.append(analyzer["path"])
+    return paths

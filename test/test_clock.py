@@ -14,7 +14,7 @@ from instruments import receipt_jitter, receipt_stalls, usb_bursts
 from wc_vibration.core.clock import SampleClock, lower_support_line
 
 T = 5_000_000  # 200 Hz
-T0 = 1_000_000_000
+T0 = 1_766_000_000_000_000_000  # ns since the epoch, as ROS time stamps are (float64 would resolve 256 ns)
 
 
 def grid(n: int, period: float = T, t0: int = T0) -> np.ndarray:
@@ -161,3 +161,33 @@ def test_bad_settings_are_refused_with_the_value():
         SampleClock(window_s=float("nan"))
     with pytest.raises(ValueError, match="increasing"):
         lower_support_line(np.array([1.0, 1.0]), np.array([0.0, 1.0]))
+
+
+def test_stamps_that_jitter_out_of_order_are_put_back_at_their_places():
+    """1 kHz stamped with 0.5 ms (s.d.) of jitter: one stamp in twelve is earlier than the one before it. Their
+    places come out in order on the sensor's grid, none squeezed (no interval under half a period)."""
+    rng = np.random.default_rng(8)
+    true = grid(8000, 1_000_000)
+    stamps = true + np.round(rng.normal(0, 500_000, true.size)).astype(np.int64)
+    assert np.mean(np.diff(stamps) <= 0) > 0.05
+    clock = SampleClock()
+    out = []
+    for i, r in enumerate(stamps):
+        out += clock.push(int(r), i)
+    out += clock.flush()
+    t = np.array([o[0] for o in out])
+    assert [o[1] for o in out] == list(range(true.size)) and np.diff(t).min() > 500_000
+    assert clock.period_ns == pytest.approx(1_000_000, rel=1e-4) and clock.lost == 0
+    # Normal jitter reaches ever earlier: each new earliest stamp moves the line down a little (0.29 ms over 6 s
+    # here, a 50 ppm time scale); receipt stamps, never earlier than the sample, do not do that.
+    assert offset_spread(t[2000:], true[2000:]) < 400_000
+
+
+def test_a_steady_share_of_lost_samples_is_counted_not_taken_for_a_slower_rate():
+    """Every 20th sample of a sensor clock lost (5 %, best effort under load): 50 of 1,000 counted, each at once,
+    the others at their stamps, no change of rate (a sample held for its lateness is noted once decided)."""
+    keep = np.arange(1000) % 20 != 10
+    stamps = grid(1000)[keep]
+    clock, t, _ = recover(stamps)
+    assert clock.lost == clock.losses == 50 and clock.rate_changes == 0 and clock.timely
+    assert np.array_equal(t, stamps)

@@ -523,7 +523,7 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
             latest.clear()
             assert spin_until(probe.node, lambda: "seat" in latest, 5, proc)
             assert float(latest["seat"][1]["a8 [m/s^2]"]) == pytest.approx(a_w * 0.5, rel=1e-3)
-            assert len(health) > 5 and {s.name for s in health} == {"/wc_vibration: model"}
+            assert len(health) > 5 and {s.name for s in health} == {"wc_vibration: model"}
             # OK while the stream ran (no rejection, no jump); the idle pauses between the two parts read stale
             running = [s for s in health if "input stale" not in s.message]
             assert running and all(s.level == DiagnosticStatus.OK for s in running), running[-1]
@@ -656,7 +656,7 @@ def test_two_chairs_on_one_graph_publish_statuses_that_do_not_collide(rclpy_cont
         for status in array.status:
             seen.setdefault(status.name, set()).add(status.hardware_id)
 
-    args = ("-p", "input.type:=accel")
+    args = ("-p", "input.type:=accel", "-p", "diagnostics.use_fqn:=true")  # as the launch file sets it with a namespace
     with node_process(*args, "-r", "__ns:=/chair1") as one, node_process(*args, "-r", "__ns:=/chair2") as two:
         node = rclpy.create_node("probe_two_chairs")
         node.create_subscription(DiagnosticArray, "/diagnostics", collect, 50)

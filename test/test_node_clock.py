@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 import rclpy
 import scipy.signal
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
@@ -69,6 +69,7 @@ class Driver:
             RELIABLE)
         self.exposure: dict = {}
         self.health: dict = {}
+        self.levels: list[tuple[bytes, str]] = []  # (level, message) of every model status received
         self.node.create_subscription(DiagnosticArray, "wc_vibration/exposure/seat", self._on_exposure, 10)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_health, 10)
 
@@ -79,15 +80,19 @@ class Driver:
         for status in msg.status:
             if status.name.endswith(": model"):
                 self.health = {kv.key: kv.value for kv in status.values}
+                self.levels.append((status.level, status.message))
 
     def connect(self, proc) -> None:
         wait_for_subscriber(self.node, self.pub, proc)
         wait_for_publisher(self.node, self.sub, proc)
 
-    def play(self, u: np.ndarray, arrivals_ns: np.ndarray, stamp_on_publish: bool = True) -> None:
+    def play(self, u: np.ndarray, arrivals_ns: np.ndarray, stamp_on_publish: bool = True,
+             sensor_stamps: np.ndarray | None = None) -> None:
         """Publish sample k at ``arrivals_ns[k]`` (relative, on this host's steady clock), stamped with this
-        host's clock when it goes out (``stamp_on_publish``) or left 0 for the node to stamp on receipt."""
+        host's clock when it goes out (``stamp_on_publish``) or left 0 for the node to stamp on receipt; or
+        with ``sensor_stamps`` (relative [ns], on the sensor's own clock)."""
         start = time.monotonic_ns() + 200_000_000
+        epoch = time.time_ns() + 200_000_000
         for k, value in enumerate(u):
             wait = (start + int(arrivals_ns[k]) - time.monotonic_ns()) / 1e9
             if wait > 0.002:
@@ -97,7 +102,9 @@ class Driver:
                 pass
             msg = Imu()
             msg.linear_acceleration.z = float(value) + G
-            if stamp_on_publish:
+            if sensor_stamps is not None:
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(epoch + int(sensor_stamps[k]), 10**9)
+            elif stamp_on_publish:
                 msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 10**9)
             self.pub.publish(msg)
 
@@ -128,6 +135,9 @@ def check_stream(driver: Driver, u: np.ndarray, label: str) -> None:
     assert float(v["sample_rate_hz"]) == pytest.approx(FS, rel=1e-3), (label, v)
     assert v["rate_changes"] == "0" and v["samples_missed"] == "0", (label, v)
     assert h["samples_missed"] == "0" and float(h["clock_rate_hz"]) == pytest.approx(FS, rel=1e-3), (label, h)
+    # the filter absorbs the stamps: the node's health stayed OK while the stream ran (stale after it stopped)
+    running = [(level, message) for level, message in driver.levels if "input stale" not in message]
+    assert running and all(level == DiagnosticStatus.OK for level, _ in running), (label, running)
 
 
 def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors_clock(rclpy_context):
@@ -145,12 +155,23 @@ def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors
             driver.wait_for(n, proc)
             check_stream(driver, u, "usb bursts")
             assert "bursty" in driver.health["clock_stamps"]
-            driver.call("reset", proc)
-            driver.call("reset_exposure", proc)
-            driver.seat.clear()
-            driver.play(u, receipt_jitter(sampled) - receipt_jitter(sampled)[0])
-            driver.wait_for(n, proc)
-            check_stream(driver, u, "jitter")
+            for stream in ("jitter", "lost"):
+                driver.call("reset", proc)
+                driver.call("reset_exposure", proc)
+                driver.seat.clear()
+                driver.levels.clear()
+                if stream == "jitter":
+                    driver.play(u, receipt_jitter(sampled) - receipt_jitter(sampled)[0])
+                    driver.wait_for(n, proc)
+                    check_stream(driver, u, "jitter")
+            # a sensor clock's stamps with every 20th sample lost on the way (5 %): counted, and WARN
+            keep = np.arange(1000) % 20 != 10
+            driver.play(u[:1000][keep], sampled[:1000][keep], sensor_stamps=sampled[:1000][keep])
+            assert spin_until(driver.node, lambda: len(driver.seat) >= keep.sum(), 30, proc)
+            assert spin_until(driver.node, lambda: driver.health.get("samples_missed") == "50", 10, proc), driver.health
+            # the share is over the last diagnostics.window_s (10 s), which may still hold the jitter stream's end
+            assert any(level == DiagnosticStatus.WARN and "lost on the way in the last 10 s" in message
+                       for level, message in driver.levels), driver.levels[-3:]
         finally:
             driver.node.destroy_node()
 

@@ -16,7 +16,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
-from ros_harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
+from ros_harness import analyzer_paths, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from test_node import stamp
 from wc_vibration.core import cushions
 
@@ -58,7 +58,7 @@ class Robot:
 
     def _on_diagnostics(self, array: DiagnosticArray) -> None:
         for status in array.status:
-            assert status.name == "/wc_vibration: model", status.name  # the node's health alone
+            assert status.name == "wc_vibration: model", status.name  # the node's health alone
             self.model.append((status.level, status.message, values(status)))
 
     def connect(self, proc) -> None:
@@ -185,29 +185,39 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             robot.node.destroy_node()
 
 
-def test_no_input_and_an_incompatible_publisher_turn_the_status_warn(rclpy_context):
-    """Before any input the status is OK ('waiting for input') for diagnostics.no_input_after_s, then WARN
-    naming the publishers seen and the incompatible-QoS events (a best-effort IMU driver against a reliable
-    subscription); the exposure verdict is never on /diagnostics."""
+def test_no_input_and_an_incompatible_publisher_turn_the_status_error(rclpy_context):
+    """Before any input the status is OK ('waiting for input') for diagnostics.no_input_after_s, then ERROR (nothing
+    can arrive, as diagnostic_updater's FrequencyStatus says for no events) naming the publishers seen and the
+    incompatible-QoS events (a best-effort IMU driver against a reliable subscription); the exposure verdict is
+    never on /diagnostics. The status's name is diagnostic_updater's default form, which the shipped aggregator
+    file's analyzer matches."""
     with node_process(*ARGS, "-p", "diagnostics.no_input_after_s:=3.0") as proc:
         node = rclpy.create_node("imu_driver")
         models: list[tuple[int, str]] = []
+        names: set[str] = set()
         node.create_subscription(DiagnosticArray, "/diagnostics",
-                                 lambda a: models.extend((s.level, s.message) for s in a.status), 10)
+                                 lambda a: (models.extend((s.level, s.message) for s in a.status),
+                                            names.update(s.name for s in a.status)), 10)
         best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_publisher(Imu, "excitation", best_effort)  # the driver: it never publishes
         try:
-            assert spin_until(node, lambda: models and models[-1][0] == DiagnosticStatus.WARN, 30, proc), models[-1:]
+            assert spin_until(node, lambda: models and models[-1][0] == DiagnosticStatus.ERROR, 30, proc), models[-1:]
             assert spin_until(node, lambda: "incompatible QoS" in models[-1][1], 10, proc), models[-1]
-            # OK and waiting until the grace period is over (discovery may hide the first statuses), then WARN
+            # OK and waiting until the grace period is over (discovery may hide the first statuses), then ERROR
             for level, message in models:
                 if "no input" in message:
                     waited = int(message.split("no input on '/excitation' for ")[1].split(" s")[0])
-                    assert level == DiagnosticStatus.WARN and waited >= 3, message
+                    assert level == DiagnosticStatus.ERROR and waited >= 3, message
+                elif "incompatible QoS" in message:  # the publisher's QoS is known as soon as it is discovered
+                    assert level == DiagnosticStatus.ERROR and "nothing can arrive" in message, message
                 else:
                     assert level == DiagnosticStatus.OK and "waiting for input" in message, message
+            assert spin_until(node, lambda: "no input" in models[-1][1], 10, proc), models[-1]
             message = models[-1][1]
             assert "1 publisher(s) (/imu_driver)" in message and "(reliability" in message
+            assert "can never arrive" in message
             assert "incompatible QoS (reliability)" in output(proc)  # said once in the log too
         finally:
             node.destroy_node()
+    assert names == {"wc_vibration: model"}
+    assert {name: analyzer_paths(name) for name in names} == {"wc_vibration: model": ["Vibration model"]}

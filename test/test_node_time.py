@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped
@@ -38,7 +39,7 @@ class Graph:
 
     def _on_diagnostics(self, array: DiagnosticArray) -> None:
         for status in array.status:
-            if status.name == "/wc_vibration: model":
+            if status.name == "wc_vibration: model":
                 self.model.append((status.level, status.message, {kv.key: kv.value for kv in status.values}))
 
     def record(self, proc, t0_s: float, seconds: float) -> None:
@@ -104,7 +105,7 @@ def test_sim_time_that_ends_and_a_clock_that_jumps_back(rclpy_context):
             level, message, values = graph.status_where(proc, lambda level, m, v: v["time_jumps"] == "1")
             assert "(-994.000 s)" in values["last_time_jump"]
             assert spin_until(graph.node, lambda: graph.exposure and graph.exposure[-1].get("samples") == "401", 15, proc)
-            assert float(graph.exposure[-1]["duration_s"]) == 2.0
+            assert float(graph.exposure[-1]["duration_s"]) == pytest.approx(401 / 200.0)  # 401 samples at 200 Hz
             assert output(proc).count("time jumped back") == 1
 
             # A stamp 50 ms back (within input.max_gap_s) is refused until ~/reset, then integrated.

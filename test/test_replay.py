@@ -21,7 +21,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from cli_runner import run_cli
-from ros_harness import VENV_BIN, node_process, spin_until, stop
+from ros_harness import VENV_BIN, analyzer_paths, node_process, spin_until, stop
 from wc_vibration import bags
 from wc_vibration.bags import cdr, recording, replay
 from wc_vibration.core import profiles
@@ -226,6 +226,9 @@ def test_replay_delivers_every_message_with_scaled_timing_clock_and_diagnostics(
     assert np.median(np.diff(clock_ns)) == pytest.approx(80e6, rel=0.25)
     values_by_key = {kv.key: kv.value for kv in diags[-1].values}
     assert values_by_key["rate"] == "4" and int(values_by_key["messages_in_bag"]) == stamps.size
+    # diagnostic_updater's default name, '<node name>: <task>', which the shipped aggregator file takes
+    assert {s.name for s in diags} == {f"bag_replay: {Path(bag).name}"} and diags[-1].hardware_id == str(bag)
+    assert analyzer_paths(diags[-1].name) == ["Bag replay"]
 
 
 def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_overrides):

@@ -114,3 +114,16 @@ def test_a_burst_of_the_other_clock_is_no_timeline_when_arrival_times_are_given(
     jump = [10 * 10**9 + k * DT for k in range(60)]
     actions = [gate.offer(t, t, now + 10**9 + k * DT).action for k, t in enumerate(jump)]
     assert actions.count(JUMP) == 1 and actions.index(JUMP) == 50  # 0.25 s of a 200 Hz stream
+
+
+def test_a_stamp_a_little_behind_the_last_is_taken_with_a_jitter_tolerance_but_a_repeat_is_not():
+    """With ``behind_ns`` (the node sets half the recovered period), jitter that reorders two stamps is in line;
+    the same stamp twice is still refused as not increasing."""
+    gate = StampGate(MAX_GAP)
+    gate.behind_ns = 500_000
+    assert gate.offer(10_000_000).action == "take"
+    assert gate.take_in_line(9_700_000) and gate.last_ns == 10_000_000
+    assert not gate.take_in_line(10_000_000)
+    verdict = gate.offer(10_000_000)
+    assert verdict.refused and verdict.reason == "stamp_not_increasing"
+    assert not gate.take_in_line(9_400_000)

@@ -152,18 +152,28 @@ class SampleClock:
         self.lost = self.losses = self.phase_steps = self.rate_changes = 0
         self.state = SETTLING
         self._pending: tuple[int, Any, float] | None = None
-        self.restart()
+        self._last_out: int | None = None
+        #: Every time inside is relative to this stamp [ns] (the timeline's first): ns since the epoch, 1.8e18,
+        #: would leave float64 a resolution of 256 ns.
+        self._base: int | None = None
+        self._settle_anew()
 
     # -- state ------------------------------------------------------------------------------------------
     def restart(self) -> list[tuple[int, Any]]:
         """Forget the clock (a new timeline): what comes next settles anew and may be earlier than anything
         released so far. Returns the sample still pending, at its place (as merely late)."""
+        released = self._absolute(self._settle_anew())
+        self._last_out = None
+        self._base = None  # the next timeline's first stamp
+        return released
+
+    def _settle_anew(self) -> list[tuple[int, Any]]:
+        """Forget the period and phase (a change of rate): what comes next settles anew, after what went out."""
         released = self._release_pending()
         self.state = SETTLING
         self.period_ns: float | None = None
         self.timely = False
         self._held: list[tuple[int, Any]] = []
-        self._last_out: int | None = None
         self._irregular = False
         self._clear_envelope()
         return released
@@ -172,8 +182,8 @@ class SampleClock:
         """The stream paused (a gap): keep the period, take the phase anew from the next sample. Returns the
         samples this releases (the pending one; or the held ones, settled on what there is)."""
         if self.state == SETTLING:
-            return self._settle() if len(self._held) >= 2 else self.flush()
-        released = self._release_pending()
+            return self._absolute(self._settle()) if len(self._held) >= 2 else self.flush()
+        released = self._absolute(self._release_pending())
         self._anchor_t = None  # set by the next sample
         self._clear_envelope()
         return released
@@ -192,21 +202,31 @@ class SampleClock:
     def push(self, r_ns: int, payload: Any = None) -> list[tuple[int, Any]]:
         """One sample arrived with stamp ``r_ns`` [ns] (later than the last one pushed); the samples released
         now, each ``(recovered stamp [ns], payload)``, in order."""
+        if self._base is None:
+            self._base = int(r_ns)
+        return self._absolute(self._take(int(r_ns) - self._base, payload))
+
+    def _take(self, r: int, payload: Any) -> list[tuple[int, Any]]:
+        """:meth:`push` with the stamp relative to the base; the places released, relative too."""
         if self.state == SETTLING:
-            self._held.append((r_ns, payload))
+            self._held.append((r, payload))
             return self._settle() if self._ready_to_settle() else []
-        return self._run(r_ns, payload)
+        return self._run(r, payload)
+
+    def _absolute(self, released: list[tuple[int, Any]]) -> list[tuple[int, Any]]:
+        base = self._base or 0
+        return [(base + t, payload) for t, payload in released]
 
     def flush(self) -> list[tuple[int, Any]]:
         """The input went quiet: settle on what is held (a lone sample goes out at its stamp) and release the
         pending sample as late."""
         if self.state == RUNNING:
-            return self._release_pending()
+            return self._absolute(self._release_pending())
         if len(self._held) >= 2:
-            return self._settle()
+            return self._absolute(self._settle())
         out = [(self._after_last(r), p) for r, p in self._held]
         self._held = []
-        return out
+        return self._absolute(out)
 
     # -- settling ---------------------------------------------------------------------------------------
     def _ready_to_settle(self) -> bool:
@@ -257,7 +277,7 @@ class SampleClock:
         self._recent: deque[tuple[int, int, float]] = deque(maxlen=ENVELOPE_BLOCKS)
         self._history: deque[tuple[int, int]] = deque()  # envelope points (k, r) the period is refitted on
         self._block_start: int | None = None
-        self._b_n = self._b_fix = 0
+        self._b_n = self._b_fix = self._b_max_n = 0
         self._b_min = self._b_max = 0.0
         self._b_min_k = self._b_min_r = -1
 
@@ -279,7 +299,7 @@ class SampleClock:
         elif r - self._block_start >= self.block_ns:
             out += self._end_block(r)
             if self.state == SETTLING:  # a change of rate: this sample begins the new settling
-                return out + self.push(r, payload)
+                return out + self._take(r, payload)
         period = self.period_ns
         k = self._k + 1
         residual = r - self._place(k)
@@ -296,24 +316,33 @@ class SampleClock:
                 self._k += n
                 k += n
                 residual -= n * period
+                p_res -= n * period
+            self._note(self._k, pr, p_res)  # what it turned out to be: on its place, or late
             out.append((self._after_last(int(round(self._place(self._k)))), pp))
         self._b_n += 1
         if residual < -PHASE_TOLERANCE * period:  # earlier than its place: the clock is later, move it down
-            self._anchor_k, self._anchor_t = k, float(r)
+            # (never by more than half a period past the last place: a stamp behind the last one is jitter)
+            low = -np.inf if self._last_out is None else self._last_out + 0.5 * period
+            self._anchor_k, self._anchor_t = k, max(float(r), low)
             self.phase_steps += 1
             self._b_fix += 1
             residual = 0.0
         self._k = k
-        if self._b_min_k < 0 or residual < self._b_min:
-            self._b_min, self._b_min_k, self._b_min_r = residual, k, r
-        if self._b_n == 1 or residual > self._b_max:
-            self._b_max = residual
         if self.timely and residual > 0.5 * period:  # the next sample tells a loss from a late one
             self._pending = (r, payload, residual)
             return out
+        self._note(k, r, residual)
         place = int(round(self._place(k)))
         out.append((self._after_last(r if abs(r - place) <= SNAP_NS else place), payload))
         return out
+
+    def _note(self, k: int, r: int, residual: float) -> None:
+        """The block's earliest arrival (against the line) and its spread of residuals."""
+        if self._b_min_k < 0 or residual < self._b_min:
+            self._b_min, self._b_min_k, self._b_min_r = residual, k, r
+        if self._b_max_n == 0 or residual > self._b_max:
+            self._b_max = residual
+        self._b_max_n += 1
 
     def _release_pending(self) -> list[tuple[int, Any]]:
         if self._pending is None:
@@ -330,12 +359,12 @@ class SampleClock:
             self._recent.append((self._b_min_k, self._b_min_r, self._b_max - self._b_min))
             self._history.append((self._b_min_k, self._b_min_r))
         self._block_start = r
-        self._b_n = self._b_fix = 0
+        self._b_n = self._b_fix = self._b_max_n = 0
         self._b_min_k = -1
         irregular = n >= 4 and fixes > n / 2
         if irregular and self._irregular:  # two blocks in a row: the sensor changed its rate
             self.rate_changes += 1
-            return self.restart()
+            return self._settle_anew()
         self._irregular = irregular
         while self._history and self._history[0][0] < self._k - self.window_s * 1e9 / period:
             self._history.popleft()
@@ -348,7 +377,7 @@ class SampleClock:
         out: list[tuple[int, Any]] = []
         if full and len(rises) >= 3 and all(b - a > 0.5 * period for a, b in zip(rises, rises[1:])):
             self.rate_changes += 1  # later every block: the sensor is slower than the clock
-            return self.restart()
+            return self._settle_anew()
         if full and floor >= 0.5 * period:  # the envelope rose by whole periods: samples were lost
             out = self._release_pending()
             lost = int(round(floor / period))

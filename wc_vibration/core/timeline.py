@@ -69,6 +69,9 @@ class StampGate:
         self.confirm = int(confirm)
         self.confirm_ns = int(confirm_ns)
         self.last_ns: int | None = None
+        #: A stamp up to this much [ns] behind the last (not equal to it) is in line too: jitter that a recovered
+        #: sample clock puts back in order (core/clock.py); 0 refuses every stamp that is not later.
+        self.behind_ns = 0
         self.held: list[tuple[int, Any]] = []
         self._held_since: int | None = None  # arrival time [ns] of the first held sample (offer's now_ns)
 
@@ -81,8 +84,10 @@ class StampGate:
         """The per-sample fast path: True (and the stamp taken) when ``t_ns`` continues the timeline and nothing
         is held; False means nothing happened, and :meth:`offer` decides."""
         last = self.last_ns
-        if last is not None and not self.held and last < t_ns <= last + self.max_gap_ns:
-            self.last_ns = t_ns
+        if last is not None and not self.held and last - self.behind_ns < t_ns <= last + self.max_gap_ns \
+                and t_ns != last:
+            if t_ns > last:
+                self.last_ns = t_ns
             return True
         return False
 
@@ -96,9 +101,9 @@ class StampGate:
         if last is None:
             self.last_ns = t_ns
             return Verdict(TAKE, [(t_ns, payload)])
-        if last < t_ns <= last + self.max_gap_ns:
+        if last - self.behind_ns < t_ns <= last + self.max_gap_ns and t_ns != last:
             refused, self.held = self.held, []
-            self.last_ns = t_ns
+            self.last_ns = max(t_ns, last)
             return Verdict(TAKE, [(t_ns, payload)], refused, "stamp_out_of_line" if refused else "")
         if last - self.max_gap_ns <= t_ns <= last:
             return Verdict(HOLD, refused=[(t_ns, payload)], reason="stamp_not_increasing")

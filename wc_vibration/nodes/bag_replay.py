@@ -176,7 +176,8 @@ class BagReplay(Node):
 
     def _publish_diagnostics(self) -> None:
         frac, played_s = self._progress()
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f"{NAME}: {self.source.path.name}",
+        # diagnostic_updater's default name, '<node name>: <task>' (the task: the bag's name)
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f"{self.get_name()}: {self.source.path.name}",
                                   hardware_id=str(self.source.path),
                                   message="paused" if self.clock.paused and self.state == "playing" else self.state)
         values = {"progress_percent": f"{100 * frac:.1f}", "bag_time_s": f"{played_s:.3f}",

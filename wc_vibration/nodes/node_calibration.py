@@ -157,7 +157,7 @@ class CalibrationMixin:
         return applied
 
     def _calibration_status(self, result: cal.FitResult, applied: str) -> DiagnosticStatus:
-        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: calibration",
+        status = DiagnosticStatus(name=f"{self.status_prefix}: calibration",
                                   hardware_id=self.get_fully_qualified_name())
         limit = self._p("calibration.max_deviation_percent")
         problems = [f"{k} not identifiable ({result.notes[k]})" for k, ok in result.identifiable.items() if not ok]

@@ -25,6 +25,9 @@ SUPPORTS = ("seat",)
 #: (measured on the steady clock, from the last message that arrived, accepted or not).
 STALE_INTERVALS = 5
 STALE_MIN_S = 0.5
+#: With a recovered sample clock, a stamp up to this share of its period behind the last one is jitter (the
+#: clock puts it at its place), not a repeated stamp.
+JITTER_BEHIND = 0.5
 _ZONE_LEVEL = {"below caution zone": DiagnosticStatus.OK, "caution zone": DiagnosticStatus.WARN,
                "above caution zone": DiagnosticStatus.WARN}
 
@@ -50,12 +53,12 @@ class ExposureMixin:
         hours = self._p("exposure.daily_hours")
         stamp = self.exposure.newest_stamp_ns
         for segment in EXPOSURE_SEGMENTS:
-            status = exposure_status(self.get_fully_qualified_name(), segment,
+            status = exposure_status(self.status_prefix, segment,
                                      self.exposure.figures(segment, hours, at_support=segment in SUPPORTS),
-                                     self.exposure, self._cushion_label())
+                                     self.exposure, self._cushion_label(), self.get_fully_qualified_name())
             self.exposure_pubs[segment].publish(self._stamped([status], stamp))
         for name, live in self.triaxial.items():
-            status = triaxial_status(self.get_fully_qualified_name(), name, live, hours)
+            status = triaxial_status(self.status_prefix, name, live, hours, self.get_fully_qualified_name())
             self.triaxial_pubs[name].publish(self._stamped([status], stamp))
 
     def _publish_previous(self, tracker: ExposureTracker, reason: str, last_ns: int | None = None) -> str:
@@ -69,8 +72,8 @@ class ExposureMixin:
             figures = tracker.figures(segment, hours, at_support=segment in SUPPORTS)
             if not figures.get("samples"):
                 continue
-            status = exposure_status(self.get_fully_qualified_name(), segment, figures, tracker,
-                                     tracker.cushion or self._cushion_label())
+            status = exposure_status(self.status_prefix, segment, figures, tracker,
+                                     tracker.cushion or self._cushion_label(), self.get_fully_qualified_name())
             status.name += " (previous record)"
             status.values.append(KeyValue(key="record_ended", value=reason))
             self.previous_pubs[segment].publish(self._stamped([status], stamp))
@@ -88,7 +91,7 @@ class ExposureMixin:
     def _publish_cushion(self, model: cp.Candidate) -> None:
         """The latched ``~/cushion``: the cushion and model in use, for a subscriber that joins at any time."""
         params, peak = model.params, model.peak
-        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: cushion", level=DiagnosticStatus.OK,
+        status = DiagnosticStatus(name=f"{self.status_prefix}: cushion", level=DiagnosticStatus.OK,
                                   hardware_id=self.get_fully_qualified_name(),
                                   message=f"cushion {self._cushion_label()}: f_res {peak.f_res_hz:.2f} Hz, "
                                           f"T_peak {peak.t_peak:.3f}")
@@ -140,8 +143,7 @@ class ExposureMixin:
         peak = self._model_peak
         window_s = self._p("diagnostics.window_s")
         recent = self._recent_rejections(now, window_s)
-        status = DiagnosticStatus(name=f"{self.get_fully_qualified_name()}: model",
-                                  hardware_id=self.get_fully_qualified_name())
+        status = DiagnosticStatus(name=f"{self.status_prefix}: model", hardware_id=self.get_fully_qualified_name())
         topic = self.subscription.topic_name
         publishers = self.get_publishers_info_by_topic(topic)
         names = sorted({_node_name(i.node_namespace, i.node_name) for i in publishers})
@@ -149,6 +151,12 @@ class ExposureMixin:
         if recent:
             problems.append(f"{sum(recent.values())} rejected in the last {window_s:g} s "
                             f"({', '.join(f'{reason} {n}' for reason, n in sorted(recent.items()))})")
+        errors = []  # nothing can arrive: ERROR (diagnostic_updater's FrequencyStatus gives ERROR for no events)
+        lost, total = self._recent_losses(now, window_s)
+        if total and 100.0 * lost / total > self._p("diagnostics.lost_warn_percent"):
+            problems.append(f"{lost} of {total} samples ({100.0 * lost / total:.2g} %) lost on the way in the last "
+                            f"{window_s:g} s (more than diagnostics.lost_warn_percent "
+                            f"{self._p('diagnostics.lost_warn_percent'):g} %)")
         if self._last_jump is not None and now - self._last_jump[0] <= window_s:
             problems.append(f"time jumped back ({self._last_jump[1]}): model and exposure restarted")
         frames = {raw.decode("utf-8", "replace"): n for raw, n in self.frames_seen.items()}
@@ -162,6 +170,8 @@ class ExposureMixin:
             problems.append(f"{len(publishers)} publishers on '{topic}' ({', '.join(names)}): their samples "
                             "would be merged into one signal")
             self.get_logger().warning(problems[-1], throttle_duration_sec=30.0)
+        if self.clock is not None and self.clock.period_ns:  # jitter behind the last stamp is the clock's to order
+            self.gate.behind_ns = int(JITTER_BEHIND * self.clock.period_ns)
         idle_s = (time.perf_counter_ns() - self._last_sample_ns) / NS_PER_S
         if idle_s >= STALE_MIN_S:
             self._settle_gate()  # the stream went quiet holding samples off its line: decide them
@@ -170,16 +180,23 @@ class ExposureMixin:
         if seen and expected_s is not None and idle_s > max(STALE_INTERVALS * expected_s, STALE_MIN_S):
             problems.append(f"input stale: no sample for {idle_s:.1f} s (expected every {1000 * expected_s:.3g} ms)")
         waited = now - self._started
+        qos = sum(self.incompatible_qos.values())
+        qos_text = ", ".join(f"{k} {n}" for k, n in sorted(self.incompatible_qos.items()))
         if not seen and waited > self._p("diagnostics.no_input_after_s"):
-            qos = sum(self.incompatible_qos.values())
-            problems.append(f"no input on '{topic}' for {waited:.0f} s: {len(publishers)} publisher(s)"
-                            + (f" ({', '.join(names)})" if names else "")
-                            + (f", {qos} incompatible QoS event(s) ("
-                               + ", ".join(f"{k} {n}" for k, n in sorted(self.incompatible_qos.items())) + ")"
-                               if qos else ""))
-        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
-        status.message = "; ".join([f"cushion {self._p(cp.PRESET)}; {self.processed} samples"] + problems
-                                   + ([] if seen or problems else ["waiting for input"]))
+            errors.append(f"no input on '{topic}' for {waited:.0f} s: {len(publishers)} publisher(s)"
+                          + (f" ({', '.join(names)})" if names else "")
+                          + (f", {qos} incompatible QoS event(s) ({qos_text}): their samples can never arrive"
+                             if qos else ""))
+        elif qos and not total and (not seen or idle_s > window_s):
+            errors.append(f"a publisher on '{topic}' offers an incompatible QoS ({qos_text}) and no sample came in "
+                          f"the last {window_s:g} s: nothing can arrive from it")
+        elif qos:
+            problems.append(f"{qos} incompatible QoS event(s) on '{topic}' ({qos_text}): that publisher's samples "
+                            "never arrive")
+        status.level = (DiagnosticStatus.ERROR if errors else DiagnosticStatus.WARN if problems
+                        else DiagnosticStatus.OK)
+        status.message = "; ".join([f"cushion {self._p(cp.PRESET)}; {self.processed} samples"] + errors + problems
+                                   + ([] if seen or problems or errors else ["waiting for input"]))
         rate = self.exposure.fs_hz
         values = {
             "cushion": self._p(cp.PRESET),
@@ -245,6 +262,17 @@ class ExposureMixin:
                 "clock_phase_steps": str(clock.phase_steps), "clock_rate_changes": str(clock.rate_changes),
                 "clock_held_samples": str(clock.held)}
 
+    def _recent_losses(self, now: float, window_s: float) -> tuple[int, int]:
+        """(lost, lost + processed) within about the last ``window_s`` of the steady clock, as
+        :meth:`_recent_rejections` counts."""
+        lost = self.clock.lost if self.clock is not None else self.missed_samples
+        history = self._loss_history
+        history.append((now, lost, self.processed))
+        while len(history) > 1 and history[1][0] <= now - window_s:
+            history.popleft()
+        _, lost0, processed0 = history[0]
+        return lost - lost0, (lost - lost0) + (self.processed - processed0)
+
     def _recent_rejections(self, now: float, window_s: float) -> Counter:
         """Samples rejected (by reason) within about the last ``window_s`` of the steady clock: the counts now
         less those of the newest diagnostics tick at least ``window_s`` ago (or of the start)."""
@@ -280,18 +308,20 @@ def _fmt(value: float) -> str:
     return f"{value:.4g}" if np.isfinite(value) else "n/a"
 
 
-def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTracker, cushion: str) -> DiagnosticStatus:
+def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTracker, cushion: str,
+                    hardware: str) -> DiagnosticStatus:
     """The ``~/exposure/<segment>`` message: ISO 2631-1 figures as a diagnostic_msgs/DiagnosticStatus.
 
-    ``name`` is the node's fully qualified name: two chairs on one graph (``/chair1/wc_vibration``,
-    ``/chair2/wc_vibration``) publish statuses a diagnostic aggregator keeps apart, by name and hardware_id.
+    ``name`` is the node's status prefix (its name, or with ``diagnostics.use_fqn`` its fully qualified name);
+    ``hardware`` its fully qualified name: two chairs on one graph (``/chair1/wc_vibration``,
+    ``/chair2/wc_vibration``) publish statuses with hardware_ids of their own.
 
     ``message`` is the comfort band and the health guidance zone, or why there are none yet (a record under a
     minute: the 60 s rule of every command) or at all (a segment that is no support of the body); ``level``
     WARN inside or above the caution zone, OK otherwise; ``values`` hold the figures as text with units in the
     keys.
     """
-    status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=f"{name}/{segment}")
+    status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=f"{hardware}/{segment}")
     if not figures.get("samples"):
         status.level, status.message = DiagnosticStatus.OK, "no samples yet"
         return status
@@ -324,14 +354,14 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
     return status
 
 
-def triaxial_status(node: str, name: str, live, daily_hours: float) -> DiagnosticStatus:
+def triaxial_status(node: str, name: str, live, daily_hours: float, hardware: str) -> DiagnosticStatus:
     """``~/exposure/measured_<input|seat>``: a measured channel's ISO 2631-1 figures on three axes (seat surface:
     Wd, Wd, Wk; x fore-aft, y lateral, z vertical after the gravity alignment), its totals and the health
     assessment on the dominant axis; ``level`` WARN in or above the caution zone."""
     seat_base = name == "input"
     what = "the seat base (frame IMU, weighted as the seat for SEAT %)" if seat_base else "the measured seat pad"
     status = DiagnosticStatus(name=f"{node}: exposure {name.replace('_', ' ')} (3 axes)",
-                              hardware_id=f"{node}/{name}")
+                              hardware_id=f"{hardware}/{name}")
     fig = live.figures(daily_hours, at_support=not seat_base)
     if fig is None:
         status.level, status.message = DiagnosticStatus.OK, "no samples yet"

@@ -34,6 +34,8 @@ IMU_TYPE = MSGTYPES["imu"]
 EXPOSURE_FLUSH_SAMPLES = 20_000
 #: Intervals whose median is the stream's rate for counting missed samples until the exposure knows it.
 FIRST_INTERVALS = 15
+#: A rejected sample is logged at most this often [s] per reason.
+REJECT_LOG_S = 5.0
 STAMP_ZERO_HINT = ("header.stamp is 0: publish stamped messages, e.g. `header: auto`, or set "
                    "`input.stamp_source: receipt`")
 
@@ -46,6 +48,7 @@ class InputMixin:
         self.gate = None  # stamped input: which samples continue the timeline (core/timeline.py)
         self.clock = None  # stamped input: the sensor's sample clock recovered from the stamps (core/clock.py)
         self._first_intervals: list[int] = []
+        self._reject_logged: dict[str, float] = {}  # reason -> when it was last logged (steady clock)
         self.frames_seen: Counter[bytes] = Counter()  # input frame_ids since the last diagnostics tick
         self.incompatible_qos: Counter[str] = Counter()  # {policy: events} of publishers the subscription refused
         events = SubscriptionEventCallbacks(incompatible_qos=self._on_incompatible_qos)
@@ -114,9 +117,14 @@ class InputMixin:
             self._est = ("input", None, self.ss.output_index("displacement", "seat"))
 
     def _reject(self, reason: str, detail: str) -> None:
+        """Count a refused sample; log it at most every REJECT_LOG_S per reason (rclpy throttles per call site,
+        so one throttle for every reason would hide a rarer one behind a frequent one)."""
         self.rejected[reason] += 1
-        self.get_logger().warning(f"sample rejected ({reason}): {detail}; {sum(self.rejected.values())} so far",
-                                  throttle_duration_sec=5.0)
+        now = time.monotonic()
+        if now - self._reject_logged.get(reason, -REJECT_LOG_S) >= REJECT_LOG_S:
+            self._reject_logged[reason] = now
+            self.get_logger().warning(f"sample rejected ({reason}): {detail}; {self.rejected[reason]} for this "
+                                      f"reason, {sum(self.rejected.values())} in all")
 
     def _on_raw(self, data: bytes) -> None:
         try:

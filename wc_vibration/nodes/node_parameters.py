@@ -108,8 +108,14 @@ PARAMETERS: tuple[Param, ...] = (
           read_only=True),
     Param("diagnostics.window_s", 10.0, "the model status reports rejected samples and time jumps of the last this "
           "many seconds (totals since start are kept as values)", "s", 1.0, 3600.0),
-    Param("diagnostics.no_input_after_s", 5.0, "the model status turns WARN when no sample has arrived this long "
+    Param("diagnostics.no_input_after_s", 5.0, "the model status turns ERROR when no sample has arrived this long "
           "after start-up (publishers seen and incompatible-QoS events named)", "s", 0.1, 3600.0, read_only=True),
+    Param("diagnostics.lost_warn_percent", 1.0, "the model status turns WARN when more than this share of the "
+          "samples of the last diagnostics.window_s were lost on the way (counted against the sample clock)", "%",
+          0.0, 100.0),
+    Param("diagnostics.use_fqn", False, "status names as diagnostic_updater's use_fqn: '/<namespace>/<node>: "
+          "<task>' instead of its default '<node>: <task>' (hardware_id is the fully qualified name either way; "
+          "the launch file sets it with a namespace, so two chairs keep apart in an aggregator)", read_only=True),
     Param("exposure.weighting", "wk", "ISO 2631-1 frequency weighting of the model's exposure figures",
           choices=tuple(wt.WEIGHTINGS), read_only=True),
     Param("exposure.daily_hours", 8.0, "daily exposure duration for the ISO 2631-1 Annex B health guidance zone",

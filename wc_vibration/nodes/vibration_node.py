@@ -111,6 +111,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
         self._window_counts = (0, 0)  # processed, busy_ns at the last diagnostics tick
         self._last_diag = time.monotonic()
         self._rejection_history: deque[tuple[float, Counter[str]]] = deque([(self._last_diag, Counter())])
+        self._loss_history: deque[tuple[float, int, int]] = deque([(self._last_diag, 0, 0)])  # lost, processed
         self.time_jumps = 0
         self._last_jump: tuple[float, str] | None = None  # (steady time, what jumped)
         self._block_s: float | None = None  # duration of the last accel_array block [s]
@@ -199,6 +200,8 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
                 self._declare_double(param.name, param.default, descriptor)
             else:
                 self.declare_parameter(param.name, param.default, descriptor)
+        #: status names as diagnostic_updater makes them: '<node>: <task>', or with use_fqn '/<ns>/<node>: <task>'
+        self.status_prefix = self.get_fully_qualified_name() if self._p("diagnostics.use_fqn") else self.get_name()
         self.input_type = self._p("input.type")
         self.point = self._p("input.point")
         for name in ("input.type", "input.point", "input.axis", "input.forward", "input.stamp_source",
