@@ -22,6 +22,7 @@
     output:
       qos_depth: 100         # reliable outputs: samples kept for a slow subscriber or a repair (README)
       frame_id: ""           # header.frame_id of ~/accel/*: empty = the input's (docs/node.md, Frames)
+      gravity_frame_id: ""   # with input.axis gravity: empty = the input's frame_id + '_gravity' 
     exposure:
       weighting: wk          # ISO 2631-1 weighting of the model's figures (wk vertical seated, wd, wc, wb)
       daily_hours: 8.0       # daily exposure for the Annex B health guidance zone (8 h: the standard's reference)

@@ -63,9 +63,10 @@ def test_encoder_output_deserializes_with_rclpy(frame_id):
     enc = cdr.AccelStampedEncoder(frame_id)
     msg = deserialize_message(enc.encode(12, 345, -6.5), AccelStamped)
     assert (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id) == (12, 345, frame_id)
-    assert msg.accel.linear.z == -6.5  # the vertical; the components the model does not compute are unknown:
-    assert all(np.isnan(v) for v in (msg.accel.linear.x, msg.accel.linear.y, msg.accel.angular.x,
-                                     msg.accel.angular.y, msg.accel.angular.z))
+    assert msg.accel.linear.z == -6.5  # the vertical; the components the model does not compute are 0.0, so a
+    # tf2 transform of the vector (which multiplies every component) stays finite
+    assert [msg.accel.linear.x, msg.accel.linear.y, msg.accel.angular.x, msg.accel.angular.y,
+            msg.accel.angular.z] == [0.0] * 5
     assert cdr.frame_id_bytes(enc.encode(1, 2, 0.0)) == frame_id.encode()
     stamps = np.array([5_000_000_001, 6_999_999_999], dtype=np.int64)
     many = [deserialize_message(m, AccelStamped) for m in enc.encode_many(stamps, np.array([1.25, -2.5]))]

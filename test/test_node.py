@@ -614,6 +614,7 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
     def tilted(kind: str, t_ns: int, k: float) -> Imu:
         msg = Imu()
         msg.header.stamp = stamp(t_ns)
+        msg.header.frame_id = "imu_link"
         row = sensor[int(k)]
         msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = map(float, row)
         msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = map(float, (qx, qy, qz, qw))
@@ -624,6 +625,9 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
         probe = Probe("imu")
         probe.node.create_subscription(DiagnosticArray, "/wc_vibration/exposure/measured_input",
                                        lambda m: latest.update(m=m.status[0], v={kv.key: kv.value for kv in m.status[0].values}), 10)
+        frames: set[str] = set()
+        probe.node.create_subscription(AccelStamped, "/wc_vibration/accel/seat",
+                                       lambda m: frames.add(m.header.frame_id), RELIABLE)
         try:
             probe.connect(proc)
             probe.stream(proc, np.arange(t.size, dtype=float), make=tilted)
@@ -644,6 +648,7 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
     # the frame IMU measures the seat base: weighted as the seat for SEAT %, no support of the body
     assert "health" not in offline and "health_zone" not in v and "health guidance on axis" not in message
     assert v["position"] == "seat base" and "supports" in v["assessment_note"] and "seat base" in message
+    assert frames == {"imu_link_gravity"}  # z along gravity: the gravity-aligned frame, not the tilted sensor's
 
 
 def test_two_chairs_on_one_graph_publish_statuses_that_do_not_collide(rclpy_context):

@@ -102,7 +102,7 @@ def late_latched(topic: str, proc, timeout: float = 10.0) -> DiagnosticArray:
 
 def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rclpy_context):
     """One node process for the stamp rules of docs/node.md, in order: outputs in the input's frame with the
-    axes the model does not compute NaN; a lone stamp 1 s back refused and counted with the record continuous;
+    axes the model does not compute 0.0 (no NaN for tf2); a lone stamp 1 s back refused and counted with the record continuous;
     a real jump back (the stream goes on from it) ending the record, whose final figures a subscriber that
     joins afterwards receives on ~/exposure/previous/seat; a second clock interleaved on the topic (sensor time
     from 0 beside ROS time) refused sample by sample with one warning line, not hundreds, the record's length
@@ -117,8 +117,11 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             robot.send(proc, first[:500], 500)
             out = robot.seat[-1]
             assert out.header.frame_id == "imu_link"  # the input's frame, the segment is in the topic's name
-            assert math.isnan(out.accel.linear.x) and math.isnan(out.accel.linear.y)
-            assert math.isnan(out.accel.angular.z) and math.isfinite(out.accel.linear.z)
+            # no NaN anywhere: the components the model does not compute are 0.0, so tf2 keeps z finite
+            assert all(getattr(getattr(m.accel, part), axis) == 0.0 for m in robot.seat
+                       for part, axis in (("linear", "x"), ("linear", "y"), ("angular", "x"), ("angular", "y"),
+                                          ("angular", "z")))
+            assert all(math.isfinite(m.accel.linear.z) for m in robot.seat)
 
             # a lone glitch 1 s back between two samples of the stream: refused, the record goes on
             robot.pub.publish(imu(int(first[499]) - 1_000_000_000, 0.0))

@@ -222,14 +222,16 @@ class StampedEncoder:
         return block
 
 
-#: The components of an AccelStamped the vertical model does not compute: NaN (unknown), never 0.0 (at rest).
-UNKNOWN_ACCEL = {"accel.linear.x": float("nan"), "accel.linear.y": float("nan"), "accel.angular.x": float("nan"),
-                 "accel.angular.y": float("nan"), "accel.angular.z": float("nan")}
+#: The components of an AccelStamped the vertical model does not compute: 0.0. AccelStamped has no covariance to
+#: mark them unknown (REP 145), and tf2 multiplies every component: one NaN would make a transformed z NaN too.
+#: docs/node.md says they are not computed.
+UNKNOWN_ACCEL = {"accel.linear.x": 0.0, "accel.linear.y": 0.0, "accel.angular.x": 0.0,
+                 "accel.angular.y": 0.0, "accel.angular.z": 0.0}
 
 
 class AccelStampedEncoder(StampedEncoder):
     """geometry_msgs/AccelStamped with a fixed frame_id: only stamp and accel.linear.z change (hot path); the
-    other five components are NaN (:data:`UNKNOWN_ACCEL`): the model is vertical, and 0.0 would read as at rest."""
+    other five components are 0.0 (:data:`UNKNOWN_ACCEL`): the model is vertical, and a transform stays finite."""
 
     def __init__(self, frame_id: str) -> None:
         super().__init__("geometry_msgs/msg/AccelStamped", frame_id, UNKNOWN_ACCEL)

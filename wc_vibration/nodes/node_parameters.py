@@ -99,6 +99,9 @@ PARAMETERS: tuple[Param, ...] = (
     Param("output.frame_id", "", "header.frame_id of ~/accel/*: empty = the input's own frame_id (the model's "
           "vertical is the input's z, or the up of input.axis gravity); name a gravity-aligned frame tf knows "
           "to publish in it", read_only=True),
+    Param("output.gravity_frame_id", "", "input.axis gravity: header.frame_id of ~/accel/* (their z is along "
+          "gravity, not the sensor's z): empty = the input's frame_id with '_gravity' appended (imu_link_gravity); "
+          "output.frame_id, when set, wins", read_only=True),
     Param("transmissibility.window_s", 30.0, "sliding window of the estimate", "s", 1.0, 600.0, read_only=True),
     Param("transmissibility.segment_s", 4.0, "Welch segment of the estimate (resolution 1/segment_s Hz)", "s",
           0.25, 60.0, read_only=True),

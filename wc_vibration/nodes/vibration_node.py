@@ -362,7 +362,10 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
     def _set_output_frame(self) -> None:
         """The ~/accel/* encoders in ``output.frame_id``, or the input's frame_id when that is empty (raw CDR: a
         third of a typed publish)."""
-        frame = self._p("output.frame_id") or self.input_frame
+        frame = self._p("output.frame_id")
+        if not frame and self._p("input.axis") == node_parameters.GRAVITY and self.input_type == "imu":
+            frame = self._p("output.gravity_frame_id") or f"{self.input_frame}_gravity".lstrip("_")  # z along gravity
+        frame = frame or self.input_frame
         self.accel_encoders = {segment: AccelStampedEncoder(frame) for segment in self.accel_pubs}
 
     def _cushion_label(self) -> str:

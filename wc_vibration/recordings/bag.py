@@ -112,8 +112,10 @@ def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray,
            markers: list[tuple[int, str]], frame_id: str = "") -> Readings:
     k = len(INPUTS[input_type][1])
     u = values[:, :k]
-    if input_type == "accel" and stamps.size and np.all(np.isnan(u[:, :2])):
-        u = u[:, 2:3]  # x and y unknown in every message (the node's and analyze's outputs): the vertical alone
+    if input_type == "accel" and stamps.size and (np.all(np.isnan(u[:, :2])) or not np.any(u[:, :2])):
+        # x and y not computed in any message (the node's and analyze's outputs: 0.0, NaN before): the vertical
+        # alone; a sensor never reads exactly 0.0 on both horizontal axes throughout a record
+        u = u[:, 2:3]
     rejected: Counter = Counter()
     finite = np.all(np.isfinite(u), axis=1)
     keep = finite.copy()
