@@ -186,7 +186,7 @@ def main() -> int:
         print(f"{r['minute']:6d} {r['rss_mb']:8.1f} {r['sent']:7d} {r['received']:8d} {r['rejected']:8d} "
               f"{r['p99_ms']:7.2f}")
     total_sent = n
-    a_live = float(live.get("a_w [m/s^2]", "nan"))
+    a_live = float(live.get("a_w [m*s^-2]", "nan"))
     print(f"\nnode alive at the end: {alive}; cushion switches: {switches}")
     print(f"samples sent {total_sent}, seat outputs received {seat.size}: drops {total_sent - seat.size} (target 0)")
     print(f"resident memory: {rss[0]:.1f} MB after minute 1, {rss[-1]:.1f} MB at the end; growth after warm-up "

@@ -31,3 +31,11 @@ comparable_fraction: 0.66
 health_guidance:
   rms_8h_m_s2: [0.45, 0.90]
   vdv_m_s175: [8.5, 17.0]
+# Directive 2002/44/EC, Article 3 (whole-body vibration): the daily exposure action and limit values, A(8)
+# [m/s^2] (k * a_w of the highest axis scaled to 8 h: A(8) = k a_w (T / 8 h)^1/2) and the VDV [m/s^1.75]. The HSE
+# whole-body vibration calculator uses the same numbers and rules.
+daily_exposure:
+  a8_action_m_s2: 0.5
+  a8_limit_m_s2: 1.15
+  vdv_action_m_s175: 9.1
+  vdv_limit_m_s175: 21.0

@@ -449,14 +449,14 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
             assert v["weighting_method"].startswith("exact")
             seat = probe.series("seat")
             offline = exposure.metrics(weighting.apply_exact("wk", seat, FS)[:u.size - lag], FS, "wk", 8.0)
-            for key, expected in (("a_w [m/s^2]", offline.a_w), ("vdv [m/s^1.75]", offline.vdv),
-                                  ("mtvv [m/s^2]", offline.mtvv), ("crest_factor", offline.crest_factor)):
+            for key, expected in (("a_w [m*s^-2]", offline.a_w), ("vdv [m*s^-1.75]", offline.vdv),
+                                  ("mtvv [m*s^-2]", offline.mtvv), ("crest_factor", offline.crest_factor)):
                 assert float(v[key]) == pytest.approx(expected, rel=2e-3), key
             assert offline.comfort is None and offline.health_zone is None  # 4 s of figures: under a minute
-            assert v["comfort"] == v["health_zone"] == v["a8 [m/s^2]"] == "n/a"
+            assert v["comfort"] == v["health_zone"] == "none" and v["a8 [m*s^-2]"] == "nan"
             assert "shorter than the 60 s" in v["assessment_note"] and latest["m"].level == DiagnosticStatus.OK
             # per cushion: the two parts make up the whole (a_w^2 weighted by duration)
-            a_old, a_new = float(v[f"a_w [m/s^2] {old}"]), float(v[f"a_w [m/s^2] {new}"])
+            a_old, a_new = float(v[f"a_w [m*s^-2] {old}"]), float(v[f"a_w [m*s^-2] {new}"])
             d_old, d_new = float(v[f"duration_s {old}"]), float(v[f"duration_s {new}"])
             assert d_old + d_new == pytest.approx((u.size - lag) / FS, abs=1e-6)
             assert 2.0 < d_old < 3.5  # the request left at 3 s, between samples; topics and services are not ordered
@@ -505,24 +505,24 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
             assert spin_until(probe.node, lambda: all(samples(s) == "5990" for s in latest) and len(latest) == 3,
                               20, proc), latest
             m, v = latest["seat"]
-            assert v["health_zone"] == "n/a" and "a record of 59.9 s is shorter" in v["assessment_note"]
+            assert v["health_zone"] == "none" and "a record of 59.9 s is shorter" in v["assessment_note"]
             assert not exposure.assessable(5990 / fs, fs) and exposure.assessable(5999 / fs, fs)
             probe.stream(proc, u[5990:], t0_ns=1_000_000_000 + 5990 * 10_000_000, dt_ns=10_000_000)
             assert spin_until(probe.node, lambda: all(samples(s) == "6000" for s in latest), 20, proc), latest
             m, v = latest["seat"]
-            a_w, vdv = float(v["a_w [m/s^2]"]), float(v["vdv [m/s^1.75]"])
+            a_w, vdv = float(v["a_w [m*s^-2]"]), float(v["vdv [m*s^-1.75]"])
             zone = exposure.health_zone(a_w, vdv, 60.0, 8.0)
             assert v["health_zone"] == zone["zone"] == "above caution zone" and m.level == DiagnosticStatus.WARN
             assert v["comfort"] == exposure.comfort_band(a_w) and v["assessment_note"] == "none"
             for segment in ("lower_torso", "head_neck"):
                 m, v = latest[segment]
-                assert m.level == DiagnosticStatus.OK and v["health_zone"] == v["comfort"] == "n/a", segment
-                assert "supports" in v["assessment_note"] and float(v["a_w [m/s^2]"]) > 0
+                assert m.level == DiagnosticStatus.OK and v["health_zone"] == v["comfort"] == "none", segment
+                assert "supports" in v["assessment_note"] and float(v["a_w [m*s^-2]"]) > 0
             done = client.set_parameters([Parameter("exposure.daily_hours", value=2.0)])
             assert spin_until(probe.node, done.done, 10) and done.result().results[0].successful
             latest.clear()
             assert spin_until(probe.node, lambda: "seat" in latest, 5, proc)
-            assert float(latest["seat"][1]["a8 [m/s^2]"]) == pytest.approx(a_w * 0.5, rel=1e-3)
+            assert float(latest["seat"][1]["a8 [m*s^-2]"]) == pytest.approx(a_w * 0.5, rel=1e-3)
             assert len(health) > 5 and {s.name for s in health} == {"wc_vibration: model"}
             # OK while the stream ran (no rejection, no jump); the idle pauses between the two parts read stale
             running = [s for s in health if "input stale" not in s.message]
@@ -589,7 +589,7 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
             v = latest["v"]
         finally:
             probe.destroy()
-    assert [k for k in v if k.startswith("a_w [m/s^2] ")] == [f"a_w [m/s^2] {new}"]
+    assert [k for k in v if k.startswith("a_w [m*s^-2] ")] == [f"a_w [m*s^-2] {new}"]
     # only what came after the switch (~3 s of the 6 s): the input then stopped for longer than the exact
     # weighting lags (2 s), so the record was ended and its last 2 s counted too
     assert int(2 * FS) < int(v["samples"]) <= int(3.5 * FS)
@@ -641,10 +641,10 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
     offline = triaxial.exposure(axes, FS, "seat", 8.0, at_support=False)
     for axis in "xyz":
         assert v[f"weighting_{axis}"] == offline["axes"][axis]["weighting"]
-        for key, unit in (("a_w", "m/s^2"), ("vdv", "m/s^1.75"), ("mtvv", "m/s^2")):
+        for key, unit in (("a_w", "m*s^-2"), ("vdv", "m*s^-1.75"), ("mtvv", "m*s^-2")):  # no '/' in a key
             assert float(v[f"{key}_{axis} [{unit}]"]) == pytest.approx(offline["axes"][axis][key], rel=0.01), (key, axis)
-    assert float(v["a_v [m/s^2]"]) == pytest.approx(offline["vector_sum"]["a_v"], rel=0.01)
-    assert float(v["vdv_total [m/s^1.75]"]) == pytest.approx(offline["vector_sum"]["vdv"], rel=0.01)
+    assert float(v["a_v [m*s^-2]"]) == pytest.approx(offline["vector_sum"]["a_v"], rel=0.01)
+    assert float(v["vdv_total [m*s^-1.75]"]) == pytest.approx(offline["vector_sum"]["vdv"], rel=0.01)
     # the frame IMU measures the seat base: weighted as the seat for SEAT %, no support of the body
     assert "health" not in offline and "health_zone" not in v and "health guidance on axis" not in message
     assert v["position"] == "seat base" and "supports" in v["assessment_note"] and "seat base" in message

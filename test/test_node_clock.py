@@ -22,14 +22,16 @@ import rclpy
 import scipy.signal
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
+from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from instruments import motion, receipt_jitter, usb_bursts
 from ros_harness import node_process, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.statespace import model_statespace
+from wc_vibration.nodes.node_exposure import FIGURE_UNITS, figure_key
 
 G = 9.80665
 FS = 200.0
@@ -71,12 +73,27 @@ class Driver:
         self.health: dict = {}
         self.levels: list[tuple[bytes, str]] = []  # (level, message) of every model status received
         self.node.create_subscription(DiagnosticArray, "wc_vibration/exposure/seat", self._on_exposure, 10)
+        self.figures: dict[str, float] = {}  # ~/exposure/seat/<figure>, std_msgs/Float64
+        for name in FIGURE_UNITS:
+            self.node.create_subscription(Float64, f"wc_vibration/exposure/seat/{name}",
+                                          lambda m, n=name: self.figures.__setitem__(n, m.data), 10)
+        self.curves: dict[str, list[float]] = {}
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        for name in ("frequency_hz", "magnitude"):
+            self.node.create_subscription(Float64MultiArray, f"wc_vibration/transmissibility/model/{name}",
+                                          lambda m, n=name: self.curves.__setitem__(n, list(m.data)), latched)
+        self.node.create_subscription(Float64MultiArray, "wc_vibration/transmissibility/model",
+                                      lambda m: self.curves.__setitem__("flat", list(m.data)), latched)
+        self.statuses: list[DiagnosticStatus] = []
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_health, 10)
 
     def _on_exposure(self, msg: DiagnosticArray) -> None:
         self.exposure = {kv.key: kv.value for kv in msg.status[0].values}
+        self.statuses.extend(msg.status)
 
     def _on_health(self, msg: DiagnosticArray) -> None:
+        self.statuses.extend(msg.status)
         for status in msg.status:
             if status.name.endswith(": model"):
                 self.health = {kv.key: kv.value for kv in status.values}
@@ -140,6 +157,30 @@ def check_stream(driver: Driver, u: np.ndarray, label: str) -> None:
     assert running and all(level == DiagnosticStatus.OK for level, _ in running), (label, running)
 
 
+def check_outputs_for_tools(driver: Driver, proc) -> None:
+    """What plotting tools take: no '/' in any status key (PlotJuggler makes it a tree level); every exposure
+    figure a number, also on its own std_msgs/Float64 topic; the times to the Directive's action and limit values
+    at this level as computed here from a_w, VDV and the span; the model curve as two latched arrays."""
+    v = driver.exposure
+    for status in driver.statuses:
+        assert all("/" not in kv.key for kv in status.values), [kv.key for kv in status.values if "/" in kv.key]
+    numbers = {name: float(v[figure_key(name)]) for name in FIGURE_UNITS}  # every figure parses as a number
+
+    def same() -> bool:  # each topic's last message, once the record's figures are steady (the input stopped)
+        return all(name in driver.figures and (driver.figures[name] == pytest.approx(value, rel=1e-3, nan_ok=True))
+                   for name, value in numbers.items())
+    assert spin_until(driver.node, same, 10, proc), {n: (driver.figures.get(n), x) for n, x in numbers.items()}
+    a_w, vdv, span_h = numbers["a_w"], numbers["vdv"], numbers["duration_s"] / 3600
+    assert np.isnan(numbers["a8"])  # under a minute: no daily figure yet, NaN and not text
+    for name, expected in (("time_to_eav_h", 8 * (0.5 / a_w) ** 2), ("time_to_elv_h", 8 * (1.15 / a_w) ** 2),
+                           ("time_to_vdv_eav_h", span_h * (9.1 / vdv) ** 4),
+                           ("time_to_vdv_elv_h", span_h * (21.0 / vdv) ** 4)):
+        assert driver.figures[name] == pytest.approx(expected, rel=2e-3), name
+    assert spin_until(driver.node, lambda: {"frequency_hz", "magnitude", "flat"} <= set(driver.curves), 10, proc)
+    f, m = driver.curves["frequency_hz"], driver.curves["magnitude"]
+    assert len(f) == len(m) > 100 and driver.curves["flat"] == f + m
+
+
 def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors_clock(rclpy_context):
     """Bursts of 3 every 15 ms, then (after ~/reset and ~/reset_exposure) +-0.5 ms of jitter: 10 s each. The
     stamps alone would squeeze the input in time within each burst (the seat output was 10 % r.m.s. off, the
@@ -155,6 +196,7 @@ def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors
             driver.wait_for(n, proc)
             check_stream(driver, u, "usb bursts")
             assert "bursty" in driver.health["clock_stamps"]
+            check_outputs_for_tools(driver, proc)
             for stream in ("jitter", "lost"):
                 driver.call("reset", proc)
                 driver.call("reset_exposure", proc)

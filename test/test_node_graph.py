@@ -133,7 +133,7 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             assert v["samples_missed"] == "3" and v["intervals_with_missed_samples"] == "1"
             seat = robot.exposure_where(proc, lambda v: v.get("samples") == "1000", 15)  # after 2 s idle: all
             assert float(seat["duration_s"]) == pytest.approx(5.0, abs=0.03) and seat["rate_changes"] == "0"
-            a_w_before = float(seat["a_w [m/s^2]"])
+            a_w_before = float(seat["a_w [m*s^-2]"])
 
             # a real jump back: the stream goes on from 10 s; the first record's figures go to the latched topic
             second = 10_000_000_000 + DT_NS * np.arange(400)  # 2 s
@@ -143,7 +143,7 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             robot.status_where(proc, lambda lv, m, v: v["time_jumps"] == "1" and "(-995.010 s)" in v["last_time_jump"])
             previous = late_latched("/wc_vibration/exposure/previous/seat", proc)
             pv = values(previous.status[0])
-            assert pv["samples"] == "1000" and float(pv["a_w [m/s^2]"]) == pytest.approx(a_w_before, rel=1e-6)
+            assert pv["samples"] == "1000" and float(pv["a_w [m*s^-2]"]) == pytest.approx(a_w_before, rel=1e-6)
             assert pv["record_ended"].startswith("time jumped back") and previous.header.stamp.sec == 1005
             assert previous.header.frame_id == "imu_link"
             seat = robot.exposure_where(proc, lambda v: v.get("samples") == "400", 15)
@@ -174,7 +174,7 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             # the cushion in use, for a subscriber that joins at any time
             cushion = values(late_latched("/wc_vibration/cushion", proc).status[0])
             default = cushions.default_preset()
-            assert cushion["cushion"] == default and float(cushion["c4 [N*s/m]"]) == cushions.get(default).damping
+            assert cushion["cushion"] == default and float(cushion["c4 [N*s*m^-1]"]) == cushions.get(default).damping
             assert 3.0 < float(cushion["model_f_res_hz"]) < 6.0 and float(cushion["model_t_peak"]) > 1.0
             client = AsyncParameterClient(robot.node, "wc_vibration")
             assert client.wait_for_services(timeout_sec=10)

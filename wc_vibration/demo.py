@@ -138,9 +138,9 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
         print("\nlive, from the node's ~/exposure/seat (ISO 2631-1 Wk, per cushion, each on its half of the course):")
         print(f"  {'cushion':<36} {'seat a_w [m/s^2]':>17} {'seat VDV [m/s^1.75]':>20} {'duration [s]':>13}")
         for name in (first, second):
-            print(f"  {name:<36} {exposure.get(f'a_w [m/s^2] {name}', 'n/a'):>17} "
-                  f"{exposure.get(f'vdv [m/s^1.75] {name}', 'n/a'):>20} {float(exposure.get(f'duration_s {name}', 0)):13.1f}")
-        print(f"  whole run: a_w {exposure.get('a_w [m/s^2]')} m/s^2, VDV {exposure.get('vdv [m/s^1.75]')}, "
+            print(f"  {name:<36} {exposure.get(f'a_w [m*s^-2] {name}', 'n/a'):>17} "
+                  f"{exposure.get(f'vdv [m*s^-1.75] {name}', 'n/a'):>20} {float(exposure.get(f'duration_s {name}', 0)):13.1f}")
+        print(f"  whole run: a_w {exposure.get('a_w [m*s^-2]')} m/s^2, VDV {exposure.get('vdv [m*s^-1.75]')}, "
               f"{exposure.get('comfort')}")
 
         exc = recordings.topic(bag, INPUT_TOPIC, "accel")

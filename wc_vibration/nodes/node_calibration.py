@@ -13,7 +13,7 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 from std_srvs.srv import Trigger
 
 from ..core import calibration as cal
@@ -191,6 +191,7 @@ class CalibrationMixin:
     def _publish_model_transmissibility(self, model: cp.Candidate) -> None:
         self.model_pub.publish(array_message({"frequency_hz": model.curve_hz, "magnitude": model.curve},
                                               f"frequency; cushion {self._cushion_label()}"))
+        self._publish_curve(self.model_curve_pubs, {"frequency_hz": model.curve_hz, "magnitude": model.curve})
         self._publish_cushion(model)
 
     def _publish_estimate(self) -> None:
@@ -199,17 +200,32 @@ class CalibrationMixin:
             return
         self.estimate_pub.publish(array_message({"frequency_hz": est.frequency_hz, "magnitude": est.magnitude,
                                                   "coherence": est.coherence}, "frequency"))
+        self._publish_curve(self.estimate_curve_pubs, {"frequency_hz": est.frequency_hz,
+                                                       "magnitude": est.magnitude, "coherence": est.coherence})
         self._estimate_peak = estimated_peak(est)
+        peak = self._estimate_peak
+        for name, value in (("f_res_hz", peak.f_res_hz), ("t_peak", peak.t_peak)):
+            self.estimate_peak_pubs[name].publish(Float64(data=float(value) if peak.valid else float("nan")))
+
+    @staticmethod
+    def _publish_curve(publishers: dict, columns: dict) -> None:
+        """A curve as one array per quantity, all of one length (``.../frequency_hz`` the x of the others): a
+        plotting tool draws ``magnitude.data[:]`` against ``frequency_hz.data[:]``."""
+        for name, publisher in publishers.items():
+            values = np.asarray(columns[name], dtype=float)
+            publisher.publish(Float64MultiArray(
+                layout=MultiArrayLayout(dim=[MultiArrayDimension(label=name, size=values.size, stride=values.size)]),
+                data=values.tolist()))
 
     def _estimate_values(self) -> dict[str, str]:
         """/diagnostics keys of the estimated peak: reported only when the estimate is valid."""
         peak = self._estimate_peak
         if peak is None:
-            return {"estimate_valid": "false", "estimate_f_res_hz": "n/a", "estimate_t_peak": "n/a",
-                    "estimate_coherence": "n/a", "estimate_note": "no complete Welch segment yet"}
+            return {"estimate_valid": "false", "estimate_f_res_hz": "nan", "estimate_t_peak": "nan",
+                    "estimate_coherence": "nan", "estimate_note": "no complete Welch segment yet"}
         out = {"estimate_valid": str(peak.valid).lower(),
-               "estimate_f_res_hz": f"{peak.f_res_hz:.3f}" if peak.valid else "n/a",
-               "estimate_t_peak": f"{peak.t_peak:.4f}" if peak.valid else "n/a",
+               "estimate_f_res_hz": f"{peak.f_res_hz:.3f}" if peak.valid else "nan",
+               "estimate_t_peak": f"{peak.t_peak:.4f}" if peak.valid else "nan",
                "estimate_coherence": f"{peak.coherence:.3f}"}
         if not peak.valid:
             out["estimate_note"] = peak.reason

@@ -7,8 +7,9 @@ from collections import Counter
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from std_msgs.msg import Float64
 
-from ..core.exposure import ExposureTracker
+from ..core.exposure import ExposureTracker, times_to_values
 from ..core.model import UNITS
 from ..core.stepper import NS_PER_S
 from ..recordings import checks
@@ -53,10 +54,13 @@ class ExposureMixin:
         hours = self._p("exposure.daily_hours")
         stamp = self.exposure.newest_stamp_ns
         for segment in EXPOSURE_SEGMENTS:
-            status = exposure_status(self.status_prefix, segment,
-                                     self.exposure.figures(segment, hours, at_support=segment in SUPPORTS),
-                                     self.exposure, self._cushion_label(), self.get_fully_qualified_name())
+            figures = self.exposure.figures(segment, hours, at_support=segment in SUPPORTS)
+            numbers = figure_numbers(figures, self.exposure.fs_hz, segment in SUPPORTS)
+            status = exposure_status(self.status_prefix, segment, figures, self.exposure, self._cushion_label(),
+                                     self.get_fully_qualified_name(), numbers)
             self.exposure_pubs[segment].publish(self._stamped([status], stamp))
+            for name, publisher in self.figure_pubs[segment].items():  # each a number a plotting tool plots
+                publisher.publish(Float64(data=numbers[name]))
         for name, live in self.triaxial.items():
             status = triaxial_status(self.status_prefix, name, live, hours, self.get_fully_qualified_name())
             self.triaxial_pubs[name].publish(self._stamped([status], stamp))
@@ -99,9 +103,9 @@ class ExposureMixin:
                   "model_f_res_hz": f"{peak.f_res_hz:.3f}", "model_t_peak": f"{peak.t_peak:.4f}",
                   "input_type": self.input_type, "input_point": self.point}
         for symbol in ("c4", "k4", "m4"):  # the cushion first, then the rest of Table 1
-            values[f"{symbol} [{UNITS[symbol[0]]}]"] = f"{params[symbol]:g}"
-        values.update({f"{symbol} [{UNITS[symbol[0]]}]": f"{value:g}" for symbol, value in params.values.items()
-                       if symbol not in ("c4", "k4", "m4")})
+            values[f"{symbol} [{key_unit(UNITS[symbol[0]])}]"] = f"{params[symbol]:g}"
+        values.update({f"{symbol} [{key_unit(UNITS[symbol[0]])}]": f"{value:g}"
+                       for symbol, value in params.values.items() if symbol not in ("c4", "k4", "m4")})
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         self.cushion_pub.publish(self._stamped([status]))
 
@@ -211,10 +215,10 @@ class ExposureMixin:
             "gap_restarts": str(self.integrator.restarts),
             "time_jumps": str(self.time_jumps),
             "last_time_jump": self._last_jump[1] if self._last_jump else "none",
-            "input_idle_s": f"{idle_s:.2f}" if seen else "n/a",
+            "input_idle_s": f"{idle_s:.2f}" if seen else "nan",
             "input_rate_hz": f"{processed / elapsed:.1f}",
-            "stream_rate_hz": f"{rate:.1f}" if rate else "n/a",
-            "input_frame_id": self.input_frame if seen else "n/a",
+            "stream_rate_hz": f"{rate:.4f}" if rate else "nan",
+            "input_frame_id": self.input_frame if seen else "none",
             "input_frame_ids_recent": ",".join(sorted(frames)) or "none",
             "publishers": str(len(publishers)), "publisher_nodes": ",".join(names) or "none",
             "incompatible_qos_events": str(sum(self.incompatible_qos.values())),
@@ -237,9 +241,9 @@ class ExposureMixin:
         if self.measurement != "none":
             peak = (measured or {}).get("peak")
             deviation = (measured or {}).get("deviation_percent")
-            values.update(measured_f_res_hz=f"{peak[0]:.3f}" if peak else "n/a",
-                          measured_t_peak=f"{peak[1]:.4f}" if peak else "n/a",
-                          measured_deviation_percent=f"{deviation:.3f}" if deviation is not None else "n/a")
+            values.update(measured_f_res_hz=f"{peak[0]:.3f}" if peak else "nan",
+                          measured_t_peak=f"{peak[1]:.4f}" if peak else "nan",
+                          measured_deviation_percent=f"{deviation:.3f}" if deviation is not None else "nan")
             if measured and measured.get("note"):
                 values["measured_note"] = measured["note"]
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
@@ -305,11 +309,63 @@ def _node_name(namespace: str, name: str) -> str:
 
 
 def _fmt(value: float) -> str:
-    return f"{value:.4g}" if np.isfinite(value) else "n/a"
+    """A figure as the text of a KeyValue: a number, ``nan`` where it does not exist (never other text)."""
+    return f"{value:.4g}" if np.isfinite(value) else ("inf" if value == np.inf else "nan")
+
+
+def key_unit(unit: str) -> str:
+    """A unit for a KeyValue key without '/' (PlotJuggler turns every '/' of a name into a tree level):
+    ``m/s^2`` -> ``m*s^-2``, ``N*s/m`` -> ``N*s*m^-1``."""
+    numerator, _, denominator = unit.partition("/")
+    if not denominator:
+        return unit
+    terms = []
+    for term in denominator.split("*"):
+        base, _, exponent = term.partition("^")
+        terms.append(f"{base}^-{exponent or '1'}")
+    return "*".join([numerator, *terms])
+
+
+#: The live exposure figures published as numbers: ``~/exposure/<segment>/<name>`` (std_msgs/Float64) and the
+#: status's ``<name> [<unit>]`` key; NaN where a figure does not exist yet (or at all for the segment).
+FIGURE_UNITS: dict[str, str] = {
+    "samples": "", "samples_missed": "", "duration_s": "s", "sample_rate_hz": "Hz", "a_w": "m/s^2",
+    "running_a_w_1s": "m/s^2", "mtvv": "m/s^2", "vdv": "m/s^1.75", "crest_factor": "", "a8": "m/s^2",
+    "daily_vdv": "m/s^1.75", "time_to_eav_h": "h", "time_to_elv_h": "h", "time_to_vdv_eav_h": "h",
+    "time_to_vdv_elv_h": "h",
+}
+
+
+def figure_key(name: str) -> str:
+    """The status key of a figure: its name and, where it has one, its unit (without '/')."""
+    unit = FIGURE_UNITS[name]
+    return f"{name} [{key_unit(unit)}]" if unit and not name.endswith(("_s", "_h", "_hz")) else name
+
+
+def figure_numbers(figures: dict, rate_hz: float | None, at_support: bool) -> dict[str, float]:
+    """Every figure of :data:`FIGURE_UNITS` as a float (NaN where there is none): the segment's ISO 2631-1
+    figures so far, and at a support (the seat, vertical: k = 1) the daily figures and the times to the
+    Directive's action and limit values at this level (:func:`~wc_vibration.core.exposure.times_to_values`)."""
+    nan = float("nan")
+    out = {name: nan for name in FIGURE_UNITS}
+    out["sample_rate_hz"] = float(rate_hz) if rate_hz else nan
+    if not figures.get("samples"):
+        out["samples"], out["samples_missed"] = 0.0, 0.0
+        return out
+    out.update(samples=float(figures["samples"]), samples_missed=float(figures["samples_missed"]),
+               duration_s=float(figures["duration_s"]), a_w=float(figures["a_w"]),
+               running_a_w_1s=float(figures["running_a_w"]), mtvv=float(figures["mtvv"]),
+               vdv=float(figures["vdv"]), crest_factor=float(figures["crest_factor"]))
+    zone = figures.get("health_zone")
+    if zone:
+        out.update(a8=float(zone["a8"]), daily_vdv=float(zone["daily_vdv"]))
+    if at_support:
+        out.update(times_to_values(out["a_w"], out["vdv"], out["duration_s"]))
+    return out
 
 
 def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTracker, cushion: str,
-                    hardware: str) -> DiagnosticStatus:
+                    hardware: str, numbers: dict[str, float] | None = None) -> DiagnosticStatus:
     """The ``~/exposure/<segment>`` message: ISO 2631-1 figures as a diagnostic_msgs/DiagnosticStatus.
 
     ``name`` is the node's status prefix (its name, or with ``diagnostics.use_fqn`` its fully qualified name);
@@ -318,37 +374,37 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
 
     ``message`` is the comfort band and the health guidance zone, or why there are none yet (a record under a
     minute: the 60 s rule of every command) or at all (a segment that is no support of the body); ``level``
-    WARN inside or above the caution zone, OK otherwise; ``values`` hold the figures as text with units in the
-    keys.
+    WARN inside or above the caution zone, OK otherwise; ``values`` hold every figure of :data:`FIGURE_UNITS`
+    as a number (``nan`` where there is none yet), units in the keys without '/', then the texts.
     """
     status = DiagnosticStatus(name=f"{name}: exposure {segment}", hardware_id=f"{hardware}/{segment}")
+    at_support = segment in SUPPORTS
+    numbers = numbers if numbers is not None else figure_numbers(figures, tracker.fs_hz, at_support)
+    values = {figure_key(k): (f"{v:.0f}" if k in ("samples", "samples_missed") else f"{v:.6f}" if k in
+                              ("duration_s", "sample_rate_hz") and np.isfinite(v) else _fmt(v))
+              for k, v in numbers.items()}
     if not figures.get("samples"):
         status.level, status.message = DiagnosticStatus.OK, "no samples yet"
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         return status
     zone = figures.get("health_zone")
     status.level = _ZONE_LEVEL[zone["zone"]] if zone else DiagnosticStatus.OK
     status.message = (f"{figures['comfort']}; health guidance: {zone['zone']}" if zone
                       else f"a_w {_fmt(figures['a_w'])} m/s^2 ({tracker.weighting.upper()}); {figures['note']}")
-    none = "n/a"
-    values = {
-        "weighting": tracker.weighting, "cushion": cushion, "samples": str(figures["samples"]),
-        "samples_missed": str(figures["samples_missed"]),
-        "duration_s": f"{figures['duration_s']:.3f}", "sample_rate_hz": f"{tracker.fs_hz:.4f}",
-        "running_a_w_1s [m/s^2]": _fmt(figures["running_a_w"]), "a_w [m/s^2]": _fmt(figures["a_w"]),
-        "mtvv [m/s^2]": _fmt(figures["mtvv"]), "vdv [m/s^1.75]": _fmt(figures["vdv"]),
-        "crest_factor": _fmt(figures["crest_factor"]), "comfort": figures["comfort"] or none,
+    none = "none"
+    values.update({
+        "weighting": tracker.weighting, "cushion": cushion, "comfort": figures["comfort"] or none,
         "health_zone": zone["zone"] if zone else none, "health_zone_rms_rule": zone["rms_rule"] if zone else none,
-        "health_zone_vdv_rule": zone["vdv_rule"] if zone else none,
-        "daily_vdv [m/s^1.75]": _fmt(zone["daily_vdv"]) if zone else none,
-        "a8 [m/s^2]": _fmt(zone["a8"]) if zone else none, "assessment_note": figures["note"] or "none",
+        "health_zone_vdv_rule": zone["vdv_rule"] if zone else none, "assessment_note": figures["note"] or none,
         "weighting_method": ("exact FIR of the analog response (figures lag 2 s)" if tracker.method == "exact"
                              else "second-order sections"),
         "weighting_max_error_percent": _fmt(100 * tracker.weighting_error),
-        "rate_changes": str(tracker.rate_changes), "last_rate_change": tracker.rate_change or "none",
-    }
+        "rate_changes": str(tracker.rate_changes), "last_rate_change": tracker.rate_change or none,
+    })
+    unit_a, unit_v = key_unit("m/s^2"), key_unit("m/s^1.75")
     for other, fig in figures["per_cushion"].items():
-        values[f"a_w [m/s^2] {other}"] = _fmt(fig["a_w"])
-        values[f"vdv [m/s^1.75] {other}"] = _fmt(fig["vdv"])
+        values[f"a_w [{unit_a}] {other}"] = _fmt(fig["a_w"])
+        values[f"vdv [{unit_v}] {other}"] = _fmt(fig["vdv"])
         values[f"duration_s {other}"] = f"{fig['duration_s']:.6f}"
     status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
     return status
@@ -373,18 +429,18 @@ def triaxial_status(node: str, name: str, live, daily_hours: float, hardware: st
     values = {"position": "seat base" if seat_base else fig["position"], "duration_s": f"{fig['duration_s']:.1f}",
               "assessment_note": fig["note"] or "none"}
     for axis, a in fig["axes"].items():
-        values.update({f"a_w_{axis} [m/s^2]": _fmt(a["a_w"]), f"vdv_{axis} [m/s^1.75]": _fmt(a["vdv"]),
-                       f"mtvv_{axis} [m/s^2]": _fmt(a["mtvv"]), f"crest_factor_{axis}": _fmt(a["crest_factor"]),
+        values.update({f"a_w_{axis} [m*s^-2]": _fmt(a["a_w"]), f"vdv_{axis} [m*s^-1.75]": _fmt(a["vdv"]),
+                       f"mtvv_{axis} [m*s^-2]": _fmt(a["mtvv"]), f"crest_factor_{axis}": _fmt(a["crest_factor"]),
                        f"weighting_{axis}": a["weighting"]})
-    values.update({"a_v [m/s^2]": _fmt(fig["vector_sum"]["a_v"]), "vdv_total [m/s^1.75]": _fmt(fig["vector_sum"]["vdv"]),
-                   "comfort": fig["vector_sum"]["comfort"] or "n/a"})
+    values.update({"a_v [m*s^-2]": _fmt(fig["vector_sum"]["a_v"]), "vdv_total [m*s^-1.75]": _fmt(fig["vector_sum"]["vdv"]),
+                   "comfort": fig["vector_sum"]["comfort"] or "none"})
     if health:
-        values.update({"health_axis": health["axis"], "health_k_a_w [m/s^2]": _fmt(health["k_a_w"]),
-                       "health_k_vdv [m/s^1.75]": _fmt(health["k_vdv"]), "health_zone": health["zone"],
+        values.update({"health_axis": health["axis"], "health_k_a_w [m*s^-2]": _fmt(health["k_a_w"]),
+                       "health_k_vdv [m*s^-1.75]": _fmt(health["k_vdv"]), "health_zone": health["zone"],
                        "health_comparable_axes": ",".join(health["comparable"]) or "none"})
         both = fig.get("vector_sum_health")
         if both:
-            values.update({"health_vector_sum_a_v [m/s^2]": _fmt(both["a_v"]), "health_vector_sum_zone": both["zone"]})
+            values.update({"health_vector_sum_a_v [m*s^-2]": _fmt(both["a_v"]), "health_vector_sum_zone": both["zone"]})
     status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
     return status
 

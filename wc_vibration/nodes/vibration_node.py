@@ -27,7 +27,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 from rclpy.qos_overriding_options import InvalidQosOverridesError, QoSOverridingOptions
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from ..core import cushions
@@ -42,7 +42,7 @@ from . import cushion_params as cp
 from . import live_calibration as lc
 from . import node_parameters
 from .node_calibration import CalibrationMixin
-from .node_exposure import EXPOSURE_SEGMENTS, ExposureMixin
+from .node_exposure import EXPOSURE_SEGMENTS, FIGURE_UNITS, ExposureMixin
 from .node_inputs import InputMixin
 from .node_report import ReportMixin
 from .parameter_requests import GroupingParameterService
@@ -421,9 +421,21 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
                                                event_callbacks=quiet)
         self.estimate_pub = self.create_publisher(Float64MultiArray, "~/transmissibility/estimate", 10,
                                                   event_callbacks=quiet)
+        # the same curves for plotting tools: one array per quantity, and the estimate's peak as numbers
+        self.model_curve_pubs = {q: self.create_publisher(Float64MultiArray, f"~/transmissibility/model/{q}",
+                                                          latched, event_callbacks=quiet)
+                                 for q in ("frequency_hz", "magnitude")}
+        self.estimate_curve_pubs = {q: self.create_publisher(Float64MultiArray, f"~/transmissibility/estimate/{q}",
+                                                             10, event_callbacks=quiet)
+                                    for q in ("frequency_hz", "magnitude", "coherence")}
+        self.estimate_peak_pubs = {q: self.create_publisher(Float64, f"~/transmissibility/estimate/{q}", 10,
+                                                            event_callbacks=quiet) for q in ("f_res_hz", "t_peak")}
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10, event_callbacks=quiet)
         self.exposure_pubs = {s: self.create_publisher(DiagnosticArray, f"~/exposure/{s}", 10, event_callbacks=quiet)
                               for s in EXPOSURE_SEGMENTS}
+        self.figure_pubs = {s: {name: self.create_publisher(Float64, f"~/exposure/{s}/{name}", 10,
+                                                            event_callbacks=quiet) for name in FIGURE_UNITS}
+                            for s in EXPOSURE_SEGMENTS}
         # The figures of the record that ended last (a jump back, ~/reset, ~/reset_exposure, a rate change), for
         # a listener that joins later; and the cushion and model in use.
         self.previous_pubs = {s: self.create_publisher(DiagnosticArray, f"~/exposure/previous/{s}", latched,
