@@ -59,8 +59,8 @@ def test_executables_in_lib_and_share_holds_package_xml_and_config(workspace):
         assert exe.is_file() and os.access(exe, os.X_OK)
     share = prefix / "share" / "wc_vibration"
     assert (share / "package.xml").read_text() == (REPO / "package.xml").read_text()
-    shipped = sorted(p.name for p in (REPO / "config").glob("*.yaml"))
-    assert sorted(p.name for p in (share / "config").glob("*.yaml")) == shipped
+    shipped = sorted(p.name for p in (REPO / "config").iterdir() if p.suffix in (".yaml", ".xml", ".json"))
+    assert sorted(p.name for p in (share / "config").iterdir()) == shipped  # the layouts and analyzers too
 
 
 def test_installed_package_reads_its_installed_config(workspace):

@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -34,6 +35,7 @@ from wc_vibration.core.statespace import model_statespace
 from wc_vibration.nodes.node_exposure import FIGURE_UNITS, figure_key
 
 G = 9.80665
+REPO = Path(__file__).resolve().parents[1]
 FS = 200.0
 T_NS = 5_000_000
 DURATION_S = 10.0
@@ -157,6 +159,47 @@ def check_stream(driver: Driver, u: np.ndarray, label: str) -> None:
     assert running and all(level == DiagnosticStatus.OK for level, _ in running), (label, running)
 
 
+def layout_fields() -> list[tuple[str, str]]:
+    """(topic, field path) of every series in the shipped PlotJuggler and Foxglove layouts."""
+    import json
+    import xml.etree.ElementTree as ElementTree
+
+    config = REPO / "config"
+    plotjuggler = [c.get("name") for c in ElementTree.parse(config / "plotjuggler_live.xml").iter("curve")]
+    foxglove = []
+    for panel in json.loads((config / "foxglove_live.json").read_text())["configById"].values():
+        foxglove += [p["value"] for p in panel["paths"]] + ([panel["xAxisPath"]["value"]] if "xAxisPath" in panel else [])
+    fields = [(name, "") for name in plotjuggler]  # PlotJuggler: topic/field/field, split against the graph below
+    fields += [(value.split(".", 1)[0], value.split(".", 1)[1].replace("[:]", "")) for value in foxglove]
+    return fields
+
+
+def check_layouts(driver: Driver) -> None:
+    """Every series the shipped layouts plot is a topic the node publishes and a numeric field of its type."""
+    import importlib
+
+    topics = dict(driver.node.get_topic_names_and_types())
+    for topic, field in layout_fields():
+        if not field:  # a PlotJuggler name: the longest published topic it starts with, then the field
+            name = topic
+            topic = max((t for t in topics if name.startswith(t + "/")), key=len, default="")
+            assert topic, f"{name}: no topic the node publishes (PlotJuggler layout)"
+            path = name[len(topic) + 1:].split("/")
+        else:
+            assert topic in topics, f"{topic} is not published (Foxglove layout)"
+            path = field.split(".")
+        check_field(importlib, topics[topic][0], path)
+
+
+def check_field(importlib, type_name: str, path: list[str]) -> None:
+    package, _, name = type_name.split("/")
+    value = getattr(importlib.import_module(f"{package}.msg"), name)()
+    for part in path:
+        value = getattr(value, part)
+    assert isinstance(value, float) or (hasattr(value, "__len__") and all(isinstance(v, float) for v in value)), \
+        (type_name, path)
+
+
 def check_outputs_for_tools(driver: Driver, proc) -> None:
     """What plotting tools take: no '/' in any status key (PlotJuggler makes it a tree level); every exposure
     figure a number, also on its own std_msgs/Float64 topic; the times to the Directive's action and limit values
@@ -179,6 +222,7 @@ def check_outputs_for_tools(driver: Driver, proc) -> None:
     assert spin_until(driver.node, lambda: {"frequency_hz", "magnitude", "flat"} <= set(driver.curves), 10, proc)
     f, m = driver.curves["frequency_hz"], driver.curves["magnitude"]
     assert len(f) == len(m) > 100 and driver.curves["flat"] == f + m
+    check_layouts(driver)
 
 
 def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors_clock(rclpy_context):
