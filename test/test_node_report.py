@@ -4,7 +4,11 @@ a failed Trigger with the reason, the node running on."""
 
 from __future__ import annotations
 
+import contextlib
 import html.parser
+import os
+import signal
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -72,11 +76,19 @@ class _Cells(html.parser.HTMLParser):
 
 def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_file(tmp_path, rclpy_context):
     """Two requests while the ride streams: two pages in report.dir named wc_vibration_<UTC time>, the first left
-    as it was; both predict the two cushions of report.cushions through roho_high_profile; every sample sent got
-    its output; report.dir cannot be set at run time."""
+    as it was, both 0644 under umask 022 (as any file written); both predict the two cushions of report.cushions
+    through roho_high_profile; every sample sent got its output; report.dir cannot be set at run time. Ctrl-C of
+    the node's group afterwards (the page's worker process in it too) is no traceback, exit 0."""
     folder = tmp_path / "reports"
     motion = frame_motion(8.0)
-    with node_process(*NODE_ARGS, "-p", f"report.dir:={folder}") as proc:
+    umask = os.umask(0o022)  # the node inherits it
+    try:
+        proc_context = node_process(*NODE_ARGS, "-p", f"report.dir:={folder}")
+        proc = proc_context.__enter__()
+    finally:
+        os.umask(umask)
+    with contextlib.ExitStack() as stack:
+        stack.push(proc_context)
         node, excitation, outputs, report = probe("probe_report", proc)
         setter = node.create_client(SetParameters, "/wc_vibration/set_parameters")
         try:
@@ -114,6 +126,11 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
             future = setter.call_async(SetParameters.Request(parameters=[value]))
             assert spin_until(node, future.done, 20, proc)
             assert not future.result().results[0].successful
+            assert [stat.S_IMODE(p.stat().st_mode) for p in (page, second)] == [0o644, 0o644]
+            os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the node and its report worker
+            assert proc.wait(timeout=30) == 0
+            log = output(proc)
+            assert "Traceback" not in log and "KeyboardInterrupt" not in log, log[-3000:]
         finally:
             node.destroy_node()
 

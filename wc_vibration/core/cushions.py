@@ -19,6 +19,7 @@ from typing import Any
 import yaml
 
 from .config import load_yaml, read_mapping
+from .files import follow_umask
 from .errors import ConfigError, UnknownCushionError
 from .model import ModelParameters, bounds_from_config, check_value
 
@@ -137,9 +138,7 @@ def save_to_library(path: str | os.PathLike[str], cushion: Cushion, force: bool 
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; a shared library follows the umask like any file
+        follow_umask(fd)  # mkstemp makes 0600; a shared library follows the umask like any file
         with os.fdopen(fd, "w", encoding="utf-8") as stream:
             stream.write(text)
         os.replace(tmp, path)

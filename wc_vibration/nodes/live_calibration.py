@@ -92,17 +92,6 @@ def fit(snapshot: Snapshot, settings: Settings, params: ModelParameters, names: 
                        max_gap_s=settings.max_gap_s)
 
 
-def worker_init() -> None:
-    """In the worker process: run at the lowest CPU priority, so that on a busy machine a fit takes longer
-    rather than the node dropping samples; leave Ctrl-C to the node, which shuts the pool down. (BLAS is
-    single-threaded there already: the variables set by :mod:`wc_vibration.nodes` are inherited.)"""
-    import os
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.nice(19)
-
-
 def warm_up() -> None:
     """Import what a fit needs, so that the first ~/calibrate does not pay for it."""
     import scipy.optimize  # noqa: F401

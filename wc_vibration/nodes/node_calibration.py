@@ -3,9 +3,6 @@ seat pad (``~/calibrate``, automatic refits); the fitting runs in a worker proce
 
 from __future__ import annotations
 
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
-
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -20,6 +17,7 @@ from ..core import calibration as cal
 from ..core.spectral import estimated_peak
 from . import cushion_params as cp
 from . import live_calibration as lc
+from .workers import spawn_pool
 
 
 def array_message(rows: dict[str, np.ndarray], column_label: str) -> Float64MultiArray:
@@ -53,8 +51,7 @@ class CalibrationMixin:
         # One worker process: Welch spectra and fits run neither on the executor thread nor under its GIL (a
         # fit in a thread of this process held the GIL long enough to drop samples at 1 kHz, measured), so
         # samples keep flowing. Spawned, not forked: this process runs DDS threads.
-        self._worker = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
-                                           initializer=lc.worker_init)
+        self._worker = spawn_pool()
         self._worker.submit(lc.warm_up)
         self.create_timer(self._p("transmissibility.period_s"), self._guarded("measured", self._start_measurement),
                           clock=self.steady)

@@ -4,7 +4,6 @@ far, written into the read-only ``report.dir`` under a name of the node's own, r
 from __future__ import annotations
 
 import datetime as dt
-import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -17,6 +16,7 @@ from ..core import cushions
 from ..core.calibration import SampleWindow
 from ..offline import report_live
 from . import cushion_params as cp
+from .workers import spawn_pool
 
 
 def report_dir(value: str) -> Path:
@@ -76,9 +76,8 @@ class ReportMixin:
             if job.stamps_ns.size < 4:
                 response.success, response.message = False, "no report: no record yet (fewer than 4 samples)"
                 return response
-            if self._report_worker is None:  # spawned, not forked: this process runs DDS threads
-                self._report_worker = ProcessPoolExecutor(max_workers=1,
-                                                          mp_context=multiprocessing.get_context("spawn"))
+            if self._report_worker is None:  # spawned, deaf to Ctrl-C (the node ends it): nodes/workers.py
+                self._report_worker = spawn_pool()
             pending = self._report_worker.submit(report_live.write_page, job)
             done = Future(executor=self.executor)
             done.add_done_callback(lambda _f: None)
@@ -99,4 +98,6 @@ class ReportMixin:
 
     def _report_shutdown(self) -> None:
         if getattr(self, "_report_worker", None) is not None:
-            self._report_worker.shutdown(wait=False, cancel_futures=True)
+            # waited for: after shutdown(wait=False) CPython 3.11's exit hook can write to the pool's closed wake-up
+            # pipe and print a traceback (seen here); the worker ignores Ctrl-C, so this waits one page at most
+            self._report_worker.shutdown(wait=True, cancel_futures=True)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..core import cushions
 from ..core.errors import WcVibrationError
+from ..core.files import follow_umask
 from ..recordings import clocks
 from ..recordings.record import Record
 
@@ -83,6 +84,7 @@ def write_page(job: LivePage) -> str:
         with partial:
             partial.write(text)
             partial.flush()
+            follow_umask(partial.fileno())  # the temporary file is 0600: the page reads as any file written
             os.fsync(partial.fileno())
         for k in range(1, 1000):
             target = directory / f"{job.name}{'' if k == 1 else f'_{k}'}.html"
