@@ -355,6 +355,43 @@ def test_replay_into_the_node_equals_offline_analysis(rclpy_context, course, rel
         assert np.max(np.abs(got - values[:, 0])) <= 1e-9 * scale, segment
 
 
+def test_a_looped_replay_in_ros2_bag_plays_spellings_is_a_record_per_pass(rclpy_context, bag, reliable_overrides):
+    """`bag_replay BAG -r 2 -l` (ros2 bag play's spellings, and --qos-profile-overrides-path) into the node: each
+    new pass is a time jump back, so the ended pass's figures come out on the latched ~/exposure/previous/seat
+    with record_ended 'time jumped back'; the replay's `rate` parameter takes an integer (as `ros2 param set
+    /bag_replay rate 4` sends one)."""
+    stamps, _ = _accel(bag)
+    probe = rclpy.create_node("replay_probe_loop")
+    previous, replay_status = [], []
+    probe.create_subscription(DiagnosticArray, "/wc_vibration/exposure/previous/seat",
+                              lambda m: previous.append({kv.key: kv.value for kv in m.status[0].values}), LATCHED)
+    probe.create_subscription(DiagnosticArray, "/diagnostics", lambda m: replay_status.extend(
+        {kv.key: kv.value for kv in s.values} for s in m.status if s.name.startswith("bag_replay")), 10)
+    node_args = ["-p", "input.type:=accel", "-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable",
+                 "-p", "input.qos_depth:=2000", "-r", "excitation:=/wrc/ground_accel"]
+    try:
+        with node_process(*node_args) as node_proc:
+            player = _run([bag, "--topics", "/wrc/ground_accel", "-r", "2", "-l", "--qos-profile-overrides-path",
+                           reliable_overrides, "--wait-for-subscribers", "30"])
+            try:
+                client = AsyncParameterClient(probe, "bag_replay")
+                assert client.wait_for_services(timeout_sec=30.0)
+                done = client.set_parameters([Parameter("rate", Parameter.Type.INTEGER, 4)])
+                assert spin_until(probe, done.done, 20, node_proc) and done.result().results[0].successful
+                assert spin_until(probe, lambda: any(v.get("record_ended", "").startswith("time jumped back")
+                                                     for v in previous), 90, node_proc), previous
+                assert player.poll() is None  # looping on
+                assert spin_until(probe, lambda: replay_status and replay_status[-1]["rate"] == "4"
+                                  and int(replay_status[-1]["loops"]) >= 1, 10, node_proc), replay_status[-1:]
+            finally:
+                stop(player)
+    finally:
+        probe.destroy_node()
+    ended = next(v for v in previous if v.get("record_ended", "").startswith("time jumped back"))
+    # the first pass whole (its stamps span the bag), ended by the second pass's first stamp
+    assert int(ended["samples"]) == stamps.size
+
+
 def _course_file(tmp_path: Path) -> Path:
     path = tmp_path / "course.yaml"
     path.write_text(yaml.safe_dump({"course": {"name": "e2e", "seed": 11, "rate_hz": RATE_HZ}, "segments": [

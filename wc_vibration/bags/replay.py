@@ -87,23 +87,26 @@ def _number(text: str, what: str, minimum: float, inclusive: bool) -> float:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The replay options, shared by the ``bag_replay`` executable and ``wc-vibration replay``."""
     parser.add_argument("bag", metavar="BAG", help="bag directory, .mcap or .db3 (any rosbag2 bag)")
-    parser.add_argument("--rate", type=lambda s: _number(s, "--rate", 0.0, False), default=1.0,
+    # ros2 bag play's spellings (Jazzy: -r/--rate, -l/--loop, -d/--delay, -p/--start-paused,
+    # --playback-duration, --qos-profile-overrides-path), this package's earlier ones kept as aliases
+    parser.add_argument("-r", "--rate", type=lambda s: _number(s, "--rate", 0.0, False), default=1.0,
                         help="playback speed factor (default 1; also the node's 'rate' parameter)")
-    parser.add_argument("--loop", action="store_true", help="start again at the end, forever")
+    parser.add_argument("-l", "--loop", action="store_true", help="start again at the end, forever")
     parser.add_argument("--start-offset", type=lambda s: _number(s, "--start-offset", 0.0, True), default=0.0,
                         metavar="S", help="skip the first S seconds of the bag")
-    parser.add_argument("--duration", type=lambda s: _number(s, "--duration", 0.0, False), metavar="S",
+    parser.add_argument("--playback-duration", "--duration", dest="duration", metavar="S",
+                        type=lambda s: _number(s, "--playback-duration", 0.0, False),
                         help="play S seconds of bag time from the start offset")
     parser.add_argument("--topics", nargs="+", default=[], metavar="T", help="replay only these topics")
     parser.add_argument("--exclude-topics", nargs="+", default=[], metavar="T", help="do not replay these")
     parser.add_argument("--remap", nargs="+", default=[], metavar="OLD:=NEW", help="publish OLD as NEW")
     parser.add_argument("--clock", nargs="?", const=40.0, type=lambda s: _number(s, "--clock", 0.0, False),
                         metavar="HZ", help="publish /clock (rosgraph_msgs/Clock) at HZ (default 40)")
-    parser.add_argument("--delay", type=lambda s: _number(s, "--delay", 0.0, True), default=0.0, metavar="S",
+    parser.add_argument("-d", "--delay", type=lambda s: _number(s, "--delay", 0.0, True), default=0.0, metavar="S",
                         help="wait S seconds after start-up before playing")
-    parser.add_argument("--start-paused", action="store_true", help="start paused (~/resume, ~/play_next)")
-    parser.add_argument("--qos-overrides", metavar="FILE", help="YAML {topic: {reliability, durability, "
-                        "history, depth, ...}} as for ros2 bag play")
+    parser.add_argument("-p", "--start-paused", action="store_true", help="start paused (~/resume, ~/play_next)")
+    parser.add_argument("--qos-profile-overrides-path", "--qos-overrides", dest="qos_overrides", metavar="FILE",
+                        help="YAML {topic: {reliability, durability, history, depth, ...}} as for ros2 bag play")
     parser.add_argument("--wait-for-subscribers", type=lambda s: _number(s, "--wait-for-subscribers", 0.0, True),
                         default=0.0, metavar="S", help="before playing, wait up to S seconds until every "
                         "replayed topic has a subscriber (default 0: do not wait)")

@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger
 from ..core.errors import WcVibrationError
 from ..bags.replay import (CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead, ReplayError, add_arguments,
                       options_from)
+from .parameter_requests import as_declared_types
 
 NAME = "bag_replay"
 EXIT_ERROR = 2
@@ -103,6 +104,8 @@ class BagReplay(Node):
         self.declare_parameter("rate", float(options.rate), ParameterDescriptor(
             description="playback speed factor (> 0); changes take effect immediately",
             floating_point_range=[FloatingPointRange(from_value=1e-3, to_value=1e3, step=0.0)]))
+        # `ros2 param set /bag_replay rate 2` sends an INTEGER: taken as the double it means, as the node does
+        self.add_pre_set_parameters_callback(lambda params: as_declared_types(params, {"rate"}))
         self.add_on_set_parameters_callback(self._on_set)
         for name, handler in (("pause", self._srv_pause), ("resume", self._srv_resume),
                               ("toggle_paused", self._srv_toggle), ("play_next", self._srv_play_next)):

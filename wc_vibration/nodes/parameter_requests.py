@@ -67,3 +67,22 @@ class GroupingParameterService(ParameterService):
             return node.set_parameters_atomically(parameters)
         except ParameterNotDeclaredException as err:
             return SetParametersResult(successful=False, reason=str(err))
+
+
+def _as_double(p: Parameter) -> Parameter:
+    if p.type_ == Parameter.Type.INTEGER:
+        return Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+    try:  # a STRING that is a number: YAML 1.1 (ros2 param set, -p) reads "2e8" without a dot as text
+        return Parameter(p.name, Parameter.Type.DOUBLE, float(p.value.strip()))
+    except ValueError:
+        return p
+
+
+def as_declared_types(parameters: list[Parameter], doubles: set[str]) -> list[Parameter]:
+    """Numbers given as integers (``ros2 param set ... 50000`` sends an INTEGER) or as numeric text (``2e8``)
+    for floating-point parameters, as doubles.
+
+    Every other parameter is returned unchanged, so the descriptors still refuse a wrong type.
+    """
+    return [_as_double(p) if p.name in doubles and p.type_ in (Parameter.Type.INTEGER, Parameter.Type.STRING)
+            else p for p in parameters]

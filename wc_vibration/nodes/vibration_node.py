@@ -45,7 +45,7 @@ from .node_calibration import CalibrationMixin
 from .node_exposure import EXPOSURE_SEGMENTS, FIGURE_UNITS, ExposureMixin
 from .node_inputs import InputMixin
 from .node_report import ReportMixin
-from .parameter_requests import GroupingParameterService
+from .parameter_requests import GroupingParameterService, as_declared_types
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
                 read_only: bool = False) -> ParameterDescriptor:
@@ -55,25 +55,6 @@ def _descriptor(description: str, *, low: float | None = None, high: float | Non
     elif low is not None and high is not None:
         descriptor.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
     return descriptor
-
-
-def _as_double(p: Parameter) -> Parameter:
-    if p.type_ == Parameter.Type.INTEGER:
-        return Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-    try:  # a STRING that is a number: YAML 1.1 (ros2 param set, -p) reads "2e8" without a dot as text
-        return Parameter(p.name, Parameter.Type.DOUBLE, float(p.value.strip()))
-    except ValueError:
-        return p
-
-
-def as_declared_types(parameters: list[Parameter], doubles: set[str]) -> list[Parameter]:
-    """Numbers given as integers (``ros2 param set ... 50000`` sends an INTEGER) or as numeric text (``2e8``)
-    for floating-point parameters, as doubles.
-
-    Every other parameter is returned unchanged, so the descriptors still refuse a wrong type.
-    """
-    return [_as_double(p) if p.name in doubles and p.type_ in (Parameter.Type.INTEGER, Parameter.Type.STRING)
-            else p for p in parameters]
 
 
 class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, Node):
