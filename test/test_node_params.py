@@ -220,6 +220,10 @@ def test_integers_are_accepted_and_descriptors_state_the_real_bounds(rclpy_conte
                 limits = descriptor.floating_point_range[0]
                 assert (limits.from_value, limits.to_value) == tuple(BOUNDS[kind])
                 assert limits.from_value > 0
+            # ... and the presets as constraints, not only in the prose
+            constraints = _describe(node, "cushion.preset").additional_constraints
+            assert constraints == "one of: " + ", ".join([*cushions.catalog(), "custom"]), constraints
+            assert _describe(node, "input.clock").additional_constraints == "one of: recovered, stamps"
         finally:
             node.destroy_node()
 

@@ -210,14 +210,15 @@ class InputMixin:
             self._busy_ns += time.perf_counter_ns() - start
             return
         last = self.gate.last_ns
-        self._apply_verdict(self.gate.offer(t_ns, (u, self._axes.get("")), start), last)
+        self._apply_verdict(self.gate.offer(t_ns, (u, self._axes.get("")), start), last, t_ns)
         self._busy_ns += time.perf_counter_ns() - start
 
-    def _apply_verdict(self, verdict, last: int | None) -> None:
-        """What the stamp gate decided (core/timeline.py): refusals counted, a jump ends the record, a gap
-        keeps the clock's period and takes its phase anew; the samples it hands over are integrated."""
+    def _apply_verdict(self, verdict, last: int | None, offered: int | None = None) -> None:
+        """What the stamp gate decided (core/timeline.py) on the sample stamped ``offered`` (None: the input went
+        quiet): refusals counted, a jump ends the record, a gap keeps the clock's period and takes its phase
+        anew; the samples it hands over are integrated."""
         for t_refused, _ in verdict.refused:
-            self._reject(verdict.reason, self._off_line(t_refused, last))
+            self._reject(verdict.reason, self._off_line(t_refused, last, offered))
         if verdict.action == JUMP:
             confirmed = self.gate.last_ns
             if self.clock is not None:
@@ -248,16 +249,28 @@ class InputMixin:
         if self.clock is not None and self.clock.held:
             self._integrate_released(self.clock.flush())
 
-    def _off_line(self, t_ns: int, last_ns: int | None) -> str:
-        """Why a sample's stamp was refused, with the numbers."""
+    def _off_line(self, t_ns: int, last_ns: int | None, offered: int | None = None) -> str:
+        """Why a sample's stamp was refused, with the numbers and what the stream did instead (``offered``: the
+        stamp of the sample that decided it, None when the input went quiet)."""
         if last_ns is None:
             return f"stamp {t_ns / NS_PER_S:.6f} s"
         step = (t_ns - last_ns) / NS_PER_S
-        if step <= 0:
+        if step <= 0 and t_ns >= last_ns - self.gate.max_gap_ns:
             return f"stamp {t_ns / NS_PER_S:.6f} s is not after the last one, {last_ns / NS_PER_S:.6f} s ({step:+.6f} s)"
-        return (f"stamp {t_ns / NS_PER_S:.6f} s is {step:+.3f} s from the stream's {last_ns / NS_PER_S:.6f} s, beyond "
-                f"input.max_gap_s, and the stream did not go on from it ({self.gate.confirm} samples in a row make a "
-                "new timeline)")
+        what = "after" if step > 0 else "before"
+        held = (f"stamp {t_ns / NS_PER_S:.6f} s, {abs(step):.3f} s {what} the stream's last {last_ns / NS_PER_S:.6f} "
+                f"s (beyond input.max_gap_s {self.gate.max_gap_ns / NS_PER_S:g} s: a pause, a jump or another "
+                f"clock), was held and refused: ")
+        rule = (f"{self.gate.confirm} samples in a row, each within input.max_gap_s of the one before and arriving "
+                f"over {self.gate.confirm_ns / NS_PER_S:g} s, make a new timeline")
+        if offered is None:
+            return held + f"the input went quiet before that ({rule})"
+        if last_ns < offered <= last_ns + self.gate.max_gap_ns:
+            return held + (f"the next sample, {offered / NS_PER_S:.6f} s, went on from the stream's old timeline "
+                           "(a lone glitch)")
+        return held + (f"the next sample, {offered / NS_PER_S:.6f} s, is {(offered - t_ns) / NS_PER_S:+.3f} s from it, "
+                       f"so the stream did not go on from it ({rule}); the samples from {offered / NS_PER_S:.6f} s "
+                       "on are held in their turn")
 
     def _integrate(self, t_ns: int, u: float, axes: tuple[float, float, float] | None) -> None:
         """One accepted sample through the model, its outputs published and counted."""

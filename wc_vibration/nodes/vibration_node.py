@@ -48,8 +48,11 @@ from .node_report import ReportMixin
 from .parameter_requests import GroupingParameterService, as_declared_types
 
 def _descriptor(description: str, *, low: float | None = None, high: float | None = None,
-                read_only: bool = False) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+                read_only: bool = False, choices: tuple[str, ...] = ()) -> ParameterDescriptor:
+    """A parameter's descriptor: its description, range (which rclpy enforces) and, for a parameter with choices,
+    ``additional_constraints`` naming them (what ``ros2 param describe`` prints under "Additional constraints")."""
+    descriptor = ParameterDescriptor(description=description, read_only=read_only,
+                                     additional_constraints=f"one of: {', '.join(choices)}" if choices else "")
     if isinstance(low, int) and isinstance(high, int):
         descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
     elif low is not None and high is not None:
@@ -163,7 +166,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
         default = cushions.get(cushions.default_preset())
         self.declare_parameter(cp.PRESET, default.name, _descriptor(
             f"cushion preset ({', '.join(self.catalog)}) or 'custom'; a preset sets the three "
-            "cushion values"))
+            "cushion values", choices=(*self.catalog, cp.CUSTOM)))
         for name, key, symbol in (("cushion.damping", "damping", "c4"), ("cushion.stiffness", "stiffness", "k4"),
                                   ("cushion.mass", "mass", "m4")):
             low, high = bounds.for_symbol(symbol)
@@ -176,7 +179,8 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
             self._declare_double(name, table1[symbol], _descriptor(
                 f"Table 1 value {symbol} [{UNITS[symbol[0]]}]; bounds from config/model.yaml", low=low, high=high))
         for param in node_parameters.PARAMETERS:  # the table: descriptors with the unit, choices and range
-            descriptor = _descriptor(param.text(), low=param.low, high=param.high, read_only=param.read_only)
+            descriptor = _descriptor(param.text(), low=param.low, high=param.high, read_only=param.read_only,
+                                     choices=param.choices)
             if isinstance(param.default, float):
                 self._declare_double(param.name, param.default, descriptor)
             else:
