@@ -7,11 +7,13 @@ from __future__ import annotations
 import contextlib
 import html.parser
 import os
+import shlex
 import signal
 import stat
 from pathlib import Path
 
 import numpy as np
+import pytest
 import rclpy
 import scipy.signal
 from geometry_msgs.msg import AccelStamped
@@ -21,6 +23,7 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from cli_runner import run_cli
 from ros_harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 
 FS = 200.0
@@ -64,14 +67,27 @@ def probe(name: str, proc):
 
 
 class _Cells(html.parser.HTMLParser):
+    """The cushions of a page's table, every number it carries (``data-value``, in order) and its command."""
+
     def __init__(self) -> None:
         super().__init__()
         self.cushions: list[str] = []
+        self.values: list[str] = []
+        self.codes: list[str] = []
+        self._code = False
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
         if tag == "tr" and "data-cushion" in a:
             self.cushions.append(a["data-cushion"])
+        if "data-value" in a:
+            self.values.append(a["data-value"])
+        self._code = tag == "code"
+
+    def handle_data(self, data):
+        if self._code:
+            self.codes.append(data)
+            self._code = False
 
 
 def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_file(tmp_path, rclpy_context):
@@ -114,13 +130,30 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
             assert two.success, two.message
             second = Path(two.message)
             assert second != page and second.parent == folder and page.read_bytes() == kept
-            assert sorted(p.name for p in folder.iterdir()) == sorted([page.name, second.name])  # no partial left
+            assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no partial left
             cells = _Cells()
             cells.feed(second.read_text(encoding="utf-8"))
             assert sorted(cells.cushions) == ["meridian_wave", "roho_high_profile"]
             text = second.read_text(encoding="utf-8")
             assert "through roho_high_profile, the cushion it was recorded on" in text
-            assert "ros2 service call /wc_vibration/report" in text
+            assert "asked for by ros2 service call /wc_vibration/report" in text
+            # the page's input is kept beside it, and the page's own command makes the same page from it
+            bag = second.with_name(second.stem + "_input")
+            assert bag.is_dir() and sorted(p.name for p in folder.iterdir()) == sorted(
+                [page.name, page.stem + "_input", second.name, bag.name])
+            command = next(c for c in cells.codes if c.startswith("wc-vibration report "))
+            words = shlex.split(command)[1:]
+            words[words.index("--out") + 1] = str(tmp_path / "again.html")
+            again = run_cli(words)
+            assert again.returncode == 0, again.stderr
+            replay = _Cells()
+            replay.feed((tmp_path / "again.html").read_text(encoding="utf-8"))
+            assert replay.cushions == cells.cushions and len(replay.values) == len(cells.values) > 20
+            for live_value, offline_value in zip(cells.values, replay.values):
+                if live_value and offline_value:
+                    assert float(offline_value) == pytest.approx(float(live_value), rel=1e-9, abs=1e-12)
+                else:
+                    assert live_value == offline_value
             value = ParameterMsg(name="report.dir", value=ParameterValue(type=ParameterType.PARAMETER_STRING,
                                                                         string_value=str(tmp_path / "elsewhere")))
             future = setter.call_async(SetParameters.Request(parameters=[value]))

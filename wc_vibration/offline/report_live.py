@@ -1,7 +1,11 @@
 """The live node's ride report (``~/report``), ROS-free so that a worker process renders it: the input samples
 of the record so far become a record (put on a uniform grid where the stream jittered), the page of
 :mod:`.report` is made of it and written into the node's folder under a name nobody else chooses, never over
-a file that is there."""
+a file that is there. Beside the page, the samples it was made of are written as a bag, ``<page>_input`` (one
+MCAP file: the node's input topic, as geometry_msgs/AccelStamped — the vertical, and the gravity-aligned
+horizontal axes where the node has them — or PointStamped for displacement input, stamped as the node
+integrated them), and the page's command is the ``wc-vibration report`` of that bag, which gives the page's
+figures again."""
 
 from __future__ import annotations
 
@@ -42,6 +46,7 @@ class LivePage:
     directory: str = ""
     name: str = "report"
     command: str = ""
+    topic: str = "/excitation"
 
 
 def record_of(job: LivePage) -> Record:
@@ -49,6 +54,8 @@ def record_of(job: LivePage) -> Record:
     stamps, values, axes = job.stamps_ns, job.values, job.axes
     c = clocks.clock(stamps)
     notes = [f"the node's input since the record began: {stamps.size} samples", f"clock: {c.describe()}"]
+    if job.command:
+        notes.append(f"asked for by {job.command}")
     if clocks.needs_resampling(c):
         columns = values[:, None] if axes is None else np.column_stack([values, axes])
         stamps, columns = clocks.resample(stamps, columns, c.rate_hz)
@@ -60,9 +67,57 @@ def record_of(job: LivePage) -> Record:
                   path=job.source, frame_id=job.frame_id)
 
 
+def free_stem(directory: Path, name: str) -> str:
+    """``name``, or ``name_2``, ``name_3`` ...: the first for which neither the page nor its input bag exists."""
+    for k in range(1, 1000):
+        stem = name if k == 1 else f"{name}_{k}"
+        if not (directory / f"{stem}.html").exists() and not (directory / f"{stem}_input").exists():
+            return stem
+    raise ReportError(f"{directory}: 999 pages named {name}* already")
+
+
+def write_input_bag(job: LivePage, path: Path) -> None:
+    """The samples of ``job`` as a bag at ``path`` (which must not exist): one topic, ``job.topic``, at the
+    samples' stamps [ns]."""
+    from ..bags.cdr import StampedEncoder
+    from ..bags.io import BagWriter, qos_profile
+
+    if job.input_type == "displacement":
+        msgtype, columns = "geometry_msgs/msg/PointStamped", {"point.z": job.values}
+    else:
+        msgtype, columns = "geometry_msgs/msg/AccelStamped", {"accel.linear.z": job.values}
+        if job.axes is not None:
+            columns.update({"accel.linear.x": job.axes[:, 0], "accel.linear.y": job.axes[:, 1]})
+    writer = BagWriter(path, "mcap")
+    try:
+        writer.add(job.topic, msgtype, qos_profile(reliable=False, depth=100))
+        encoder = StampedEncoder(msgtype, job.frame_id)
+        stamps = np.asarray(job.stamps_ns, dtype=np.int64)
+        writer.write_block(job.topic, stamps, encoder.encode_block(stamps, columns))
+        writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+
+
+def reproduce_command(job: LivePage, bag: Path, page: Path) -> str:
+    """The ``wc-vibration report`` command that makes the page of ``job`` again from its input bag."""
+    import shlex
+
+    names = [c.name for c in job.cushions]
+    words = ["wc-vibration", "report", str(bag), "--topic", job.topic, "--input-type",
+             "displacement" if job.input_type == "displacement" else "accel", "--point", job.point,
+             "--cushions", *names, "--hours", f"{job.hours:g}"]
+    if job.current.name != "custom":
+        words += ["--current", job.current.name]
+    words += ["--out", str(page)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
 def write_page(job: LivePage) -> str:
     """Render the page of ``job`` and write it as ``<directory>/<name>.html`` (``_2``, ``_3`` ... where that
-    exists: no file is ever replaced); the path written. ReportError with the reason where it cannot be."""
+    exists: no file is ever replaced), its input bag beside it (``<name>_input``); the page's path.
+    ReportError with the reason where it cannot be."""
     from . import report
 
     directory = Path(job.directory)
@@ -73,10 +128,19 @@ def write_page(job: LivePage) -> str:
     except OSError as err:
         raise ReportError(f"{directory}: cannot write there ({err.strerror or err})") from None
     try:
+        stem = free_stem(directory, job.name)
+        bag, page = directory / f"{stem}_input", directory / f"{stem}.html"
+        command = reproduce_command(job, bag, page)
+        if job.current.name == "custom":
+            command += "  # the node's custom cushion: save it to a library and give --current with it"
+        try:
+            write_input_bag(job, bag)
+        except WcVibrationError as err:
+            raise ReportError(f"{bag}: the page's input cannot be written ({err})") from None
         try:
             record = record_of(job)
             settings = report.Settings(hours=job.hours, cushions=job.cushions, current=job.current,
-                                       point=job.point, command=job.command)
+                                       point=job.point, command=command)
             data = report.ride(record, None, settings)
             text = report.render(data, report.figures(data))
         except WcVibrationError as err:
@@ -86,14 +150,11 @@ def write_page(job: LivePage) -> str:
             partial.flush()
             follow_umask(partial.fileno())  # the temporary file is 0600: the page reads as any file written
             os.fsync(partial.fileno())
-        for k in range(1, 1000):
-            target = directory / f"{job.name}{'' if k == 1 else f'_{k}'}.html"
-            try:
-                os.link(partial.name, target)  # fails where the name exists: nothing is overwritten
-                return str(target)
-            except FileExistsError:
-                continue
-        raise ReportError(f"{directory}: 999 pages named {job.name}* already")
+        try:
+            os.link(partial.name, page)  # fails where the name exists: nothing is overwritten
+        except FileExistsError:
+            raise ReportError(f"{page}: written by another process meanwhile; ask again") from None
+        return str(page)
     except OSError as err:
         raise ReportError(f"{directory}: cannot write the page ({err.strerror or err})") from None
     finally:
