@@ -38,7 +38,7 @@ G = 9.80665
 REPO = Path(__file__).resolve().parents[1]
 FS = 200.0
 T_NS = 5_000_000
-DURATION_S = 10.0
+DURATION_S = 6.0  # 1 s to settle the clock, 5 s on it; the 0.1 % checks hold from 6 s on
 RELIABLE = QoSProfile(depth=3000, reliability=ReliabilityPolicy.RELIABLE)
 NODE_ARGS = ("-p", "input.type:=imu", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=3000",
              "-p", "output.qos_depth:=3000", "-p", "cushion.preset:=roho_high_profile")
@@ -226,7 +226,7 @@ def check_outputs_for_tools(driver: Driver, proc) -> None:
 
 
 def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors_clock(rclpy_context):
-    """Bursts of 3 every 15 ms, then (after ~/reset and ~/reset_exposure) +-0.5 ms of jitter: 10 s each. The
+    """Bursts of 3 every 15 ms, then (after ~/reset and ~/reset_exposure) +-0.5 ms of jitter: 6 s each. The
     stamps alone would squeeze the input in time within each burst (the seat output was 10 % r.m.s. off, the
     rate read 6,712 Hz); on the recovered clock the seat is within 1 % of the uniform grid's."""
     n = int(DURATION_S * FS)
