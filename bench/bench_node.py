@@ -51,12 +51,25 @@ def _qos(reliable: bool, depth: int = 1000):
 
 
 # -- child roles ---------------------------------------------------------------------------------------
+def _spin(node) -> None:
+    """Spin a child role's node until Ctrl-C or shutdown, then clean up."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
 def run_relay8() -> None:
     """A bare rclpy relay with the node's outputs: Imu in on ``excitation``, one AccelStamped per segment out
     on ``relay/<segment>`` (header copied, the vertical reading less g), typed messages."""
     import rclpy
     from geometry_msgs.msg import AccelStamped
-    from rclpy.executors import ExternalShutdownException
     from sensor_msgs.msg import Imu
 
     rclpy.init()
@@ -71,13 +84,7 @@ def run_relay8() -> None:
             pub.publish(out)
 
     node.create_subscription(Imu, "excitation", relay, _qos(False, 100))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    _spin(node)
 
 
 def cpu_s(pid: int) -> float:
@@ -127,19 +134,12 @@ def run_relay() -> None:
     """A bare rclpy relay: AccelStamped in on ``excitation``, the same message out on ``relay/out``."""
     import rclpy
     from geometry_msgs.msg import AccelStamped
-    from rclpy.executors import ExternalShutdownException
 
     rclpy.init()
     node = rclpy.create_node("bench_relay")
     pub = node.create_publisher(AccelStamped, "relay/out", 1000)
     node.create_subscription(AccelStamped, "excitation", pub.publish, _qos(False, 100))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    _spin(node)
 
 
 def run_sink(topics: list[str], msgtype: str, latency_topic: str | None) -> None:

@@ -227,3 +227,16 @@ def test_samples_lost_on_the_way_are_no_change_of_rate():
     tracker.flush(end=True)
     assert tracker.rate_changes == 0 and tracker.fs_hz == pytest.approx(1000.0, rel=1e-3)
     assert tracker.figures("seat")["samples"] == kept.size
+
+
+def test_times_to_the_directives_values_at_a_records_level():
+    """A(8) = k a_w (T / 8 h)^1/2 and VDV (T / T_record)^1/4 (Directive 2002/44/EC, config/iso2631.yaml): at
+    k a_w 0.25 m/s^2 the A(8) action value 0.5 is reached after 32 h, the limit 1.15 after 169.28 h; a record of
+    1 h at the VDV action value 9.1 reaches it after 1 h and the limit 21 after (21 / 9.1)^4 h; a level of 0
+    never."""
+    from wc_vibration.core.daily import times_to_values
+
+    t = times_to_values(0.25, 9.1, 3600.0)
+    assert t["time_to_eav_h"] == pytest.approx(32.0) and t["time_to_elv_h"] == pytest.approx(169.28)
+    assert t["time_to_vdv_eav_h"] == pytest.approx(1.0) and t["time_to_vdv_elv_h"] == pytest.approx((21 / 9.1) ** 4)
+    assert set(times_to_values(0.0, 0.0, 60.0).values()) == {float("inf")}

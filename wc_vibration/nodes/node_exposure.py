@@ -9,7 +9,8 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Float64
 
-from ..core.exposure import ExposureTracker, times_to_values
+from ..core.daily import times_to_values
+from ..core.exposure import ExposureTracker
 from ..core.model import UNITS
 from ..core.stepper import NS_PER_S
 from ..recordings import checks
@@ -345,7 +346,7 @@ def figure_key(name: str) -> str:
 def figure_numbers(figures: dict, rate_hz: float | None, at_support: bool) -> dict[str, float]:
     """Every figure of :data:`FIGURE_UNITS` as a float (NaN where there is none): the segment's ISO 2631-1
     figures so far, and at a support (the seat, vertical: k = 1) the daily figures and the times to the
-    Directive's action and limit values at this level (:func:`~wc_vibration.core.exposure.times_to_values`)."""
+    Directive's action and limit values at this level (:func:`~wc_vibration.core.daily.times_to_values`)."""
     nan = float("nan")
     out = {name: nan for name in FIGURE_UNITS}
     out["sample_rate_hz"] = float(rate_hz) if rate_hz else nan
