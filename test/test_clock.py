@@ -129,10 +129,10 @@ def test_a_change_of_rate_restarts_the_clock_at_the_new_period(stamping, factor)
     assert np.diff(t[-500:]).mean() == pytest.approx(T * factor, rel=1e-4)
 
 
-def test_settling_holds_bursty_stamps_for_settle_s_and_a_sensor_clock_for_ten_samples():
+def test_settling_holds_bursty_stamps_for_settle_s_and_a_sensor_clock_for_ten_samples_over_50_ms():
     clock = SampleClock(settle_s=1.0)
     released = [len(clock.push(int(r))) for r in grid(20)]
-    assert released.index(10) == 9 and clock.settled  # the tenth sample releases all ten
+    assert released.index(11) == 10 and clock.settled  # 10 samples span 45 ms at 200 Hz: the eleventh settles
     bursty = usb_bursts(grid(400))
     clock = SampleClock(settle_s=1.0)
     counts = np.array([len(clock.push(int(r))) for r in bursty])
@@ -191,3 +191,27 @@ def test_a_steady_share_of_lost_samples_is_counted_not_taken_for_a_slower_rate()
     clock, t, _ = recover(stamps)
     assert clock.lost == clock.losses == 50 and clock.rate_changes == 0 and clock.timely
     assert np.array_equal(t, stamps)
+
+
+def test_a_drivers_first_samples_published_at_once_are_no_fast_clock():
+    """A driver whose first dozen samples go out 50 us apart (its middleware warming up), then every 5 ms: seen
+    by hand with `ros2 launch` and a Python driver, where the exposure first read 264.9 Hz. The clock settles at
+    200 Hz, the first samples at their places a period apart, and no change of rate is counted."""
+    stamps = grid(1000)
+    stamps[:12] = stamps[11] - (11 - np.arange(12)) * 50_000
+    clock, t, _ = recover(stamps)
+    assert clock.period_ns == pytest.approx(T, rel=1e-6) and clock.rate_changes == 0
+    assert np.all(np.diff(t) == T)
+
+
+def test_a_silence_made_up_by_a_catch_up_is_a_stall_and_one_that_is_not_a_pause():
+    """Receipt stamps silent for 150 ms: when the 30 samples of the silence then arrive at once before the stream
+    goes on, the host stalled; when the stream just goes on, the sensor paused (a sensor clock's gap looks so)."""
+    clock, _, _ = recover(usb_bursts(grid(400)))
+    last = int(T0 + 400 * T)
+    on = [last + 150_000_000 + k * T for k in range(50)]  # 0.25 s of the stream after the silence
+    caught_up = [last + 150_000_000 + k * 3_000 for k in range(30)] + [last + 150_000_000 + (k + 1) * T
+                                                                         for k in range(50)]
+    assert clock.is_stall(last, caught_up) and not clock.is_stall(last, on)
+    sensor, _, _ = recover(grid(400))
+    assert sensor.is_stall(last, caught_up) and not sensor.is_stall(last, on)

@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
-import sys
+import threading
 import time
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from instruments import motion, receipt_jitter, usb_bursts
-from ros_harness import node_process, spin_until, wait_for_publisher, wait_for_subscriber
+from ros_harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.statespace import model_statespace
 from wc_vibration.nodes.node_exposure import FIGURE_UNITS, figure_key
@@ -128,7 +127,8 @@ class Driver:
             self.pub.publish(msg)
 
     def wait_for(self, n: int, proc) -> None:
-        assert spin_until(self.node, lambda: len(self.seat) >= n, 60, proc), f"{len(self.seat)} of {n} outputs"
+        assert spin_until(self.node, lambda: len(self.seat) >= n, 60, proc), \
+            (f"{len(self.seat)} of {n} outputs", self.health, output(proc)[-3000:])
         assert spin_until(self.node, lambda: self.exposure.get("samples") == str(n), 30, proc), self.exposure
 
     def call(self, name: str, proc) -> None:
@@ -147,7 +147,8 @@ def check_stream(driver: Driver, u: np.ndarray, label: str) -> None:
     assert seat.size == u.size
     expected = uniform_seat(u)
     error = np.sqrt(np.mean((seat - expected) ** 2)) / np.sqrt(np.mean(expected ** 2))
-    assert error < 0.01, f"{label}: seat output {100 * error:.2f} % r.m.s. off the uniform grid"
+    clock = {k: v for k, v in driver.health.items() if k.startswith(("clock", "samples", "gap", "time_jumps"))}
+    assert error < 0.01, f"{label}: seat output {100 * error:.2f} % r.m.s. off the uniform grid; {clock}"
     assert np.diff(stamps).mean() == pytest.approx(T_NS, rel=1e-3)
     v, h = driver.exposure, driver.health
     assert float(v["duration_s"]) == pytest.approx(u.size / FS, rel=1e-3), (label, v)
@@ -262,31 +263,53 @@ def test_a_receipt_stamped_imu_in_usb_bursts_and_with_jitter_runs_on_the_sensors
             driver.node.destroy_node()
 
 
-def _burner() -> subprocess.Popen:
-    """A process that keeps one core busy for at most 60 s (ended by pid by the test)."""
-    return subprocess.Popen([sys.executable, "-c", "import time\nend = time.monotonic() + 60\n"
-                             "while time.monotonic() < end: pass"], start_new_session=True)
+class Stalls:
+    """Stops the node's process for 20-150 ms about twice a second (SIGSTOP, SIGCONT) while a stream plays: what a
+    loaded machine does to a receipt-stamping callback, to this process alone (a CPU load would slow every other
+    test of the run too). Samples queue meanwhile and arrive at once when it goes on; some stalls are longer than
+    input.max_gap_s (0.1 s)."""
+
+    def __init__(self, pid: int, seed: int = 9) -> None:
+        self.pid, self.rng = pid, np.random.default_rng(seed)
+        self.stop = threading.Event()
+        self.count = 0
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self.stop.wait(float(self.rng.uniform(0.2, 0.8))):
+            os.kill(self.pid, signal.SIGSTOP)
+            try:
+                time.sleep(float(self.rng.uniform(0.02, 0.15)))
+            finally:
+                os.kill(self.pid, signal.SIGCONT)
+            self.count += 1
+
+    def __enter__(self) -> "Stalls":
+        self.thread.start()
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.stop.set()
+        self.thread.join()
+        os.kill(self.pid, signal.SIGCONT)
 
 
 def test_receipt_stamps_taken_by_the_node_on_a_loaded_machine_keep_the_sensors_clock(rclpy_context):
-    """The node stamps on receipt (input.stamp_source receipt) while three processes keep both cores busy, so
-    its callbacks are delayed and taken in runs: the clock, the seat output and the record hold as above."""
+    """The node stamps on receipt (input.stamp_source receipt) while its process is stalled for 20-150 ms twice a
+    second, so its callbacks are delayed and take the queued samples in runs, some after a silence longer than
+    input.max_gap_s: the clock, the seat output and the record hold as above (a stall is no gap: the model is not
+    restarted)."""
     n = int(DURATION_S * FS)
     u = excitation(n)
-    burners = [_burner() for _ in range(3)]
-    try:
-        with node_process(*NODE_ARGS, "-p", "input.stamp_source:=receipt") as proc:
-            driver = Driver()
-            try:
-                driver.connect(proc)
+    with node_process(*NODE_ARGS, "-p", "input.stamp_source:=receipt") as proc:
+        driver = Driver()
+        try:
+            driver.connect(proc)
+            with Stalls(proc.pid) as stalls:
                 driver.play(u, np.arange(n, dtype=np.int64) * T_NS, stamp_on_publish=False)
-                driver.wait_for(n, proc)
-                stamps_seen = driver.health
-                check_stream(driver, u, "loaded machine")
-                assert int(stamps_seen["samples_processed"]) == n
-            finally:
-                driver.node.destroy_node()
-    finally:
-        for burner in burners:
-            os.killpg(burner.pid, signal.SIGKILL)
-            burner.wait()
+            assert stalls.count >= 5
+            driver.wait_for(n, proc)
+            check_stream(driver, u, "loaded machine")
+            assert driver.health["samples_processed"] == str(n) and driver.health["gap_restarts"] == "0"
+        finally:
+            driver.node.destroy_node()

@@ -144,3 +144,24 @@ def test_the_reason_a_held_stamp_was_refused_says_what_the_stream_did():
     quiet = InputMixin._off_line(node, held, last, None)
     assert "the input went quiet before that" in quiet
     assert "is not after the last one" in InputMixin._off_line(node, last - DT, last, last + DT)
+
+
+def test_a_run_after_a_silence_that_falls_silent_again_is_a_gap_not_a_glitch():
+    """A receipt-stamping callback that stalls twice within the confirmation time: the run after the first
+    silence (20 samples, in line with each other) is handed over as a gap when the second silence comes, and
+    nothing is refused; the run after the second silence is a gap in its turn."""
+    gate = StampGate(MAX_GAP, 10, 250_000_000)
+    first = [10_000_000_000 + k * DT for k in range(20)]
+    run1 = [first[-1] + 150_000_000 + k * 3_000 for k in range(20)]  # arrive at once after the first stall
+    run2 = [run1[-1] + 120_000_000 + k * DT for k in range(30)]
+    taken, refused, actions = [], [], []
+    for t in first + run1 + run2:
+        if gate.take_in_line(t):
+            taken.append(t)
+            continue
+        v = gate.offer(t, t, t)  # arrival times: the stamps themselves (receipt)
+        taken += [s for s, _ in v.samples]
+        refused += [s for s, _ in v.refused]
+        actions.append(v.action)
+    taken += [s for s, _ in gate.settle().samples]
+    assert refused == [] and taken == first + run1 + run2 and actions.count(GAP) >= 1

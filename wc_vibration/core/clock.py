@@ -16,7 +16,8 @@ The index ``k`` is the sample's count since the clock settled, plus the samples 
 
 - **Settling**: the first samples of a timeline are held until the line is fitted: after
   :data:`SETTLE_MIN_SAMPLES` when every interval is already a whole number of one period (a sensor's own
-  clock, stamps within a quarter period), else after ``settle_s`` of arrivals (bursts, jitter) — the held
+  clock, stamps within a quarter period) that arrived over at least :data:`SETTLE_EARLY_MIN_S`, else after
+  ``settle_s`` of arrivals (bursts, jitter) — the held
   samples are then released together, each at its place.
 - **Per sample**: the place on the line. A sample that arrives earlier than its place by more than
   :data:`PHASE_TOLERANCE` periods moves the line down to it (it cannot have been made later than it came: a
@@ -46,6 +47,9 @@ import numpy as np
 
 #: Samples a stream of timely stamps settles on (all intervals a whole number of one period within 1/4 period).
 SETTLE_MIN_SAMPLES = 10
+#: ... arriving over at least this long [s]: a driver's first samples published at once (seen here with `rclpy`
+#: warming up: a dozen 50 us apart) would otherwise look like a fast sensor's steady clock.
+SETTLE_EARLY_MIN_S = 0.05
 #: Arrivals [s] a stream of bursty or jittered stamps settles on: long enough for tens of bursts.
 SETTLE_S = 1.0
 #: Samples held at most while settling (a fast stream settles on this many even before SETTLE_S).
@@ -188,6 +192,30 @@ class SampleClock:
         self._clear_envelope()
         return released
 
+    def is_stall(self, last_ns: int, held_ns: list[int]) -> bool:
+        """Whether a silence of the stamps longer than a gap (from ``last_ns`` to the first of ``held_ns`` [ns],
+        the samples that came after it) was the host's and not the sensor's: on a loaded machine a receipt-
+        stamping callback stalls, and the samples queued meanwhile then arrive at once, ahead of the clock by
+        about as many as the silence would have held. It is a stall when, at some point of the run, at least half
+        of those have arrived ahead of the recovered period. After a real pause the stream starts again at its
+        own spacing (ahead by a USB adapter's burst, 3 or 4), and a sensor's own clock never crowds its stamps,
+        so their gaps stay gaps."""
+        if self.settled:
+            period = self.period_ns
+        elif len(self._held) >= 2:  # still settling: the mean interval of what it holds
+            period = (self._held[-1][0] - self._held[0][0]) / (len(self._held) - 1)
+        else:
+            return False
+        if len(held_ns) < 2 or not period > 0:
+            return False
+        last_ns -= self._base or 0  # held_ns and last_ns are absolute; the settling buffer is relative
+        held_rel = [t - (self._base or 0) for t in held_ns]
+        # the most samples that arrived ahead of the clock at any point of the run: a catch-up that comes in
+        # several chunks (a busy machine) still shows, a second stall later in the run does not hide it
+        start = held_rel[0]
+        excess = max(k + 1 - (t - start) / period for k, t in enumerate(held_rel))
+        return excess >= 0.5 * (start - last_ns) / period
+
     @property
     def settled(self) -> bool:
         """True once the period is known."""
@@ -234,7 +262,7 @@ class SampleClock:
         n = len(held)
         if n >= SETTLE_MAX_SAMPLES or held[-1][0] - held[0][0] >= self.settle_ns:
             return n >= 2
-        if n < SETTLE_MIN_SAMPLES:
+        if n < SETTLE_MIN_SAMPLES or held[-1][0] - held[0][0] < SETTLE_EARLY_MIN_S * 1e9:
             return False
         return timely_indices(np.array([r for r, _ in held], dtype=np.int64), SETTLE_EARLY_SPREAD) is not None
 

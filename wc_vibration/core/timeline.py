@@ -110,6 +110,14 @@ class StampGate:
         refused: list = []
         if self.held and self.held[-1][0] < t_ns <= self.held[-1][0] + self.max_gap_ns:
             self.held.append((t_ns, payload))
+        elif (len(self.held) >= self.confirm and self.held[0][0] > last and t_ns > self.held[-1][0]
+              and all(b[0] - a[0] <= self.max_gap_ns for a, b in zip(self.held, self.held[1:]))):
+            # a run ahead of the timeline, long enough, and then the stamps fall silent again (a callback that
+            # stalls twice within CONFIRM_S): the first gap happened; the new sample is held in its turn
+            samples, self.held = self.held, [(t_ns, payload)]
+            self._held_since = now_ns
+            self.last_ns = samples[-1][0]
+            return Verdict(GAP, samples)
         else:
             refused, self.held = self.held, [(t_ns, payload)]
             self._held_since = now_ns

@@ -265,7 +265,7 @@ class ExposureMixin:
                 "clock_rate_hz": f"{NS_PER_S / clock.period_ns:.4f}" if clock.period_ns else "nan",
                 "clock_stamps": "timely" if clock.timely else "bursty or jittered",
                 "clock_phase_steps": str(clock.phase_steps), "clock_rate_changes": str(clock.rate_changes),
-                "clock_held_samples": str(clock.held)}
+                "clock_held_samples": str(clock.held), "clock_stalls": str(self.stalls)}
 
     def _recent_losses(self, now: float, window_s: float) -> tuple[int, int]:
         """(lost, lost + processed) within about the last ``window_s`` of the steady clock, as

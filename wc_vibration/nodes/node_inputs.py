@@ -47,6 +47,7 @@ class InputMixin:
         self.triaxial = {}  # the measured channels on three axes, with imu input and input.axis gravity
         self.gate = None  # stamped input: which samples continue the timeline (core/timeline.py)
         self.clock = None  # stamped input: the sensor's sample clock recovered from the stamps (core/clock.py)
+        self.stalls = 0  # silences of the stamps beyond input.max_gap_s that the clock took for the host's stall
         self._first_intervals: list[int] = []
         self._reject_logged: dict[str, float] = {}  # reason -> when it was last logged (steady clock)
         self.frames_seen: Counter[bytes] = Counter()  # input frame_ids since the last diagnostics tick
@@ -225,6 +226,9 @@ class InputMixin:
                 self._integrate_released(self.clock.restart())  # the old timeline's last sample first
             self._new_record(last, verdict.samples[0][0])
             self.gate.last_ns = confirmed  # the new timeline is the gate's own: the restart keeps it
+        elif verdict.action == GAP and self.clock is not None and last is not None and \
+                self.clock.is_stall(last, [t for t, _ in verdict.samples]):
+            self.stalls += 1  # the host stalled, not the sensor: the clock goes on, the model is not restarted
         elif verdict.action == GAP and self.clock is not None:
             self._integrate_released(self.clock.resume())
         if self.clock is None:

@@ -246,8 +246,11 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator:
                if k != "MALLOC_TRIM_THRESHOLD_"}
     try:
         with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            # CRITICAL, not ERROR: a worker whose heartbeat is in flight when a Ctrl-C closes the scheduler
+            # logs an ERROR with a traceback (seen here, 2 runs in 13 beside a busy test); a task's own failure
+            # comes back to the client as its exception either way
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=None, silence_logs=logging.CRITICAL)
     finally:
         signal.signal(signal.SIGINT, previous)
     try:
