@@ -30,6 +30,8 @@ The index ``k`` is the sample's count since the clock settled, plus the samples 
   period is refitted on the envelope points of the last ``window_s``, so a sensor clock that drifts against
   ROS time is followed. Two blocks in a row in which most samples needed a correction are a change of rate:
   the clock starts over and settles on what comes next.
+- **Stalls**: :meth:`SampleClock.is_stall` tells a silence of the host's (a stalled receipt-stamping callback,
+  whose queued samples then catch up) from a pause of the sensor's, for the caller that found the silence.
 
 Output stamps are the recovered places (integer ns, rounded). The model is integrated on them, so a stream
 has one or two distinct intervals per rate (the period rounded down and up), whatever its stamps do. The
@@ -228,8 +230,8 @@ class SampleClock:
 
     # -- samples ----------------------------------------------------------------------------------------
     def push(self, r_ns: int, payload: Any = None) -> list[tuple[int, Any]]:
-        """One sample arrived with stamp ``r_ns`` [ns] (later than the last one pushed); the samples released
-        now, each ``(recovered stamp [ns], payload)``, in order."""
+        """One sample arrived with stamp ``r_ns`` [ns] (later than the last one pushed, or behind it by jitter);
+        the samples released now, each ``(recovered stamp [ns], payload)``, in order of their places."""
         if self._base is None:
             self._base = int(r_ns)
         return self._absolute(self._take(int(r_ns) - self._base, payload))
