@@ -259,3 +259,22 @@ def test_the_cushion_curves_are_the_occupants(ride, tmp_path):
         np.testing.assert_allclose(line.get_ydata(), want, rtol=1e-12)
         assert float(np.max(want)) == pytest.approx(row["t_peak"], rel=1e-3)
         assert not np.allclose(want, seat_transmissibility(row["cushion_object"].parameters(), f), rtol=1e-3)
+
+
+def test_the_live_page_of_a_constant_input_is_refused_with_the_reason(tmp_path):
+    """The node's ~/report of a constant excitation (the README's first `ros2 topic pub`, z: 1.0): the reason is
+    that there is no vibration to compare cushions on, not a SEAT % of zero; the folder is left empty (the
+    offline reader refuses such a file by itself: 'z is constant ... no vibration in it')."""
+    import numpy as np
+
+    from wc_vibration.core import cushions
+    from wc_vibration.offline import report_live
+
+    stamps = 1_000_000_000 + np.arange(int(70 * 200)) * 5_000_000
+    job = report_live.LivePage(stamps_ns=stamps, values=np.ones(stamps.size), axes=None, input_type="accel",
+                               point="frame", source="test", frame_id="imu_link",
+                               current=cushions.get("roho_high_profile"), cushions=[cushions.get("meridian_wave")],
+                               directory=str(tmp_path), name="still")
+    with pytest.raises(report_live.ReportError, match="the excitation has no vibration in the WK band"):
+        report_live.write_page(job)
+    assert list(tmp_path.iterdir()) == []  # no page, no input bag, no partial

@@ -19,7 +19,7 @@ from .analysis import GROUND_FRAME_ID, INPUTS, integrate, resolve_point
 from ..core import cushions, profiles
 from ..core import exposure as ex
 from ..core import weighting as wt
-from ..core.errors import WcVibrationError
+from ..core.errors import InputError, WcVibrationError
 from ..core.frequency import find_peak
 from ..core.ground_estimate import ground_from_frame
 from ..recordings import Record, sample_rate
@@ -131,6 +131,10 @@ def figures(exc: Record, cushion: str | cushions.Cushion, point: str = "ground",
         segments, accel, restarts = integrate(exc, cushion, point, input_type, only=only, overrides=overrides)
         seat, head, base = ex.exposures(accel[:, [segments.index(s) for s in order]], fs, weighting, daily_hours,
                                         at_support=[True, False, False])
+    if not base.a_w > 0:  # a constant input (the README's first `ros2 topic pub`): no cushion to tell apart
+        raise InputError(f"the excitation has no vibration in the {weighting.upper()} band: its weighted r.m.s. "
+                         f"at the seat base is {base.a_w:g} m/s^2 over {base.duration_s:.1f} s (a constant "
+                         "input?), so there is no exposure to compare cushions on")
     preset = cushions.resolve(cushion)
     peak = find_peak(preset.parameters(overrides))
     return {

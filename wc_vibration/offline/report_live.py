@@ -10,6 +10,7 @@ figures again."""
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -134,10 +135,6 @@ def write_page(job: LivePage) -> str:
         if job.current.name == "custom":
             command += "  # the node's custom cushion: save it to a library and give --current with it"
         try:
-            write_input_bag(job, bag)
-        except WcVibrationError as err:
-            raise ReportError(f"{bag}: the page's input cannot be written ({err})") from None
-        try:
             record = record_of(job)
             settings = report.Settings(hours=job.hours, cushions=job.cushions, current=job.current,
                                        point=job.point, command=command)
@@ -150,10 +147,17 @@ def write_page(job: LivePage) -> str:
             partial.flush()
             follow_umask(partial.fileno())  # the temporary file is 0600: the page reads as any file written
             os.fsync(partial.fileno())
+        try:  # the page's input once the page is made; neither is left without the other
+            write_input_bag(job, bag)
+        except WcVibrationError as err:
+            raise ReportError(f"{bag}: the page's input cannot be written ({err})") from None
         try:
             os.link(partial.name, page)  # fails where the name exists: nothing is overwritten
-        except FileExistsError:
-            raise ReportError(f"{page}: written by another process meanwhile; ask again") from None
+        except OSError as err:
+            shutil.rmtree(bag, ignore_errors=True)
+            if isinstance(err, FileExistsError):
+                raise ReportError(f"{page}: written by another process meanwhile; ask again") from None
+            raise
         return str(page)
     except OSError as err:
         raise ReportError(f"{directory}: cannot write the page ({err.strerror or err})") from None
