@@ -5,7 +5,6 @@ a failed Trigger with the reason, the node running on."""
 from __future__ import annotations
 
 import contextlib
-import html.parser
 import os
 import shlex
 import signal
@@ -24,6 +23,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from cli_runner import run_cli
+from pages import PageNumbers
 from ros_harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 
 FS = 200.0
@@ -64,30 +64,6 @@ def probe(name: str, proc):
     wait_for_subscriber(node, excitation, proc)
     wait_for_publisher(node, out_sub, proc)
     return node, excitation, outputs, report
-
-
-class _Cells(html.parser.HTMLParser):
-    """The cushions of a page's table, every number it carries (``data-value``, in order) and its command."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.cushions: list[str] = []
-        self.values: list[str] = []
-        self.codes: list[str] = []
-        self._code = False
-
-    def handle_starttag(self, tag, attrs):
-        a = dict(attrs)
-        if tag == "tr" and "data-cushion" in a:
-            self.cushions.append(a["data-cushion"])
-        if "data-value" in a:
-            self.values.append(a["data-value"])
-        self._code = tag == "code"
-
-    def handle_data(self, data):
-        if self._code:
-            self.codes.append(data)
-            self._code = False
 
 
 def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_file(tmp_path, rclpy_context):
@@ -131,7 +107,7 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
             second = Path(two.message)
             assert second != page and second.parent == folder and page.read_bytes() == kept
             assert not [p for p in folder.iterdir() if p.name.startswith(".")]  # no partial left
-            cells = _Cells()
+            cells = PageNumbers()
             cells.feed(second.read_text(encoding="utf-8"))
             assert sorted(cells.cushions) == ["meridian_wave", "roho_high_profile"]
             text = second.read_text(encoding="utf-8")
@@ -146,7 +122,7 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
             words[words.index("--out") + 1] = str(tmp_path / "again.html")
             again = run_cli(words)
             assert again.returncode == 0, again.stderr
-            replay = _Cells()
+            replay = PageNumbers()
             replay.feed((tmp_path / "again.html").read_text(encoding="utf-8"))
             assert replay.cushions == cells.cushions and len(replay.values) == len(cells.values) > 20
             for live_value, offline_value in zip(cells.values, replay.values):

@@ -278,3 +278,39 @@ def test_the_live_page_of_a_constant_input_is_refused_with_the_reason(tmp_path):
     with pytest.raises(report_live.ReportError, match="the excitation has no vibration in the WK band"):
         report_live.write_page(job)
     assert list(tmp_path.iterdir()) == []  # no page, no input bag, no partial
+
+
+def test_a_live_page_with_three_axes_is_made_again_from_its_input_bag(tmp_path):
+    """The node's ~/report of an IMU with input.axis gravity (three gravity-aligned axes), written ROS-free by
+    the worker's function: the page's own `wc-vibration report` command on its `_input` bag gives every number
+    of the page again (38 here, identical)."""
+    import shlex
+
+    import numpy as np
+    import scipy.signal
+
+    from cli_runner import run_cli
+    from pages import PageNumbers
+    from wc_vibration.core import cushions
+    from wc_vibration.offline import report_live
+
+    n = int(70 * 200)
+    b, a = scipy.signal.butter(4, 20.0, fs=200.0)
+    axes = scipy.signal.lfilter(b, a, np.random.default_rng(3).standard_normal((n, 3)), axis=0) * [0.3, 0.2, 1.0]
+    job = report_live.LivePage(
+        stamps_ns=1_766_000_000_000_000_000 + np.arange(n) * 5_000_000, values=axes[:, 2].copy(), axes=axes,
+        input_type="accel", point="frame", source="test", frame_id="imu_link_gravity",
+        current=cushions.get("roho_high_profile"), cushions=[cushions.get("roho_high_profile"),
+                                                             cushions.get("meridian_wave")],
+        directory=str(tmp_path), name="tri", topic="/excitation")
+    live = PageNumbers()
+    live.feed(open(report_live.write_page(job), encoding="utf-8").read())
+    words = shlex.split(next(c for c in live.codes if c.startswith("wc-vibration report ")))[1:]
+    words[words.index("--out") + 1] = str(tmp_path / "again.html")
+    result = run_cli(words)
+    assert result.returncode == 0, result.stderr
+    again = PageNumbers()
+    again.feed((tmp_path / "again.html").read_text(encoding="utf-8"))
+    assert len(live.values) == len(again.values) > 30 and again.cushions == live.cushions
+    for x, y in zip(live.values, again.values):
+        assert (x == y == "") or float(y) == pytest.approx(float(x), rel=1e-9, abs=1e-12)
