@@ -1,9 +1,9 @@
 """Ctrl-C at any moment of any ``wc-vibration`` command: one line on stderr, exit 130, nothing half-written.
 
 Each command is started in its own process group and sent SIGINT (as a terminal's Ctrl-C reaches the whole
-foreground group) 0.2 s after it starts, while it imports what it needs, and 0.8 s after, while it computes or
-writes; every command here takes over 1 s on 2 idle cores (``modes`` about 1 s: it is interrupted at 0.2 s
-only), so the interrupt always lands inside it.
+foreground group) 0.2 s after it starts, while it imports what it needs, and half-way through its own run,
+timed by one uninterrupted run just before, while it computes or writes (``modes``, about 1 s, is interrupted
+at 0.2 s only); so the interrupt lands inside it on a fast machine and on a slow one.
 """
 
 from __future__ import annotations
@@ -66,15 +66,27 @@ def _entry_reached_s() -> float:
     return time.monotonic() - start
 
 
-@pytest.mark.parametrize("name, delay_s", [("modes", 0.2)] + [(name, d) for name in LONG for d in (0.2, 0.8)])
-def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, delay_s):
+def _working_s(ride: Path, name: str, scratch: Path, ready_s: float) -> float:
+    """When to interrupt ``name`` while it works: half-way through what it does after reaching the package,
+    timed by one uninterrupted run just before (into ``scratch``), and at least 0.3 s in. A fixed delay broke
+    on a fast machine: a command done at 0.8 s left its finished file, or took the signal while exiting."""
+    scratch.mkdir()
+    start = time.monotonic()
+    subprocess.run([str(EXE), *_commands(ride, scratch)[name]], capture_output=True, check=True)
+    return max(0.3, 0.5 * (time.monotonic() - start - ready_s))
+
+
+@pytest.mark.parametrize("name, phase", [("modes", "importing")]
+                         + [(name, p) for name in LONG for p in ("importing", "working")])
+def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, phase):
     """The delay counts from when the command reaches the package (wc_vibration.console, which installs the
     handler): a SIGINT while Python itself is still starting (site, the package lookup: ~40 ms idle, far longer
     on a loaded machine) ends it inside Python's own start-up, which no program can catch. 0.2 s later the
-    command is still importing what it needs."""
+    command is still importing what it needs; "working" is half-way through the command's own run."""
     out = tmp_path / "out"
     out.mkdir()
     ready_s = _entry_reached_s()
+    delay_s = 0.2 if phase == "importing" else _working_s(ride, name, tmp_path / "timed", ready_s)
     proc = subprocess.Popen([str(EXE), *_commands(ride, out)[name]], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
