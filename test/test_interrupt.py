@@ -1,9 +1,11 @@
-"""Ctrl-C at any moment of any ``wc-vibration`` command: one line on stderr, exit 130, nothing half-written.
+"""Ctrl-C at any moment of any ``wc-vibration`` command: one line on stderr, exit 130, nothing half-written (an
+output finished before the interrupt is whole, equal to an uninterrupted run's; while importing, nothing).
 
 Each command is started in its own process group and sent SIGINT (as a terminal's Ctrl-C reaches the whole
-foreground group) 0.2 s after it starts, while it imports what it needs, and half-way through its own run,
-timed by one uninterrupted run just before, while it computes or writes (``modes``, about 1 s, is interrupted
-at 0.2 s only); so the interrupt lands inside it on a fast machine and on a slow one.
+foreground group) as soon as it has loaded numpy, while it imports what it needs, and half-way through what it
+does after that, timed by one uninterrupted run just before, while it computes or writes (``modes``, about
+1 s, is interrupted while importing only): moments of the process itself, so the interrupt lands inside it on
+a fast machine and on a slow one.
 """
 
 from __future__ import annotations
@@ -58,39 +60,52 @@ def _commands(ride: Path, out: Path) -> dict[str, list[str]]:
 LONG = ["transmissibility", "weighting", "profile", "analyze", "exposure", "compare", "calibrate", "report", "study"]
 
 
-def _entry_reached_s() -> float:
-    """How long a command takes now until its console script has imported wc_vibration.console, where its SIGINT
-    handler is installed: the interpreter's start, site, the venv's .pth files and the package lookup."""
-    start = time.monotonic()
-    subprocess.run([sys.executable, "-c", "import wc_vibration.console"], check=True)
-    return time.monotonic() - start
+def _numpy_loaded(proc: subprocess.Popen) -> float | None:
+    """Wait until ``proc`` has loaded numpy's core library (its /proc maps show it) and return that moment
+    (monotonic), or None if it ended first. The console script imports wc_vibration.console, which installs the
+    SIGINT handler, before anything imports numpy (the package's __init__ imports nothing), so from then on a
+    Ctrl-C is the command's to handle: a moment seen in the process itself, not guessed from another one's
+    start-up time (which a busy machine stretches)."""
+    maps = Path(f"/proc/{proc.pid}/maps")
+    while proc.poll() is None:
+        try:
+            if "_multiarray_umath" in maps.read_text():
+                return time.monotonic()
+        except OSError:
+            return None
+        time.sleep(0.002)
+    return None
 
 
-def _working_s(ride: Path, name: str, scratch: Path, ready_s: float) -> float:
-    """When to interrupt ``name`` while it works: half-way through what it does after reaching the package,
-    timed by one uninterrupted run just before (into ``scratch``), and at least 0.3 s in. A fixed delay broke
-    on a fast machine: a command done at 0.8 s left its finished file, or took the signal while exiting."""
+def _work_s(ride: Path, name: str, scratch: Path) -> float:
+    """How long ``name`` runs after it has loaded numpy, timed by one uninterrupted run (into ``scratch``)."""
     scratch.mkdir()
-    start = time.monotonic()
-    subprocess.run([str(EXE), *_commands(ride, scratch)[name]], capture_output=True, check=True)
-    return max(0.3, 0.5 * (time.monotonic() - start - ready_s))
+    proc = subprocess.Popen([str(EXE), *_commands(ride, scratch)[name]], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        loaded = _numpy_loaded(proc)
+        assert proc.wait(timeout=120) == 0 and loaded is not None
+        return time.monotonic() - loaded
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
 
 
 @pytest.mark.parametrize("name, phase", [("modes", "importing")]
                          + [(name, p) for name in LONG for p in ("importing", "working")])
 def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, phase):
-    """The delay counts from when the command reaches the package (wc_vibration.console, which installs the
-    handler): a SIGINT while Python itself is still starting (site, the package lookup: ~40 ms idle, far longer
-    on a loaded machine) ends it inside Python's own start-up, which no program can catch. 0.2 s later the
-    command is still importing what it needs; "working" is half-way through the command's own run."""
+    """"importing": SIGINT as soon as the command has loaded numpy, with the rest of what it imports to come;
+    "working": half-way through what its own uninterrupted run did after that, while it computes or writes."""
     out = tmp_path / "out"
     out.mkdir()
-    ready_s = _entry_reached_s()
-    delay_s = 0.2 if phase == "importing" else _working_s(ride, name, tmp_path / "timed", ready_s)
+    delay_s = 0.0 if phase == "importing" else 0.5 * _work_s(ride, name, tmp_path / "timed")
     proc = subprocess.Popen([str(EXE), *_commands(ride, out)[name]], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:
-        time.sleep(ready_s + delay_s)
+        loaded = _numpy_loaded(proc)
+        assert loaded is not None, proc.communicate()
+        time.sleep(max(loaded + delay_s - time.monotonic(), 0.0))
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -110,7 +125,18 @@ def test_ctrl_c_is_one_line_exit_130_and_leaves_nothing(tmp_path, ride, name, ph
         assert len(lines) == 1 and "interrupted" in lines[0], err
         return
     assert len(lines) == 1 and lines[0].startswith("wc-vibration: interrupted"), err
-    assert left == [], "left behind"
+    if phase == "importing":  # nothing is opened while importing
+        assert left == [], "left behind"
+    for item in left:  # an output finished before the interrupt is whole: as the uninterrupted run wrote it
+        assert _same(out / item, tmp_path / "timed" / item), f"{item} is not what an uninterrupted run writes"
+
+
+def _same(a: Path, b: Path) -> bool:
+    """A file byte for byte, a folder by its files' relative names and sizes."""
+    if a.is_file():
+        return b.is_file() and a.read_bytes() == b.read_bytes()
+    files = lambda d: sorted((str(p.relative_to(d)), p.stat().st_size) for p in d.rglob("*") if p.is_file())  # noqa: E731
+    return b.is_dir() and files(a) == files(b)
 
 
 def test_ctrl_c_inside_an_extensions_initialisation_is_still_one_line(monkeypatch, capsys):
