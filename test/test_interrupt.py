@@ -162,3 +162,42 @@ def test_ctrl_c_inside_an_extensions_initialisation_is_still_one_line(monkeypatc
     monkeypatch.setattr(model, "cmd_cushions", broken_import)
     with pytest.raises(ImportError, match="nothing"):  # a real missing module is no interrupt
         cli.main(["cushions"])
+
+
+def test_ctrl_c_wrapped_by_set_name_or_swallowed_by_a_callback_is_still_one_line(monkeypatch, capsys):
+    """Two more places a SIGINT can land while a command imports or cleans up (both seen in a fresh-clone run of
+    the interrupt test above): inside a class's __set_name__, which Python 3.11 wraps in a RuntimeError caused by
+    the KeyboardInterrupt; and inside a weakref callback, where Python prints 'Exception ignored' and would run
+    on. Both end the command with exit 130 and one line."""
+    import weakref
+
+    from wc_vibration import cli
+    from wc_vibration.cli import model
+
+    def wrapped(_args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as err:
+            raise RuntimeError("Error calling __set_name__") from err
+
+    monkeypatch.setattr(model, "cmd_cushions", wrapped)
+    assert cli.main(["cushions"]) == 130
+    assert capsys.readouterr().err.startswith("wc-vibration: interrupted")
+
+    class Thing:
+        pass
+
+    def swallowed(_args):
+        def callback(_ref):
+            raise KeyboardInterrupt
+        thing = Thing()
+        keep = weakref.ref(thing, callback)
+        del thing  # the callback runs and raises where Python can only report it
+        for _ in range(10_000):  # the command's own work goes on: the interrupt must reach it
+            sum(range(10))
+        return 0 if keep is not None else 1
+
+    monkeypatch.setattr(model, "cmd_cushions", swallowed)
+    assert cli.main(["cushions"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("wc-vibration: interrupted") and "ignored" not in err

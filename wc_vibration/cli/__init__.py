@@ -38,6 +38,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     removed on the way out (``bags.atomic_path``) before the one line is printed.
     """
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    previous_hook, sys.unraisablehook = sys.unraisablehook, _unraisable
+    _COMMAND.update(running=True, swallowed=False)
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -46,6 +48,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.damping is None and args.stiffness is None and args.mass is None:
                 args.cushion = "all"
         code = int(args.func(args))
+        if _COMMAND["swallowed"]:  # a Ctrl-C Python could not raise came while the command finished
+            raise KeyboardInterrupt
     except WcVibrationError as err:
         sources.flush(False)  # a failed command says one line
         print(f"{PROG}: error: {err}", file=sys.stderr)
@@ -54,22 +58,52 @@ def main(argv: Sequence[str] | None = None) -> int:
         sources.flush(False)
         sys.stderr.write(interrupted_line(PROG))
         return EXIT_INTERRUPTED
-    except ImportError as err:
-        if not _interrupted(err):
-            raise
-        # Ctrl-C inside a C extension's initialisation (scipy's, while a command imports it) surfaces as an
-        # ImportError caused by the KeyboardInterrupt: still an interrupt, one line
-        sources.flush(False)
-        sys.stderr.write(interrupted_line(PROG))
-        return EXIT_INTERRUPTED
     except BrokenPipeError:
         raise  # console_main exits quietly
-    except OSError as err:
+    except Exception as err:
+        if _interrupted(err):
+            # Ctrl-C inside a C extension's initialisation (scipy's, while a command imports it) or a class's
+            # __set_name__ surfaces as an ImportError or RuntimeError caused by the KeyboardInterrupt: still an
+            # interrupt, one line
+            sources.flush(False)
+            sys.stderr.write(interrupted_line(PROG))
+            return EXIT_INTERRUPTED
+        if not isinstance(err, OSError):
+            raise
         sources.flush(False)
         print(f"{PROG}: error: {err.strerror or err}: {err.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
+    finally:
+        sys.unraisablehook = previous_hook
+        _COMMAND["running"] = False
     sources.flush()
     return code
+
+
+#: Whether a command is running in :func:`main`, and whether a Ctrl-C was swallowed meanwhile (:func:`_unraisable`).
+_COMMAND = {"running": False, "swallowed": False}
+
+
+def _unraisable(unraisable) -> None:
+    """A Ctrl-C that lands in a callback Python cannot raise from (a weakref's, a __del__) would be printed as
+    'Exception ignored' and the command would run on: raise SIGINT again, so that it arrives in the command's
+    own code as the KeyboardInterrupt :func:`main` turns into one line (and should the command finish first, it
+    still ends as interrupted). Anything else as Python reports it."""
+    if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+        import os
+        import threading
+
+        _COMMAND["swallowed"] = True  # main ends the command as interrupted even if it finishes first
+
+        def again() -> None:  # not from the hook itself: Python would run the handler in it and ignore it again
+            if _COMMAND["running"]:
+                os.kill(os.getpid(), signal.SIGINT)
+
+        timer = threading.Timer(0.001, again)
+        timer.daemon = True
+        timer.start()
+        return
+    sys.__unraisablehook__(unraisable)
 
 
 def _interrupted(err: BaseException) -> bool:
