@@ -139,19 +139,24 @@ def _same(a: Path, b: Path) -> bool:
     return b.is_dir() and files(a) == files(b)
 
 
+def _caused_by_ctrl_c(kind: type[Exception], message: str):
+    """A command that fails with ``kind(message)`` raised from a KeyboardInterrupt, as Python reports a SIGINT
+    that lands inside a C extension's initialisation (ImportError) or a class's __set_name__ (RuntimeError)."""
+    def command(_args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as err:
+            raise kind(message) from err
+    return command
+
+
 def test_ctrl_c_inside_an_extensions_initialisation_is_still_one_line(monkeypatch, capsys):
     """A SIGINT while a C extension initialises (scipy's, imported by a command) reaches Python as an ImportError
     caused by the KeyboardInterrupt (seen once in a fresh-clone run, at 0.8 s into calibrate): exit 130, one line."""
     from wc_vibration import cli
     from wc_vibration.cli import model
 
-    def interrupted_import(_args):
-        try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as err:
-            raise ImportError("initialization failed") from err
-
-    monkeypatch.setattr(model, "cmd_cushions", interrupted_import)
+    monkeypatch.setattr(model, "cmd_cushions", _caused_by_ctrl_c(ImportError, "initialization failed"))
     assert cli.main(["cushions"]) == 130
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("wc-vibration: interrupted")
@@ -174,13 +179,7 @@ def test_ctrl_c_wrapped_by_set_name_or_swallowed_by_a_callback_is_still_one_line
     from wc_vibration import cli
     from wc_vibration.cli import model
 
-    def wrapped(_args):
-        try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as err:
-            raise RuntimeError("Error calling __set_name__") from err
-
-    monkeypatch.setattr(model, "cmd_cushions", wrapped)
+    monkeypatch.setattr(model, "cmd_cushions", _caused_by_ctrl_c(RuntimeError, "Error calling __set_name__"))
     assert cli.main(["cushions"]) == 130
     assert capsys.readouterr().err.startswith("wc-vibration: interrupted")
 

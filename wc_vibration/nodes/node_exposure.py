@@ -257,10 +257,11 @@ class ExposureMixin:
         """Missed samples (counted against the recovered clock, or by the stamp intervals with input.clock
         stamps) and the clock's state."""
         clock = self.clock
+        samples, times = self.lost
+        missed = {"samples_missed": str(samples), "intervals_with_missed_samples": str(times)}
         if clock is None:
-            return {"samples_missed": str(self.missed_samples),
-                    "intervals_with_missed_samples": str(self.missed_intervals), "clock": "stamps"}
-        return {"samples_missed": str(clock.lost), "intervals_with_missed_samples": str(clock.losses),
+            return {**missed, "clock": "stamps"}
+        return {**missed,
                 "clock": "recovered" if clock.settled else "settling",
                 "clock_rate_hz": f"{NS_PER_S / clock.period_ns:.4f}" if clock.period_ns else "nan",
                 "clock_stamps": "timely" if clock.timely else "bursty or jittered",
@@ -270,7 +271,7 @@ class ExposureMixin:
     def _recent_losses(self, now: float, window_s: float) -> tuple[int, int]:
         """(lost, lost + processed) within about the last ``window_s`` of the steady clock, as
         :meth:`_recent_rejections` counts."""
-        lost = self.clock.lost if self.clock is not None else self.missed_samples
+        lost = self.lost[0]
         history = self._loss_history
         history.append((now, lost, self.processed))
         while len(history) > 1 and history[1][0] <= now - window_s:

@@ -304,6 +304,14 @@ class InputMixin:
         self.exposure.push(t_ns, (out[r0], out[r1], out[r2]))
         self.processed += 1
 
+    @property
+    def lost(self) -> tuple[int, int]:
+        """(samples lost on the way, times it happened): counted against the recovered clock, or by the stamp
+        intervals with input.clock stamps."""
+        if self.clock is not None:
+            return self.clock.lost, self.clock.losses
+        return self.missed_samples, self.missed_intervals
+
     def _count_missed(self, dt_ns: int) -> None:
         """Count an interval that spans whole sample intervals with no sample (lost on the way: best effort, a
         full queue): by the exposure's rate once known, before that by the median of the first intervals."""
