@@ -65,6 +65,14 @@ def _save_cushion(args: argparse.Namespace, damping: float, stiffness: float, ma
 def _calibrate_paper(args: argparse.Namespace) -> int:
     from ..offline import calibration as offline
 
+    if args.write_set:
+        from ..offline import cushion_sets
+
+        data = cushion_sets.write(args.write_set)["presets"]
+        kept = sum(1 for c in data.values() if c["provenance"]["reproduces_measured"])
+        print(f"wrote {args.write_set}: the measured set, {kept} of {len(data)} cushions reproduce Table 4's measured "
+              "pair (the others carry the nearest reachable values, flagged)")
+        return 0
     rows = offline.paper(args.fmax)
     if args.json:
         print(json.dumps(rows, indent=2))
@@ -107,6 +115,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                        "pairs, with no curve to draw: leave out --plot (the printed table has the figures)")
     if args.save and args.paper:
         raise CliError("--save takes one fitted cushion; --paper fits seven")
+    if args.write_set and not args.paper:
+        raise CliError("--write-set writes the measured set, which --paper derives: give --paper")
     if args.paper:
         return _calibrate_paper(args)
     table = catalog(args)
@@ -201,6 +211,8 @@ def add_parsers(sub) -> None:
     ca.add_argument("--f-res", type=positive_float, metavar="HZ", help="a measured resonance frequency [Hz]")
     ca.add_argument("--t-peak", type=positive_float, metavar="T", help="a measured peak transmissibility [-]")
     ca.add_argument("--paper", action="store_true", help="fit every cushion to the paper's measured Table 4 pair")
+    ca.add_argument("--write-set", metavar="FILE.yaml", help="with --paper: write the measured cushion set (the form "
+                    "of config/cushions_measured.yaml, which it made) to FILE.yaml")
     ca.add_argument("--start", metavar="CUSHION", help="cushion to start from (default: the config default); "
                     "every other preset is tried as a start too")
     ca.add_argument("--fit", default="damping,stiffness",

@@ -71,7 +71,7 @@ def catalog(args: argparse.Namespace) -> dict[str, cushions.Cushion]:
     libraries = list(getattr(args, "cushion_library", None) or [])
     if getattr(args, "save", None) and libraries and not Path(libraries[-1]).exists():
         libraries.pop()
-    return cushions.catalog(libraries)
+    return cushions.catalog(libraries, getattr(args, "cushion_set", None) or cushions.DEFAULT_SET)
 
 
 def chosen(args: argparse.Namespace, names: Sequence[str]) -> list[cushions.Cushion]:
@@ -125,6 +125,12 @@ def library_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cushion-library", action="append", metavar="FILE.yaml",
                         help="a user cushion library (the form of config/cushions.yaml; repeatable): its cushions "
                         "are used by name beside the presets")
+
+
+def cushion_set_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--cushion-set", choices=["simulation", "measured"], default="simulation",
+                        help="the presets' parameter set: simulation, Table 2 as published (default), or measured, "
+                        "the c4/k4 that reproduce Table 4's measured f_res and T_peak (docs/calibration.md)")
 
 
 def unit_interval(text: str) -> float:

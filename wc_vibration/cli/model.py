@@ -8,8 +8,8 @@ import json
 
 import numpy as np
 
-from .common import (CliError, catalog, check_band, library_option, nonnegative_float, positive_float, print_table,
-                     selected_models)
+from .common import (CliError, catalog, check_band, cushion_set_option, library_option, nonnegative_float,
+                     positive_float, print_table, selected_models)
 
 
 def cmd_transmissibility(args: argparse.Namespace) -> int:
@@ -17,8 +17,12 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
 
     from ..core.frequency import find_peak, seat_transmissibility
 
+    from ..core.cushion_sets import TOLERANCE_F_HZ, TOLERANCE_T
+    from ..offline.calibration import paper_targets
+
     check_band(args.fmin, args.fmax, args.df)
     models = selected_models(args)
+    targets = paper_targets()
     freqs = np.linspace(args.fmin, args.fmax, int(round((args.fmax - args.fmin) / args.df)) + 1)
     rows, curves = [], []
     for name, label, params in models:
@@ -27,8 +31,14 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
         rows.append({
             "cushion": name, "label": label, "damping": cushion["damping"], "stiffness": cushion["stiffness"],
             "mass": cushion["mass"], "f_res_hz": round(peak.f_res_hz, 4), "t_peak": round(peak.t_peak, 4),
-            "group": cushions.group(cushion["damping"], cushion["stiffness"]),
+            "group": cushions.group(cushion["damping"], cushion["stiffness"]), "cushion_set": args.cushion_set,
         })
+        target = targets.get(name)  # Table 4's measured pair: presets only (not a custom or library cushion)
+        rows[-1].update(measured_f_res_hz=None if target is None else float(target["f_res_hz"]),
+                        measured_t_peak=None if target is None else float(target["t_peak"]),
+                        reproduces_measured=None if target is None else bool(
+                            abs(peak.f_res_hz - target["f_res_hz"]) <= TOLERANCE_F_HZ
+                            and abs(peak.t_peak - target["t_peak"]) <= TOLERANCE_T))
         curves.append((label, freqs, seat_transmissibility(params, freqs)))
     if args.csv:
         from ..bags.io import atomic_file
@@ -45,13 +55,22 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
-        print_table(rows, [("cushion", "cushion", "s"), ("label", "label", "s"), ("c4 [N*s/m]", "damping", ".0f"),
+        shown = [{**r, "mf": _opt(r["measured_f_res_hz"], ".2f"), "mt": _opt(r["measured_t_peak"], ".2f"),
+                  "rep": {None: "-", True: "yes", False: "no"}[r["reproduces_measured"]]} for r in rows]
+        print_table(shown, [("cushion", "cushion", "s"), ("label", "label", "s"), ("c4 [N*s/m]", "damping", ".0f"),
                             ("k4 [N/m]", "stiffness", ".0f"), ("m4 [kg]", "mass", ".2f"),
-                            ("f_res [Hz]", "f_res_hz", ".2f"), ("T_peak", "t_peak", ".3f"), ("group", "group", "s")])
+                            ("f_res [Hz]", "f_res_hz", ".2f"), ("T_peak", "t_peak", ".3f"), ("group", "group", "s"),
+                            ("measured f_res", "mf", "s"), ("measured T_peak", "mt", "s"), ("reproduced", "rep", "s")])
+        print(f"cushion set: {args.cushion_set}; measured: Table 4's measured columns (reproduced: within "
+              f"{TOLERANCE_F_HZ:g} Hz and {TOLERANCE_T:g})")
         for path, what in ((args.csv, "curves"), (args.plot, "plot")):
             if path:
                 print(f"wrote {what}: {path}")
     return 0
+
+
+def _opt(value, fmt: str) -> str:
+    return "-" if value is None else format(value, fmt)
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
@@ -155,6 +174,7 @@ def add_parsers(sub) -> None:
     tr.add_argument("--json", action="store_true", help="print JSON")
     tr.add_argument("--csv", metavar="FILE", help="write T_seat curves (frequency_hz, one column per cushion)")
     tr.add_argument("--plot", metavar="FILE.png", help="write a Figure-2-style plot")
+    cushion_set_option(tr)
     library_option(tr)
     tr.set_defaults(func=cmd_transmissibility)
 
@@ -162,11 +182,13 @@ def add_parsers(sub) -> None:
     mo.add_argument("--cushion", help="preset or library cushion (default: the config default)")
     _custom_cushion_options(mo)
     mo.add_argument("--json", action="store_true", help="print JSON")
+    cushion_set_option(mo)
     library_option(mo)
     mo.set_defaults(func=cmd_modes)
 
     cu = sub.add_parser("cushions", help="list the cushion presets")
     cu.add_argument("--json", action="store_true", help="print JSON")
+    cushion_set_option(cu)
     library_option(cu)
     cu.set_defaults(func=cmd_cushions)
 

@@ -4,6 +4,11 @@ A cushion library is a YAML file of the same form as ``config/cushions.yaml`` (a
 name -> label, damping [N*s/m], stiffness [N/m], mass [kg]), each entry optionally with a ``provenance``
 mapping (``wc-vibration calibrate --save`` writes one). :func:`catalog` puts the presets and any libraries
 side by side; a library may not reuse a preset's name.
+
+Two parameter sets of the seven presets (:data:`SETS`): *simulation*, Table 2 (``config/cushions.yaml``, the
+paper's model as published, the default), and *measured*, the c4/k4 that reproduce Table 4's measured f_res and
+T_peak (``config/cushions_measured.yaml``, the rule in :mod:`wc_vibration.core.cushion_sets`). A library's
+cushions are the same in both.
 """
 
 from __future__ import annotations
@@ -45,6 +50,18 @@ class Cushion:
         return ModelParameters.from_config(self.as_mapping(), overrides)
 
 
+#: The cushion parameter sets, the default first: name -> the config file of its presets.
+SETS = {"simulation": "cushions.yaml", "measured": "cushions_measured.yaml"}
+DEFAULT_SET = "simulation"
+
+
+def check_set(name: str) -> str:
+    """``name`` if it is a parameter set; ConfigError listing the sets otherwise."""
+    if name not in SETS:
+        raise ConfigError(f"unknown cushion set {name!r}; valid: {', '.join(SETS)}")
+    return name
+
+
 def _raw() -> dict:
     data = load_yaml("cushions.yaml")
     if not isinstance(data.get("presets"), dict) or not data["presets"]:
@@ -67,9 +84,18 @@ def _entries(raw: Mapping, source: str) -> dict[str, Cushion]:
     return out
 
 
-def presets() -> dict[str, Cushion]:
-    """All presets of ``config/cushions.yaml``, in file order (Table 2)."""
-    return _entries(_raw()["presets"], "config/cushions.yaml")
+def presets(cushion_set: str = DEFAULT_SET) -> dict[str, Cushion]:
+    """All presets of a parameter set (:data:`SETS`), in Table 2's order."""
+    table2 = _entries(_raw()["presets"], "config/cushions.yaml")
+    if check_set(cushion_set) == DEFAULT_SET:
+        return table2
+    name = SETS[cushion_set]
+    data = load_yaml(name)
+    entries = _entries(data.get("presets") or {}, f"config/{name}")
+    missing = sorted(set(table2) - set(entries))
+    if missing:
+        raise ConfigError(f"config/{name} lacks cushion {missing[0]!r} of config/cushions.yaml")
+    return {key: entries[key] for key in table2}
 
 
 def load_library(path: str | os.PathLike[str]) -> dict[str, Cushion]:
@@ -98,9 +124,10 @@ def load_library(path: str | os.PathLike[str]) -> dict[str, Cushion]:
     return out
 
 
-def catalog(libraries: Sequence[str | os.PathLike[str]] = ()) -> dict[str, Cushion]:
-    """The presets followed by the cushions of each library file; a name defined twice is refused."""
-    out = presets()
+def catalog(libraries: Sequence[str | os.PathLike[str]] = (), cushion_set: str = DEFAULT_SET) -> dict[str, Cushion]:
+    """The presets (of ``cushion_set``) followed by the cushions of each library file; a name defined twice is
+    refused."""
+    out = presets(cushion_set)
     for path in libraries:
         for name, cushion in load_library(path).items():
             if name in out:
@@ -213,3 +240,12 @@ def group(damping: float, stiffness: float) -> str:
         return str(names[f"{stiff}_{damp}"])
     except (KeyError, TypeError, ValueError) as err:
         raise ConfigError(f"config/cushions.yaml 'groups' is incomplete: {err}") from err
+
+
+def in_every_set(cushion: Cushion) -> list[Cushion]:
+    """The cushion as each parameter set has it: a preset (of either set) once per set, any other cushion (a
+    library's, a calibrated one) as it is."""
+    sources = {f"config/{file}" for file in SETS.values()}
+    if cushion.source not in sources or cushion.name not in presets():
+        return [cushion]
+    return [presets(name)[cushion.name] for name in SETS]
