@@ -54,6 +54,20 @@ bounds:
 # A body mass converts to a seated mass with seated_fraction: about 75 % of body weight rests on the seat
 # when sitting (Panero & Zelnik, Human Dimension and Interior Space, 1979); the paper's occupant is then a
 # 60.67 / 0.75 = 80.9 kg person. Give seated_mass_kg instead of body_mass_kg where it was measured.
+# Predicted cushion figures carry an envelope over the occupant (wc_vibration/offline/predictions.py): a stated
+# mass is taken as +- stated_mass_uncertainty of its seated mass (our choice: the seated fraction itself is known
+# to about +-0.05 of 0.75, i.e. +-7 %, and a weighing to a few kg); with none stated, anyone of
+# population_body_mass_kg (a round adult range, our choice; the paper's occupant, 80.9 kg, lies inside) may sit on
+# the cushion.
 occupant:
   seated_fraction: 0.75
   seated_mass_bounds_kg: [15.0, 200.0]
+  stated_mass_uncertainty: 0.10
+  population_body_mass_kg: [60.0, 100.0]
+# The band the paper compared the model with measurements in (Table 4, Figures 2-3: 0-20 Hz; ISO 2631-1's Wk
+# starts at 0.5 Hz). Above it T_seat is the model's asymptote c4 / (c4 + c5), no cushion property anyone
+# measured. Where more than max_outside_fraction of a ride's Wk-weighted input power lies outside band_hz, the
+# cushions are not ranked on it (our threshold: a quarter; docs/exposure.md gives the shares measured).
+validated_band:
+  band_hz: [0.5, 20.0]
+  max_outside_fraction: 0.25

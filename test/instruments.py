@@ -36,13 +36,15 @@ class Motion:
         return np.column_stack([np.interp(times_s, self.t, self.accel[:, j]) for j in range(3)])
 
 
-def motion(duration_s: float = 30.0, seed: int = 11, vertical_rms: float = 0.6) -> Motion:
-    """Band-limited (0.5-25 Hz: the band of a wheelchair's vibration, within reach of a 100 Hz phone) random
-    motion sampled at 4 kHz: vertical ``vertical_rms``, fore-aft and lateral at 40 % and 30 % of it."""
+def motion(duration_s: float = 30.0, seed: int = 11, vertical_rms: float = 0.6,
+           band_hz: tuple[float, float] = (0.5, 25.0)) -> Motion:
+    """Band-limited random motion sampled at 4 kHz (default 0.5-25 Hz: the band of a wheelchair's vibration, within
+    reach of a 100 Hz phone; a car's engine and road reach far higher): vertical ``vertical_rms``, fore-aft and
+    lateral at 40 % and 30 % of it."""
     fs = 4000.0
     n = int(duration_s * fs) + 1
     rng = np.random.default_rng(seed)
-    sos = scipy.signal.butter(4, [0.5, 25.0], btype="bandpass", fs=fs, output="sos")
+    sos = scipy.signal.butter(4, list(band_hz), btype="bandpass", fs=fs, output="sos")
     pad = int(4 * fs)  # the filter's start and end transients are cut off: a ride has no edges
     raw = scipy.signal.sosfiltfilt(sos, rng.normal(size=(n + 2 * pad, 3)), axis=0)[pad:pad + n]
     raw /= raw.std(axis=0)

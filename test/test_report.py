@@ -113,14 +113,21 @@ def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
     predicted = rows(page, "predicted-cushions")
     assert set(predicted) == set(compare) | {"calibrated"}  # the seat pad's cushion predicted beside them
     calibrated = predicted.pop("calibrated")
-    assert {r["cushion"]: r["rank"] for r in data["predicted"]["rows"]}["calibrated"] == calibrated[0]
-    by_rank = sorted(predicted, key=lambda k: predicted[k][0])
-    assert by_rank == sorted(compare, key=lambda k: compare[k]["rank"])  # the same order, one more among them
-    for name, (rank, seat_a_w, seat_vdv, daily_vdv, head_a_w, seat_percent, change, t_peak, f_res) in predicted.items():
+    assert {r["cushion"]: r["rank_group"] for r in data["predicted"]["rows"]}["calibrated"] == calibrated[0]
+    by_vdv = sorted(predicted, key=lambda k: predicted[k][1])
+    assert by_vdv == list(compare)  # compare's order (by nominal seat VDV)
+    current = compare["roho_high_profile"]
+    for name, (group, seat_vdv, seat_a_w, daily_vdv, seat_percent, change, f_res, t_peak) in predicted.items():
         want = compare[name]
-        assert (seat_a_w, seat_vdv, daily_vdv, head_a_w, seat_percent) == pytest.approx(
-            (want["seat_a_w"], want["seat_vdv"], want["daily_vdv"], want["head_a_w"], want["seat_percent"]), rel=1e-12)
-        assert change == pytest.approx(100 * (want["seat_vdv"] / compare["roho_high_profile"]["seat_vdv"] - 1), rel=1e-9)
+        assert group == want["rank_group"]
+        assert (seat_a_w, seat_vdv, daily_vdv, seat_percent, t_peak, f_res) == pytest.approx(
+            (want["seat_a_w"], want["seat_vdv"], want["daily_vdv"], want["seat_percent"], want["t_peak"],
+             want["f_res_hz"]), rel=1e-12)
+        apart = want["seat_vdv_ci"][0] > current["seat_vdv_ci"][1] or want["seat_vdv_ci"][1] < current["seat_vdv_ci"][0]
+        if apart:  # a change only where the intervals do not overlap
+            assert change == pytest.approx(100 * (want["seat_vdv"] / current["seat_vdv"] - 1), rel=1e-9)
+        else:
+            assert change is None
     assert {r["cushion"]: r["seat_vdv"] for r in data["predicted"]["rows"] if r["cushion"] != "calibrated"} == \
         pytest.approx({k: v["seat_vdv"] for k, v in compare.items()}, rel=1e-12)
     pad = data["seat_pad"]

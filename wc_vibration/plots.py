@@ -110,13 +110,17 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     from .core import exposure as ex
     from .core.frequency import seat_transmissibility
 
-    labels = [f"{r['rank']}. {r['label']}" for r in rows]
+    def place(r: dict) -> str:  # the rank group where the rows have one (- : not ranked), else the rank
+        value = r["rank_group"] if "rank_group" in r else r["rank"]
+        return "–" if value is None else str(value)
+
+    labels = [f"{place(r)}. {r['label']}" for r in rows]
     colours = [f"C{i % 10}" for i in range(len(rows))]
     y = np.arange(len(rows))[::-1]
     fig = plt.figure(figsize=(13.5, 7.5))
     grid = fig.add_gridspec(2, 4, height_ratios=[1.0, 1.1], hspace=0.45, wspace=0.12, left=0.17, right=0.98,
                             top=0.91, bottom=0.1)
-    panels = [("seat_vdv", "seat VDV [m/s^1.75]", "Seat VDV of the record (ranking)"),
+    panels = [("seat_vdv", "seat VDV [m/s^1.75]", "Seat VDV of the record, with its interval"),
               ("seat_a_w", "seat a_w [m/s²]", "Seat a_w, Annex C comfort bands"),
               ("daily_vdv", f"daily seat VDV, {rows[0]['daily_hours']:g} h [m/s^1.75]", "Daily VDV, Annex B health guidance"),
               ("head_a_w", "head a_w [m/s²]", "Head a_w")]
@@ -127,7 +131,7 @@ def comparison_figure(rows: Sequence[dict], caption: str):
         values = [r[key] if assessed else 0.0 for r in rows]
         top = 1.15 * max(values) if assessed else 1.0
         if key == "seat_a_w":  # Annex C bands behind the bars (they overlap: shades add up), named on top
-            top = 2.6 * max(values)
+            top = 2.6 * max(max(values), *((r.get("seat_a_w_ci") or [0, 0])[1] for r in rows))
             starts, names = [], []
             for k, (name, lo, hi) in enumerate(ex.COMFORT_BANDS):
                 if lo < top:
@@ -139,7 +143,7 @@ def comparison_figure(rows: Sequence[dict], caption: str):
             band_axis.tick_params(length=2, pad=1)
             for r, yi in zip(rows, y):
                 if r["comfort"]:
-                    ax.text(r["seat_a_w"], yi, f" {r['comfort']}", va="center", fontsize=6.5)
+                    ax.text(max(r["seat_a_w"], (r.get("seat_a_w_ci") or [0, 0])[1]), yi, f" {r['comfort']}", va="center", fontsize=6.5)
         if key == "daily_vdv" and not assessed:  # the 60 s rule: no day is extrapolated from a short record
             ax.text(0.5, 0.5, "n/a: the record is\nshorter than 60 s", transform=ax.transAxes, ha="center",
                     va="center", fontsize=8, color="0.35")
@@ -149,6 +153,12 @@ def comparison_figure(rows: Sequence[dict], caption: str):
             ax.axvspan(*ex.CAUTION_VDV, color="C3", alpha=0.12, lw=0, label="Annex B caution zone")
             ax.legend(fontsize=6.5, loc="lower right")
         ax.barh(y, values, 0.7, color=colours)
+        interval = {"seat_vdv": "seat_vdv_ci", "seat_a_w": "seat_a_w_ci"}.get(key)
+        if assessed and interval and all(r.get(interval) for r in rows):  # the interval of each nominal figure
+            low = [r[key] - r[interval][0] for r in rows]
+            high = [r[interval][1] - r[key] for r in rows]
+            ax.errorbar(values, y, xerr=[low, high], fmt="none", ecolor="k", elinewidth=1.0, capsize=3)
+            top = max(top, 1.08 * max(r[interval][1] for r in rows))
         ax.set_xlim(0, top)
         ax.set_title(title, fontsize=8.5, y=1.17)  # one line for all four, above the comfort-band names
         ax.set_xlabel(xlabel, fontsize=8)
@@ -174,7 +184,8 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     bx.set_xlabel("frequency [Hz]", fontsize=8)
     bx.set_ylabel("model T_seat = |Z4/Z3| [-]", fontsize=8)
     bx.grid(alpha=0.3)
-    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), title="cushion (rank)", title_fontsize=7.5)
+    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              title="cushion (group)" if "rank_group" in rows[0] else "cushion (rank)", title_fontsize=7.5)
     fig.text(0.5, 0.015, caption, ha="center", fontsize=8.5)
     return fig
 

@@ -174,26 +174,30 @@ def compare_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[st
         listed.append({"source": path, "cushions": [{k: v for k, v in r.items() if k not in ("seat", "head")}
                                                      for r in ranking]})
         for r in ranking:
-            rows.append({"source": path, "driven_at": r["driven_at"], "cushion": r["cushion"], "rank": r["rank"],
-                         "seat_a_w": r["seat_a_w"],
-                         "seat_vdv": r["seat_vdv"], "head_a_w": r["head_a_w"], "seat_percent": r["seat_percent"],
-                         "error": ""})
+            rows.append({"source": path, "driven_at": r["driven_at"], "cushion": r["cushion"],
+                         "rank_group": r["rank_group"], "seat_a_w": r["seat_a_w"], "seat_vdv": r["seat_vdv"],
+                         "seat_vdv_low": r["seat_vdv_ci"][0], "seat_vdv_high": r["seat_vdv_ci"][1],
+                         "head_a_w": r["head_a_w"], "seat_percent": r["seat_percent"],
+                         "outside_validated_band": r["outside_validated_band"], "error": ""})
     for source, reason in failures:
-        rows.append({"source": source, "driven_at": "-", "cushion": "-", "rank": None, "seat_a_w": None, "seat_vdv": None,
-                     "head_a_w": None, "seat_percent": None, "error": reason})
+        rows.append({"source": source, "driven_at": "-", "cushion": "-", "rank_group": None, "seat_a_w": None,
+                     "seat_vdv": None, "seat_vdv_low": None, "seat_vdv_high": None, "head_a_w": None,
+                     "seat_percent": None, "outside_validated_band": None, "error": reason})
         listed.append({"source": source, "error": reason})
     if args.csv:
         _write_csv(Path(args.csv), rows)
     if args.json:
         print(json.dumps(listed, indent=2))
     else:
-        ok = [{**r, "name": _short(r["source"])} for r in rows if not r["error"]]
+        ok = [{**r, "name": _short(r["source"]), "group": "-" if r["rank_group"] is None else str(r["rank_group"]),
+               "interval": f"{r['seat_vdv_low']:.2f}-{r['seat_vdv_high']:.2f}"} for r in rows if not r["error"]]
         print(f"{len(paths) + len(bad)} source(s): {len(paths) + len(bad) - len(failures)} compared, {len(failures)} "
-              f"failed; every cushion on each recording, ranked by seat VDV (Wk; a_w in m/s^2, VDV in m/s^1.75)")
+              f"failed; every cushion on each recording by seat VDV, in groups its intervals cannot tell apart (- : "
+              "outside the model's validated band, not ranked; Wk; a_w in m/s^2, VDV in m/s^1.75)")
         if ok:
             print_table(ok, [("source", "name", "s"), ("input at", "driven_at", "s"), ("cushion", "cushion", "s"),
-                             ("rank", "rank", "d"),
-                             ("seat a_w", "seat_a_w", ".3f"), ("seat VDV", "seat_vdv", ".2f"),
+                             ("group", "group", "s"), ("seat a_w", "seat_a_w", ".3f"),
+                             ("seat VDV", "seat_vdv", ".2f"), ("interval", "interval", "s"),
                              ("head a_w", "head_a_w", ".3f"), ("SEAT %", "seat_percent", ".1f")])
         _print_failures(failures)
         if args.csv:

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from . import sources
-from .common import CliError, catalog, chosen, library_option, positive_float
+from .common import CliError, catalog, chosen, cushion_set_option, library_option, positive_float
 
 
 def _settings(args: argparse.Namespace):
@@ -27,7 +27,7 @@ def _settings(args: argparse.Namespace):
             raise CliError(f"--occupant-mass {args.occupant_mass:g}: {err}") from None
     command = "wc-vibration " + " ".join(shlex.quote(str(a)) for a in getattr(args, "argv", ["report"]))
     return Settings(hours=args.hours, cushions=chosen(args, args.cushions), current=current, occupant=occupant,
-                    point=args.point, command=command)
+                    point=args.point, command=command, cushion_set=args.cushion_set)
 
 
 def _one(args: argparse.Namespace, path: str, settings) -> dict:
@@ -129,6 +129,7 @@ def add_parsers(sub) -> None:
     rp.add_argument("--out", metavar="FILE.html|DIR", help="the page to write (several recordings: a folder)")
     rp.add_argument("--json", action="store_true", help="print the report's figures as JSON")
     _point_options_only(rp)
+    cushion_set_option(rp)
     library_option(rp)
     rp.set_defaults(func=cmd_report)
 

@@ -6,7 +6,7 @@ import argparse
 import json
 
 from . import sources
-from .common import CliError, catalog, chosen, library_option, positive_float, print_table
+from .common import CliError, catalog, chosen, cushion_set_option, library_option, positive_float, print_table
 
 
 def cmd_profile(args: argparse.Namespace) -> int:
@@ -62,7 +62,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from ..bags import atomic_path
 
     out = Path(args.out) if args.out else None
-    rows = []
+    rows, predicted = [], None
     # --out is written under a hidden name and moved into place when complete: an interrupted or failed run
     # leaves nothing behind (and a rerun is not blocked by a half-filled folder)
     with atomic_path(out) if out is not None else nullcontext() as target:
@@ -84,6 +84,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
                 plot_analysis(target / f"{name}.png", cushion, segments, exc, accel, summary)
             rows.append(summary)
+        if rows and rows[0].get("seat_a_w") is not None:  # each cushion's interval and group (offline/predictions.py)
+            args.input_type = recorded.input_type
+            predicted = _predict(args, recorded, names)
+            by_name = {r["cushion"]: r for r in predicted["rows"]}
+            for r in rows:
+                p = by_name[r["cushion"]]
+                r.update(seat_vdv_ci=p["seat_vdv_ci"], seat_a_w_ci=p["seat_a_w_ci"], rank_group=p["rank_group"],
+                         outside_validated_band=p["outside_validated_band"], cushion_set=args.cushion_set)
         if target is not None:
             analysis.write_csv(target / "summary.csv", rows)
     measured = _measured_triaxial(recorded, args.hours, point if how.recorded_on is None else "frame")
@@ -105,12 +113,19 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     print("accelerations in m/s^2 (absolute, vertical)")
     if rows and rows[0].get("seat_a_w") is not None:
         print(f"ISO 2631-1 (Wk; health guidance for {args.hours:g} h/day):")
-        print_table(rows, [("cushion", "cushion", "s"), ("seat a_w", "seat_a_w", ".3f"),
+        print_table([{**r, "interval": f"{r['seat_vdv_ci'][0]:.2f}-{r['seat_vdv_ci'][1]:.2f}",
+                      "group": "-" if r["rank_group"] is None else str(r["rank_group"])} for r in rows],
+                    [("cushion", "cushion", "s"), ("group", "group", "s"), ("seat a_w", "seat_a_w", ".3f"),
                             ("seat MTVV", "seat_mtvv", ".3f"), ("seat VDV", "seat_vdv", ".2f"),
+                            ("interval", "interval", "s"),
                             ("crest", "seat_crest_factor", ".2f"), ("head a_w", "head_a_w", ".3f"),
                             ("head VDV", "head_vdv", ".2f")])
         for r in rows:
             print(f"  {r['cushion']}: " + (r["assessment_note"] or f"{r['seat_comfort']}; {r['health_zone']}"))
+        if predicted is not None:
+            from ..offline.predictions import describe
+
+            print("\n".join(f"  {line}" for line in describe(predicted)))
     elif rows:
         print(f"ISO 2631-1 figures not computed: {rows[0]['exposure_note']}")
     _print_measured(measured, point if how.recorded_on is None else "frame")
@@ -309,36 +324,33 @@ def cmd_compare(args: argparse.Namespace) -> int:
             return compare_table(args, paths, bad, lambda path: _compare_rows(args, path, names))
         args.source = paths[0]
     recorded, source = _comparison_excitation(args)
-    how = comparison.drive(recorded, args.point, args.input_type, _recorded_on(args))
-    rows = comparison.compare(how.excitation, names, how.point, how.input_type, args.hours)
+    result = _predict(args, recorded, names)
+    rows = result["rows"]
     if args.plot:
         from ..plots import plot_comparison
 
         by_name = {c.name: c for c in names}
-        driven = (f"ground from the frame, recorded on {how.recorded_on}" if how.recorded_on
-                  else f"{how.input_type} at the {how.point}")
-        plot_comparison([{**r, "cushion_object": by_name[r["cushion"]]} for r in rows], args.plot,
-                        f"{source}, input {driven}; ISO 2631-1 Wk weighting (exact); "
-                        f"health guidance for {args.hours:g} h/day")
-    measured = _measured_triaxial(recorded, args.hours, how.point if how.recorded_on is None else "frame")
+        driven = (f"ground from the frame, recorded on {result['recorded_on']}" if result["recorded_on"]
+                  else f"{args.input_type} at the {result['point']}")
+        plot_comparison([{**r, "cushion_object": by_name[r["cushion"]], "model_overrides": _body(args)} for r in rows],
+                        args.plot, f"{source}, input {driven}; ISO 2631-1 Wk weighting (exact); "
+                        f"health guidance for {args.hours:g} h/day; {args.cushion_set} cushion set")
+    measured = _measured_triaxial(recorded, args.hours, result["point"] if result["recorded_on"] is None else "frame")
     if args.json:
-        print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "point": how.point,
-                           "recorded_on": how.recorded_on, "drive_notes": list(how.notes),
+        print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "point": result["point"],
+                           "recorded_on": result["recorded_on"], "drive_notes": result["notes"],
+                           "band": result["band"], "uncertainty": result["uncertainty"],
                            "measured_triaxial": measured} for r in rows], indent=2))
         return 0
     print(f"{source}: {recorded.stamps_ns.size} samples; every cushion on the same excitation, ranked by seat VDV")
     if recorded.notes:
         print("\n".join(sources.notes(recorded)))
-    print("\n".join(f"  {line}" for line in how.notes))
-    print_table(rows, [("cushion", "cushion", "s"), ("rank", "rank", "d"), ("seat a_w", "seat_a_w", ".3f"),
-                        ("seat VDV", "seat_vdv", ".2f"), ("head a_w", "head_a_w", ".3f"),
-                        ("SEAT %", "seat_percent", ".1f"), ("T_peak", "t_peak", ".3f"),
-                        ("f_res [Hz]", "f_res_hz", ".2f"), ("group", "group", "s")])
-    print("a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
+    print("\n".join(f"  {line}" for line in result["notes"]))
+    print_predictions(result)
     for r in rows:
-        print(f"  {r['rank']}. {r['cushion']}: " + (r["assessment_note"] or f"{r['comfort']}; health guidance "
-                                                    f"({args.hours:g} h/day): {r['health_zone']}"))
-    _print_measured(measured, how.point if how.recorded_on is None else "frame")
+        print(f"  {r['cushion']}: " + (r["assessment_note"] or f"{r['comfort']}; health guidance "
+                                       f"({args.hours:g} h/day): {r['health_zone']}"))
+    _print_measured(measured, result["point"] if result["recorded_on"] is None else "frame")
     if args.plot:
         print(f"wrote plot: {args.plot}")
     return 0
@@ -350,10 +362,55 @@ def _compare_rows(args: argparse.Namespace, path: str, names) -> list[dict]:
 
     recorded, = sources.records(args, path)
     args.input_type = recorded.input_type
-    how = comparison.drive(recorded, args.point, recorded.input_type, _recorded_on(args))
-    driven = f"ground (recorded on {how.recorded_on})" if how.recorded_on else how.point
-    return [{**r, "driven_at": driven} for r in comparison.compare(how.excitation, names, how.point, how.input_type,
-                                                                   args.hours)]
+    result = _predict(args, recorded, names)
+    driven = f"ground (recorded on {result['recorded_on']})" if result["recorded_on"] else result["point"]
+    return [{**r, "driven_at": driven, "band": result["band"]} for r in result["rows"]]
+
+
+def _occupant(args: argparse.Namespace):
+    """The occupant of ``--occupant-mass`` (body mass [kg]), or None for the paper's."""
+    from ..core import occupants
+    from ..core.errors import ConfigError
+
+    mass = getattr(args, "occupant_mass", None)
+    if mass is None:
+        return None
+    try:
+        return occupants.occupant(body_mass_kg=mass)
+    except ConfigError as err:
+        raise CliError(f"--occupant-mass {mass:g}: {err}") from None
+
+
+def _body(args: argparse.Namespace) -> dict | None:
+    person = _occupant(args)
+    return None if person is None else (person.overrides() or None)
+
+
+def _predict(args: argparse.Namespace, recorded, names) -> dict:
+    """:func:`~wc_vibration.offline.predictions.predict` as the options ask."""
+    from ..offline import predictions
+
+    return predictions.predict(recorded, names, args.point, args.input_type, args.hours,
+                               recorded_on=_recorded_on(args), occupant=_occupant(args),
+                               cushion_set=args.cushion_set)
+
+
+def print_predictions(result: dict) -> None:
+    """The ranked table of :func:`_predict` with each row's interval and rank group, and what they span."""
+    from ..offline.predictions import describe
+
+    rows = result["rows"]
+    shown = [{**r, "vdv_ci": f"{r['seat_vdv_ci'][0]:.2f}-{r['seat_vdv_ci'][1]:.2f}",
+              "group_s": "-" if r["rank_group"] is None else str(r["rank_group"]),
+              "t4": "-" if r["table4"] is None else f"{r['table4']['measured']['f_res_hz']:.2f} / "
+                                                    f"{r['table4']['measured']['t_peak']:.2f}"} for r in rows]
+    print_table(shown, [("cushion", "cushion", "s"), ("group", "group_s", "s"), ("seat VDV", "seat_vdv", ".2f"),
+                        ("interval", "vdv_ci", "s"), ("seat a_w", "seat_a_w", ".3f"), ("head a_w", "head_a_w", ".3f"),
+                        ("SEAT %", "seat_percent", ".1f"), ("model f_res", "f_res_hz", ".2f"),
+                        ("model T_peak", "t_peak", ".3f"), ("Table 4 measured f/T", "t4", "s")])
+    print("a_w in m/s^2 and VDV in m/s^1.75, weighted Wk; SEAT % = seat a_w / seat-base (frame) a_w")
+    for line in describe(result):
+        print(f"  {line}")
 
 
 def _point_options(parser: argparse.ArgumentParser) -> None:
@@ -392,6 +449,7 @@ def add_parsers(sub) -> None:
     an.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage of output bags")
     an.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the ISO 2631-1 "
                     "health guidance zone (default 8)")
+    cushion_set_option(an)
     an.add_argument("--json", action="store_true", help="print JSON")
     an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
     library_option(an)
@@ -423,6 +481,10 @@ def add_parsers(sub) -> None:
     co.add_argument("--course", metavar="FILE", help="course YAML to generate instead of a bag")
     co.add_argument("--cushions", nargs="+", default=["all"], help="preset names or 'all' (default all)")
     co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
+    co.add_argument("--occupant-mass", type=positive_float, metavar="KG", help="the occupant's body mass [kg]: the "
+                    "paper's body scaled to it (default the paper's occupant, with the population range in the "
+                    "intervals)")
+    cushion_set_option(co)
     co.add_argument("--json", action="store_true", help="print JSON")
     co.add_argument("--plot", metavar="FILE.png", help="write the ranking and T_seat curves (one source)")
     co.add_argument("--csv", metavar="FILE", help="several sources: write their table (a row per source and cushion)")

@@ -160,7 +160,10 @@ class Progress:
 def write_csv(path: Path, rows: list[dict]) -> None:
     keys = ["cushion", "samples", "seat_rms", "seat_peak", "head_rms", "head_peak", "model_f_res_hz",
             "model_t_peak", "est_f_res_hz", "est_t_peak", "seat_a_w", "seat_mtvv", "seat_vdv", "seat_crest_factor",
-            "head_a_w", "head_vdv", "seat_comfort", "health_zone"]
+            "head_a_w", "head_vdv", "seat_comfort", "health_zone", "seat_vdv_low", "seat_vdv_high", "rank_group",
+            "outside_validated_band", "cushion_set"]
+    rows = [{**r, "seat_vdv_low": (r.get("seat_vdv_ci") or [None])[0], "seat_vdv_high": (r.get("seat_vdv_ci") or
+                                                                                         [None, None])[1]} for r in rows]
     with open(path, "w", newline="", encoding="utf-8") as stream:
         writer = csv.DictWriter(stream, keys, extrasaction="ignore")
         writer.writeheader()

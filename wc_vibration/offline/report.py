@@ -43,6 +43,9 @@ class Settings:
     command: str = ""
     fit: tuple[str, ...] = ("damping", "stiffness")
     figures: dict = field(default_factory=dict)
+    cushion_set: str = "simulation"  # cushions.DEFAULT_SET (the field `cushions` hides the module here)
+    #: further values of a cushion (by name) its interval spans: the calibrated cushion's interval corners
+    alternatives: dict = field(default_factory=dict)
 
 
 def recording_date(record: Record) -> str | None:
@@ -81,27 +84,21 @@ def measured(record: Record, hours: float, at_support: bool) -> dict:
 
 
 def predicted(record: Record, settings: Settings) -> dict:
-    """Every cushion's seat exposure on the ride for the occupant, ranked by seat VDV (1 = lowest), with the
-    change of seat VDV and a_w from the current cushion; driven through it where it is named."""
-    from . import comparison
+    """Every cushion's seat exposure on the ride for the occupant, with its interval and rank group
+    (:func:`~wc_vibration.offline.predictions.predict`) and the change of seat VDV and a_w from the current
+    cushion where it is outside the intervals; driven through the current cushion where it is named."""
+    from . import comparison, predictions
 
-    overrides = settings.occupant.overrides() if settings.occupant is not None else {}
     where, _ = comparison.resolve_point(record, settings.point)
     # a frame recording goes through the cushion it was recorded on; a ground excitation drives every cushion as is
     through = settings.current if where == "frame" and record.input_type != "displacement" else None
-    how = comparison.drive(record, settings.point, record.input_type, through, overrides or None)
     names = list(settings.cushions)
     if settings.current is not None and settings.current.name not in {c.name for c in names}:
         names.append(settings.current)
-    rows = [comparison.figures(how.excitation, c, how.point, how.input_type, settings.hours, overrides=overrides or None)
-            for c in names]
-    rows.sort(key=lambda r: (r["seat_vdv"], r["seat_a_w"]))
-    base = next((r for r in rows if settings.current is not None and r["cushion"] == settings.current.name), None)
-    for rank, row in enumerate(rows, start=1):
-        row["rank"] = rank
-        row["vdv_change_percent"] = None if base is None else 100.0 * (row["seat_vdv"] / base["seat_vdv"] - 1.0)
-        row["a_w_change_percent"] = None if base is None else 100.0 * (row["seat_a_w"] / base["seat_a_w"] - 1.0)
-    return {"point": how.point, "recorded_on": how.recorded_on, "notes": list(how.notes), "rows": rows}
+    return predictions.predict(record, names, settings.point, record.input_type, settings.hours, recorded_on=through,
+                               occupant=settings.occupant, cushion_set=settings.cushion_set,
+                               current=settings.current.name if settings.current is not None else None,
+                               alternatives=settings.alternatives)
 
 
 def seat_pad(frame: Record, seat: Record, settings: Settings) -> dict:
@@ -180,7 +177,11 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
         calibrated = cushions.Cushion(name="calibrated", label=f"{start.label}, calibrated to this seat pad",
                                       damping=pad["damping"], stiffness=pad["stiffness"], mass=start.mass,
                                       source="this ride's seat pad")
-        settings = dataclasses.replace(settings, cushions=[*settings.cushions, calibrated])
+        ci = pad["fit"]["ci95"]
+        corners = [dataclasses.replace(calibrated, damping=c, stiffness=k) for c in ci.get("damping", [pad["damping"]])
+                   for k in ci.get("stiffness", [pad["stiffness"]])]
+        settings = dataclasses.replace(settings, cushions=[*settings.cushions, calibrated],
+                                       alternatives={**settings.alternatives, "calibrated": corners})
     data = {
         "title": f"Ride report: {_name(frame)}",
         "generated": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -197,6 +198,9 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
         "predicted": predicted(frame, settings),
         "seat_pad": pad,
     }
+    from .predictions import describe
+
+    data["predicted"]["described"] = describe(data["predicted"])
     data["limits"] = limits(shown, data)
     data["_records"] = (frame, seat)
     data["_occupant"] = settings.occupant
