@@ -48,11 +48,13 @@ TOPICS = {
 }
 
 
-def imu_readings(profile: Profile, cushion: str | cushions.Cushion | None = None) -> tuple[np.ndarray, np.ndarray]:
+def imu_readings(profile: Profile, cushion: str | cushions.Cushion | None = None,
+                 body: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """What a frame IMU and a seat-pad IMU read along z [m/s^2], each shape (N,): the model's frame and seat
-    accelerations (``cushion``, default the config default; ground input) + g + each sensor's noise and bias.
+    accelerations (``cushion``, default the config default; ``body``: Table 1 values of the occupant, default
+    the paper's; ground input) + g + each sensor's noise and bias.
     (:func:`horizontal_noise` gives their x and y: noise only, the model being vertical.)"""
-    params = cushions.resolve(cushion or cushions.default_preset()).parameters()
+    params = cushions.resolve(cushion or cushions.default_preset()).parameters(body)
     ss = model_statespace(params, "ground", "acceleration")
     dt_ns = int(round(1e9 / profile.course.rate_hz))
     rows = [ss.output_index("acceleration", "frame"), ss.output_index("acceleration", "seat")]
@@ -84,13 +86,14 @@ def stamps_ns(profile: Profile) -> np.ndarray:
 
 
 def write_profile_bag(profile: Profile, out: str | Path, storage: str = "mcap", course_text: str = "",
-                      cushion: str | cushions.Cushion | None = None) -> dict[str, int]:
+                      cushion: str | cushions.Cushion | None = None,
+                      body: dict[str, float] | None = None) -> dict[str, int]:
     """Write ``profile`` as a bag at ``out`` (must not exist); returns message counts per topic."""
     from rosbags.typesys.stores.ros2_jazzy import std_msgs__msg__String as String
 
     stamps = stamps_ns(profile)
     cushion = cushions.resolve(cushion or cushions.default_preset())
-    imu, seat_imu = imu_readings(profile, cushion)
+    imu, seat_imu = imu_readings(profile, cushion, body)
     imu_xy, seat_xy = horizontal_noise(profile)
     writer = BagWriter(out, storage)
     try:

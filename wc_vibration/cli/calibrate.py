@@ -29,6 +29,8 @@ def _print_fit(result, start_label: str) -> None:
     else:
         print(f"start: {start_label}; band {result.band_hz[0]:g}-{result.band_hz[1]:g} Hz, {result.bins} bins with "
               f"coherence >= {result.min_coherence:g}")
+    if result.extra.get("model_adequate") is False:
+        print("  (the model is not adequate, below: these values and intervals are this fit's, not the cushion's)")
     print(f"  {'parameter':<10} {'start':>12} {'fitted':>12} {'95 % interval':>27}  identifiable")
     for name, value in result.fitted.items():
         low, high = result.ci95[name]
@@ -47,6 +49,24 @@ def _print_fit(result, start_label: str) -> None:
     measured = ("n/a" if result.measured_peak is None else
                 f"f_res {result.measured_peak[0]:.2f} Hz, T_peak {result.measured_peak[1]:.3f}")
     print(f"peak: measured {measured}; fitted model f_res {result.f_res_hz:.2f} Hz, T_peak {result.t_peak:.3f}")
+    check = result.extra.get("adequacy")
+    if check is not None and result.extra.get("model_adequate") is None:
+        print(f"model adequate: not tested ({check['reason']})")
+    elif check is not None:
+        verdict = result.extra["model_adequate"]
+        print(f"model adequate: {'yes' if verdict else 'no'} (residual / noise {check['statistic']:.3f}, limit "
+              f"{check['limit']:.3f}; noise by the {check['noise']})")
+        if not verdict:
+            print(f"  {check['reason']}")
+    held = result.extra.get("held_out")
+    if held is not None:
+        if "error" in held:
+            print(f"held-out check: none ({held['error']})")
+        else:
+            print(f"held-out check: fitted on the first {held['fit_s']:.0f} s, the seat of the last {held['held_out_s']:.0f}"
+                  f" s predicted from its frame: a_w {held['seat_a_w']['predicted']:.3f} against {held['seat_a_w']['measured']:.3f}"
+                  f" m/s^2 ({held['seat_a_w']['error_percent']:+.1f} %), VDV {held['seat_vdv']['predicted']:.3f} against "
+                  f"{held['seat_vdv']['measured']:.3f} ({held['seat_vdv']['error_percent']:+.1f} %)")
 
 
 def _save_cushion(args: argparse.Namespace, damping: float, stiffness: float, mass: float,
@@ -122,6 +142,12 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     table = catalog(args)
     start = cushions.get(args.start or cushions.default_preset(), table)
     fit = _fit_names(args.fit)
+    from .rides import _occupant
+
+    person = _occupant(args)
+    body = person.overrides() if person is not None else {}
+    assumed = (f"occupant assumed: {person.body_mass_kg:g} kg (the paper's body scaled by {person.scale:.3f})"
+               if person is not None else "occupant assumed: the paper's (Table 1; --occupant-mass to state one)")
     cushion_only = set(fit) <= set(cal.CUSHION_NAMES)
     if args.save and not cushion_only:
         raise CliError(f"--save writes a cushion (damping, stiffness, mass); --fit also names "
@@ -131,8 +157,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             raise CliError("a peak target needs both --f-res and --t-peak")
         if set(fit) != {"damping", "stiffness"}:
             raise CliError("a peak pair determines two values: --fit damping,stiffness")
-        result = cal.fit_peak(args.f_res, args.t_peak, start.parameters(),
-                              {c.name: c.parameters() for c in table.values()}, args.fmax)
+        result = cal.fit_peak(args.f_res, args.t_peak, start.parameters(body),
+                              {c.name: c.parameters(body) for c in table.values()}, args.fmax)
         if args.json:
             print(json.dumps({"start": start.name, **result.to_dict()}, indent=2))
         elif result.reached:
@@ -160,23 +186,33 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     else:
         read = ()
         measured = offline.read_curve_csv(args.curve)
-    others = [c.parameters() for c in table.values() if c.name != start.name]
+    others = [c.parameters(body) for c in table.values() if c.name != start.name]
     if read:  # the records themselves: no Welch resolution bias (core/transfer_fit.py)
-        from ..core.transfer_fit import fit_records
+        from ..core.transfer_fit import fit_records, held_out
 
-        result = fit_records(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(),
-                             start_name=start.name, fit=fit, fmin=args.fmin, fmax=args.fmax, other_starts=others,
-                             measured=measured, min_coherence=args.min_coherence)
+        options = dict(fmin=args.fmin, fmax=args.fmax, other_starts=others, min_coherence=args.min_coherence)
+        result = fit_records(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(body),
+                             start_name=start.name, fit=fit, measured=measured, **options)
+        try:
+            result.extra["held_out"] = held_out(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values,
+                                                start.parameters(body), fit, **options)
+        except cal.CalibrationError as err:
+            result.extra["held_out"] = {"error": str(err)}
     else:
-        result = cal.fit_curve(measured, start.parameters(), start_name=start.name, fit=fit, fmin=args.fmin,
+        result = cal.fit_curve(measured, start.parameters(body), start_name=start.name, fit=fit, fmin=args.fmin,
                                fmax=args.fmax, min_coherence=args.min_coherence, other_starts=others)
+        result.extra.update(model_adequate=None, adequacy={"statistic": None, "reason": "a curve holds no record to "
+                                                           "estimate the noise from: adequacy is not tested"})
+    result.extra["occupant"] = (None if person is None else {"body_mass_kg": person.body_mass_kg,
+                                                             "seated_mass_kg": person.seated_mass_kg,
+                                                             "scale": person.scale})
     if args.plot:
         from ..core.frequency import seat_transmissibility
         from ..plots import plot_calibration
 
         model_f = np.linspace(0.0, args.fmax, int(args.fmax / 0.05) + 1)
         plot_calibration(args.plot, measured.frequency_hz, measured.magnitude, measured.coherence, model_f,
-                         (start.label, seat_transmissibility(start.parameters(), model_f)),
+                         (start.label, seat_transmissibility(start.parameters(body), model_f)),
                          ("fitted: " + ", ".join(f"{k} {v:.4g}" for k, v in result.fitted.items()),
                           seat_transmissibility(result.params, model_f)),
                          f"{measured.source}: Deviation {result.deviation_percent_before:.1f} % -> "
@@ -185,6 +221,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
+        print(assumed)
         print(f"{measured.source}: {measured.frequency_hz.size} bins"
               + (f", {measured.segments} Welch segments of {args.segment:g} s" if measured.segments else ""))
         for record in read:
@@ -197,7 +234,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         _save_cushion(args, values["damping"], values["stiffness"], values["mass"], {
             "source": measured.source, "band_hz": list(result.band_hz), "min_coherence": result.min_coherence,
             "fitted": result.fitted, "ci95": {k: list(v) for k, v in result.ci95.items()},
-            "deviation_percent": result.deviation_percent_after, "start": start.name})
+            "deviation_percent": result.deviation_percent_after, "start": start.name,
+            "occupant_body_mass_kg": None if person is None else person.body_mass_kg,
+            "model_adequate": result.extra.get("model_adequate")})
     return 0
 
 
@@ -217,6 +256,8 @@ def add_parsers(sub) -> None:
                     "every other preset is tried as a start too")
     ca.add_argument("--fit", default="damping,stiffness",
                     help="comma-separated values to fit: damping, stiffness, mass, or Table 1 symbols (c5, k5, ...)")
+    ca.add_argument("--occupant-mass", type=positive_float, metavar="KG", help="the occupant's body mass [kg] the "
+                    "record was made with: the fit uses the paper's body scaled to it (default the paper's occupant)")
     ca.add_argument("--fmin", type=nonnegative_float, default=0.5, help="band start [Hz] (default 0.5)")
     ca.add_argument("--fmax", type=positive_float, default=20.0, help="band end [Hz] (default 20)")
     ca.add_argument("--min-coherence", type=unit_interval, default=0.8,

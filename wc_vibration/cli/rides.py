@@ -30,20 +30,23 @@ def cmd_profile(args: argparse.Namespace) -> int:
                                    damping=args.damping or cushion.damping, stiffness=args.stiffness or cushion.stiffness,
                                    mass=cushion.mass)
         cushion.parameters()  # the bounds, before anything is written
+    person = _occupant(args)
     ride = (f"course {course.name}, {course.length_m:g} m at {course.speed_m_s:g} m/s = {course.duration_s:.1f} s, "
             f"{course.rate_hz:g} Hz, seed {course.seed}; sensors on cushion {cushion.name} (c4 {cushion.damping:g} "
-            f"N*s/m, k4 {cushion.stiffness:g} N/m)")
+            f"N*s/m, k4 {cushion.stiffness:g} N/m)"
+            + ("" if person is None else f", occupant {person.body_mass_kg:g} kg (the paper's body scaled)"))
     if not args.out and not args.export:
         raise CliError("give --out BAG, --export logger|phone FILE, or both")
     if args.out:
-        counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"), cushion)
+        counts = write_profile_bag(profile, args.out, args.storage, path.read_text(encoding="utf-8"), cushion,
+                                   _body(args))
         print(f"wrote {args.out} ({args.storage}): {ride}")
         for topic, n in counts.items():
             print(f"  {topic}: {n} messages")
     for kind, file in args.export or []:
         from ..recordings import export
 
-        rows = export.write(kind, profile, file, cushion)
+        rows = export.write(kind, profile, file, cushion, _body(args))
         print(f"wrote {file} ({kind} export, {rows} rows): {ride}")
     return 0
 
@@ -435,6 +438,8 @@ def add_parsers(sub) -> None:
     pr.add_argument("--seed", type=int, help="random seed (default: the course's)")
     pr.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage (default mcap)")
     pr.add_argument("--cushion", help="cushion the frame and seat IMUs ride on (default: the config default)")
+    pr.add_argument("--occupant-mass", type=positive_float, metavar="KG", help="the occupant's body mass [kg] the "
+                    "frame and seat sensors ride with (the paper's body scaled; default the paper's occupant)")
     pr.add_argument("--damping", type=positive_float, help="a custom cushion's c4 [N*s/m] (on --cushion's base)")
     pr.add_argument("--stiffness", type=positive_float, help="a custom cushion's k4 [N/m] (on --cushion's base)")
     library_option(pr)

@@ -65,6 +65,12 @@ def seat_transmissibility(params: ModelParameters, freqs_hz: np.ndarray | float)
     return np.abs(response[:, SEAT] / response[:, FRAME])
 
 
+def frame_to_seat(params: ModelParameters, freqs_hz: np.ndarray | float) -> np.ndarray:
+    """The model's complex seat-over-frame transfer ``Z4/Z3`` at ``freqs_hz`` (nf,), shape (nf,)."""
+    z = frequency_response(params, freqs_hz)
+    return z[:, SEAT] / z[:, FRAME]
+
+
 @dataclass(frozen=True)
 class Peak:
     """Resonance of T_seat: frequency (Hz) and peak transmissibility (-)."""

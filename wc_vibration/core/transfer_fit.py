@@ -26,7 +26,8 @@ import scipy.optimize
 
 from .calibration import (DEFAULT_BAND_HZ, DEFAULT_FIT, DEFAULT_MIN_COHERENCE, CalibrationError, FitResult,
                           MeasuredCurve, deviation_percent, intervals, log_bounds, resampled_runs, symbol, with_values)
-from .frequency import FRAME, SEAT, find_peak, frequency_response
+from .fit_checks import adequacy, local_noise, predict_seat
+from .frequency import find_peak, frame_to_seat
 from .model import ModelParameters
 
 #: Bins over which the residual periodogram is averaged to estimate each bin's variance (the weights).
@@ -40,21 +41,17 @@ SOLVED_STARTS = 2
 TAPER_S = 2.0
 
 
-def frame_to_seat(params: ModelParameters, freqs_hz: np.ndarray) -> np.ndarray:
-    """The model's complex seat-over-frame transfer ``Z4/Z3`` at ``freqs_hz`` (nf,), shape (nf,)."""
-    z = frequency_response(params, freqs_hz)
-    return z[:, SEAT] / z[:, FRAME]
-
-
 def record_spectra(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray, seat: np.ndarray,
                    band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
-                   max_gap_s: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+                   max_gap_s: float = 0.1) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
     """The DFT bins in ``band_hz`` of every gap-free run of the two records: frequencies [Hz], frame X and seat
-    Y (complex, [m/s^2 s]), each shape (nb,), and the taper's variance inflation ``n sum w^4 / (sum w^2)^2``
-    (its neighbouring bins are correlated: a parameter's variance grows by this factor, 1.04 for a minute)."""
+    Y (complex, [m/s^2 s]), each shape (nb,), the taper's variance inflation ``n sum w^4 / (sum w^2)^2``
+    (its neighbouring bins are correlated: a parameter's variance grows by this factor, 1.04 for a minute), and
+    each bin's noise variance E|Y - H X|^2 estimated from the records alone
+    (:func:`~wc_vibration.core.fit_checks.local_noise`), shape (nb,)."""
     import scipy.signal
 
-    f_all, x_all, y_all, inflation, weights = [], [], [], 0.0, 0
+    f_all, x_all, y_all, inflation, weights, noise_all = [], [], [], 0.0, 0, []
     for fs, x, y in resampled_runs(frame_t_ns, frame, seat_t_ns, seat, max_gap_s):
         f = np.fft.rfftfreq(x.size, 1.0 / fs)
         keep = (f >= band_hz[0]) & (f <= band_hz[1])
@@ -62,11 +59,15 @@ def record_spectra(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndar
         inflation += x.size * np.sum(taper ** 4) / np.sum(taper ** 2) ** 2 * np.count_nonzero(keep)
         weights += np.count_nonzero(keep)
         f_all.append(f[keep])
-        x_all.append(np.fft.rfft((x - x.mean()) * taper)[keep] / fs)
-        y_all.append(np.fft.rfft((y - y.mean()) * taper)[keep] / fs)
+        x_full = np.fft.rfft((x - x.mean()) * taper) / fs
+        y_full = np.fft.rfft((y - y.mean()) * taper) / fs
+        x_all.append(x_full[keep])
+        y_all.append(y_full[keep])
+        noise_all.append(local_noise(x_full, y_full, np.flatnonzero(keep)))
     if not f_all or sum(a.size for a in f_all) < 8:
         raise CalibrationError(f"the records hold too few DFT bins in {band_hz[0]:g}-{band_hz[1]:g} Hz to fit")
-    return np.concatenate(f_all), np.concatenate(x_all), np.concatenate(y_all), inflation / weights
+    return (np.concatenate(f_all), np.concatenate(x_all), np.concatenate(y_all), inflation / weights,
+            np.concatenate(noise_all))
 
 
 def _smoothed(power: np.ndarray) -> np.ndarray:
@@ -103,7 +104,7 @@ def fit_records(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray
     if not names:
         raise CalibrationError("nothing to fit: name at least one parameter")
     symbols = [symbol(n) for n in names]
-    f, x, y, inflation = record_spectra(frame_t_ns, frame, seat_t_ns, seat, (fmin, fmax), max_gap_s)
+    f, x, y, inflation, noise = record_spectra(frame_t_ns, frame, seat_t_ns, seat, (fmin, fmax), max_gap_s)
     if f.size <= 2 * len(names):
         raise CalibrationError(f"{f.size} DFT bins cannot determine {len(names)} parameters")
     lo, hi = log_bounds(start, symbols)
@@ -137,6 +138,8 @@ def fit_records(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray
     jac = best.jac
     cov = np.linalg.pinv(jac.T @ jac) * max(chi2 / dof, 1e-300) * inflation
     fitted, ci, corr, ok, notes = intervals(names, best.x, cov, dof, start)
+    residual = y - frame_to_seat(params, f) * x
+    check = adequacy(np.abs(residual) ** 2, noise)
     peak = find_peak(params)
     before = after = float("nan")
     measured_peak = None
@@ -150,4 +153,46 @@ def fit_records(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray
         f_res_hz=peak.f_res_hz, t_peak=peak.t_peak, measured_peak=measured_peak, band_hz=(fmin, fmax),
         min_coherence=min_coherence, bins=int(f.size),
         extra={"method": "records: every DFT bin of the frame-driven model against the seat record",
-               "reduced_chi2": chi2 / dof})
+               "reduced_chi2": chi2 / dof, **check})
+
+
+def held_out(frame_t_ns: np.ndarray, frame: np.ndarray, seat_t_ns: np.ndarray, seat: np.ndarray,
+             start: ModelParameters, fit: Sequence[str], fraction: float = 0.7, **options) -> dict:
+    """Fit ``fit`` on the first ``fraction`` of the ride (by time), predict the seat of the rest from its frame,
+    and compare the Wk-weighted a_w and VDV with the measured seat's.
+
+    Returns
+    -------
+    dict
+        ``fit_s`` and ``held_out_s`` [s], ``fitted`` (the part's values), ``seat_a_w`` and ``seat_vdv``:
+        ``{"measured", "predicted", "error_percent"}`` each.
+
+    Raises
+    ------
+    CalibrationError
+        If the held-out part has no run long enough to assess.
+    """
+    from . import exposure as ex
+    from . import weighting as wt
+
+    t = np.asarray(frame_t_ns, dtype=np.int64)
+    cut = int(t[0] + fraction * (t[-1] - t[0]))
+    first, rest = t <= cut, t > cut
+    seat_t = np.asarray(seat_t_ns, dtype=np.int64)
+    part = fit_records(t[first], frame[first], seat_t[seat_t <= cut], seat[seat_t <= cut], start, fit=fit, **options)
+    measured, predicted = [], []
+    fs_used = None
+    for fs, x, y in resampled_runs(t[rest], frame[rest], seat_t[seat_t > cut], seat[seat_t > cut]):
+        if x.size < int(fs * ex.MIN_RECORD_S) or (fs_used is not None and abs(fs - fs_used) > 0.01 * fs_used):
+            continue
+        fs_used = fs
+        measured.append(wt.apply_exact("wk", y - y.mean(), fs))
+        predicted.append(wt.apply_exact("wk", predict_seat(part.params, fs, x), fs))
+    if not measured:
+        raise CalibrationError("the held-out part of the ride has no gap-free run to predict")
+    figures = {}
+    for key, of in (("seat_a_w", lambda e: e.a_w), ("seat_vdv", lambda e: e.vdv)):
+        m = of(ex.metrics(np.concatenate(measured), fs_used, "wk"))
+        p = of(ex.metrics(np.concatenate(predicted), fs_used, "wk"))
+        figures[key] = {"measured": m, "predicted": p, "error_percent": 100.0 * (p / m - 1.0)}
+    return {"fit_s": (cut - t[0]) / 1e9, "held_out_s": (t[-1] - cut) / 1e9, "fitted": part.fitted, **figures}

@@ -103,24 +103,38 @@ def predicted(record: Record, settings: Settings) -> dict:
 
 def seat_pad(frame: Record, seat: Record, settings: Settings) -> dict:
     """The measured transmissibility (seat pad over frame), the current (or default) cushion calibrated to it
-    with its 95 % intervals and Deviation, and where it sits among the presets (model f_res, T_peak)."""
+    for the stated occupant, with its 95 % intervals, Deviation, adequacy and held-out check, the measured peak,
+    and where it sits among the presets (model f_res, T_peak for that occupant)."""
+    from ..core.calibration import CalibrationError
     from ..core.frequency import find_peak
-    from ..core.transfer_fit import fit_records
+    from ..core.transfer_fit import fit_records, held_out
     from . import calibration as offline
 
+    body = settings.occupant.overrides() if settings.occupant is not None else {}
     start = settings.current or cushions.get(cushions.default_preset())
     measured_curve = offline.measured_from_records(frame, seat)
-    others = [c.parameters() for c in cushions.presets().values() if c.name != start.name]
-    result = fit_records(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(),
+    others = [c.parameters(body) for c in cushions.presets().values() if c.name != start.name]
+    result = fit_records(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(body),
                          start_name=start.name, fit=list(settings.fit), other_starts=others, measured=measured_curve)
+    try:
+        check = held_out(frame.stamps_ns, frame.values, seat.stamps_ns, seat.values, start.parameters(body),
+                         list(settings.fit), other_starts=others)
+    except CalibrationError as err:
+        check = {"error": str(err)}
     fitted = {**start.as_mapping(), **result.fitted}
     peak = find_peak(result.params)
     presets = sorted(({"cushion": c.name, "f_res_hz": c.f_res_hz, "t_peak": c.t_peak, "damping": c.damping,
-                       "stiffness": c.stiffness} for c in (_with_peak(p) for p in cushions.presets().values())),
+                       "stiffness": c.stiffness} for c in (_with_peak(p, body) for p in cushions.presets().values())),
                      key=lambda r: r["t_peak"])
+    occupant = ("the paper's occupant (Table 1)" if settings.occupant is None else
+                f"an occupant of {settings.occupant.body_mass_kg:.0f} kg (the paper's body scaled by "
+                f"{settings.occupant.scale:.3f})")
     return {"start": start.name, "fit": result.to_dict(), "damping": fitted["damping"],
             "stiffness": fitted["stiffness"], "f_res_hz": peak.f_res_hz, "t_peak": peak.t_peak,
-            "presets": presets, "_curve": measured_curve, "_result": result, "_start": start}
+            "measured_peak": (None if result.measured_peak is None else
+                              {"f_res_hz": result.measured_peak[0], "t_peak": result.measured_peak[1]}),
+            "model_adequate": result.extra.get("model_adequate"), "held_out": check, "occupant": occupant,
+            "presets": presets, "_curve": measured_curve, "_result": result, "_start": start, "_body": body}
 
 
 @dataclass
@@ -132,10 +146,10 @@ class _Peaked:
     t_peak: float
 
 
-def _with_peak(cushion: cushions.Cushion) -> _Peaked:
+def _with_peak(cushion: cushions.Cushion, body: dict | None = None) -> _Peaked:
     from ..core.frequency import find_peak
 
-    peak = find_peak(cushion.parameters())
+    peak = find_peak(cushion.parameters(body or None))
     return _Peaked(cushion.name, cushion.damping, cushion.stiffness, peak.f_res_hz, peak.t_peak)
 
 
@@ -172,7 +186,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
     at = "seat pad" if seat is not None else "frame"
     shown = seat if seat is not None else frame
     pad = seat_pad(frame, seat, settings) if seat is not None else None
-    if pad is not None:  # the cushion this ride's seat pad calibrates is predicted beside the others
+    if pad is not None and pad["model_adequate"] is not False:  # the calibrated cushion predicted beside the others
         start = pad["_start"]
         calibrated = cushions.Cushion(name="calibrated", label=f"{start.label}, calibrated to this seat pad",
                                       damping=pad["damping"], stiffness=pad["stiffness"], mass=start.mass,
@@ -273,7 +287,7 @@ def figures(data: dict) -> dict[str, str]:
         model_f = np.linspace(0.0, 20.0, 401)
         out["seat_pad"] = _png(calibration_figure(
             curve.frequency_hz, curve.magnitude, curve.coherence, model_f,
-            (start.label, seat_transmissibility(start.parameters(), model_f)),
+            (start.label, seat_transmissibility(start.parameters(pad["_body"] or None), model_f)),
             ("calibrated: " + ", ".join(f"{k} {v:.4g}" for k, v in result.fitted.items()),
              seat_transmissibility(result.params, model_f)),
             f"seat pad / frame: Deviation {result.deviation_percent_before:.1f} % -> "

@@ -52,16 +52,19 @@ def rotation(roll_pitch_yaw_deg: tuple[float, float, float]) -> np.ndarray:
     return rz @ ry @ rx
 
 
-def chair_readings(profile: Profile, cushion: str | cushions.Cushion | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The frame and the seat-pad IMU's readings in the chair's axes, each (N, 3) [m/s^2] (the bag's)."""
-    frame_z, seat_z = imu_readings(profile, cushion)
+def chair_readings(profile: Profile, cushion: str | cushions.Cushion | None = None,
+                   body: dict[str, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The frame and the seat-pad IMU's readings in the chair's axes, each (N, 3) [m/s^2] (the bag's), with the
+    occupant's Table 1 values ``body`` (default the paper's)."""
+    frame_z, seat_z = imu_readings(profile, cushion, body)
     frame_xy, seat_xy = horizontal_noise(profile)
     return np.column_stack([frame_xy, frame_z]), np.column_stack([seat_xy, seat_z])
 
 
-def write_logger(profile: Profile, path: str | Path, cushion: str | cushions.Cushion | None = None) -> int:
+def write_logger(profile: Profile, path: str | Path, cushion: str | cushions.Cushion | None = None,
+                 body: dict[str, float] | None = None) -> int:
     """The logger CSV of ``profile`` at ``path`` (must not exist); returns the number of rows."""
-    frame, seat = chair_readings(profile, cushion)
+    frame, seat = chair_readings(profile, cushion, body)
     frame_s = frame @ rotation(FRAME_TILT_DEG)  # row vectors: (R^T v)^T = v^T R
     seat_s = seat @ rotation(SEAT_TILT_DEG)
     dt_ns = int(round(1e9 / profile.course.rate_hz))
@@ -85,9 +88,10 @@ def phone_clock(duration_s: float, seed: int) -> np.ndarray:
     return t[t <= duration_s]
 
 
-def write_phone(profile: Profile, path: str | Path, cushion: str | cushions.Cushion | None = None) -> int:
+def write_phone(profile: Profile, path: str | Path, cushion: str | cushions.Cushion | None = None,
+                body: dict[str, float] | None = None) -> int:
     """The phone CSV of ``profile``'s frame at ``path`` (must not exist); returns the number of rows."""
-    frame, _ = chair_readings(profile, cushion)
+    frame, _ = chair_readings(profile, cushion, body)
     fs = profile.course.rate_hz
     sos = scipy.signal.butter(4, PHONE_FILTER_HZ, fs=fs, output="sos")
     filtered = scipy.signal.sosfilt(sos, frame - frame[0], axis=0) + frame[0]  # started at rest: no step
@@ -109,6 +113,8 @@ def _write(path: str | Path, header: list[str], columns: list[np.ndarray], forma
         write_table(stream, header, columns, formats, preamble=preamble)
 
 
-def write(kind: str, profile: Profile, path: str | Path, cushion: str | cushions.Cushion | None = None) -> int:
-    """Write the ``kind`` (``logger`` or ``phone``) export of ``profile``; returns the number of rows."""
-    return {"logger": write_logger, "phone": write_phone}[kind](profile, path, cushion)
+def write(kind: str, profile: Profile, path: str | Path, cushion: str | cushions.Cushion | None = None,
+          body: dict[str, float] | None = None) -> int:
+    """Write the ``kind`` (``logger`` or ``phone``) export of ``profile`` for an occupant of Table 1 values
+    ``body`` (default the paper's); returns the number of rows."""
+    return {"logger": write_logger, "phone": write_phone}[kind](profile, path, cushion, body)
