@@ -113,3 +113,18 @@ def test_the_report_gives_every_cushion_its_interval_and_group(phone, tmp_path):
         assert (row["vdv_change_percent"] is None) == (inside or row is current)
     text = page.read_text(encoding="utf-8")
     assert "Table 4 simulated · measured" in text and "3.37/1.18" in text  # ROHO High's measured pair beside it
+
+
+@pytest.mark.parametrize("kg", [40, 80, 200])
+def test_the_recorded_on_cushion_gives_back_the_measured_frame(tmp_path, kg):
+    """A phone under the chair of an occupant of ``kg``, inverted through the cushion it was recorded on for that
+    occupant: re-driven at the ground, that cushion's frame a_w is the measured one within 0.5 %."""
+    path = tmp_path / "phone.csv"
+    assert run_cli(["profile", "--export", "phone", path, "--occupant-mass", kg]).returncode == 0
+    done = run_cli(["report", path, "--current", "roho_high_profile", "--cushions", "roho_high_profile",
+                    "--occupant-mass", kg, "--json"])
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    measured = data["measured"]["vertical"]["a_w"]
+    row, = [r for r in data["predicted"]["rows"] if r["cushion"] == "roho_high_profile"]
+    assert row["base_a_w"] == pytest.approx(measured, rel=0.005)

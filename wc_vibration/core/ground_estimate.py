@@ -6,6 +6,12 @@ recorded on (on the default ride: -4 % to +14 % of seat a_w for the others). Inv
 frame response ``H(f) = Z3/Z0`` (both tire contacts driven alike) gives the ground acceleration that produced
 the recording; every cushion is then driven at the ground with it.
 
+The response inverted is the one the package's integrator has at the record's rate: the exact first-order-hold
+discretisation of the model (:mod:`~wc_vibration.core.stepper`), ``H_d(z) = C (zI - Phi)^-1 (G0 + z G1) + D``
+at ``z = e^{j 2 pi f / fs}``, rather than the continuous ``Z3/Z0``. The two part where f nears the Nyquist
+frequency (the hold's droop: 1.7 % of power at 10 Hz, 24 % at 40 Hz for a 200 Hz phone), and inverting the
+continuous one left the re-driven frame 1.4-1.8 % low in a_w on the phone ride at every occupant mass.
+
 The inversion is Tikhonov-regularised where ``|H|`` is small: ``A0 = conj(H) A3 / (|H|^2 + (lam max|H|)^2)``
 with ``lam`` = :data:`REGULARISATION` (1e-3). On ROHO High Profile ``|H|`` stays above 0.07 (0.043 of its
 peak) over 0.5-80 Hz (the ISO 2631-1 band), so the regularisation changes nothing there: driving each cushion
@@ -23,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
-from .frequency import FRAME, frequency_response
 from .model import ModelParameters
+from .statespace import model_statespace
+from .stepper import discretize_foh
 
 #: Tikhonov regularisation of the inversion, as a fraction of the peak of |Z3/Z0|.
 REGULARISATION = 1e-3
@@ -56,6 +63,20 @@ class GroundEstimate:
         return (f"|Z3/Z0| of the recorded-on cushion stays >= {self.min_gain:.3f} of its peak over "
                 f"{self.band_hz[0]:g}-{self.band_hz[1]:g} Hz (Tikhonov {self.regularisation:g}); recovered to "
                 f"{self.recovered_hz:.1f} Hz")
+
+
+def discrete_frame_response(params: ModelParameters, fs_hz: float, freqs_hz: np.ndarray) -> np.ndarray:
+    """The frame's absolute acceleration over the ground acceleration, shape (nf,), as the FOH-discretised model
+    at ``fs_hz`` gives it at ``freqs_hz`` (nf,) (modal form: one division per eigenvalue of Phi)."""
+    ss = model_statespace(params, "ground", "acceleration")
+    row = ss.output_index("acceleration", "frame")
+    phi, g0, g1 = discretize_foh(ss.A, ss.B, 1.0 / fs_hz)
+    lam, vec = np.linalg.eig(phi)
+    c = ss.C[row] @ vec
+    b0, b1 = np.linalg.solve(vec, g0), np.linalg.solve(vec, g1)
+    z = np.exp(2j * np.pi * np.asarray(freqs_hz, dtype=float) / fs_hz)
+    return ((c * b0)[None, :] / (z[:, None] - lam[None, :])).sum(axis=1) \
+        + z * ((c * b1)[None, :] / (z[:, None] - lam[None, :])).sum(axis=1) + ss.D[row]
 
 
 def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelParameters,
@@ -91,10 +112,10 @@ def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelP
     f = np.fft.rfftfreq(n, 1.0 / fs_hz)
     if f.size > RESPONSE_POINTS:  # a long record: |Z3/Z0| is smooth, interpolate it from a fine grid
         grid = np.linspace(0.0, f[-1], RESPONSE_POINTS)
-        on_grid = frequency_response(recorded_on, grid)[:, FRAME]
+        on_grid = discrete_frame_response(recorded_on, fs_hz, grid)
         h = np.interp(f, grid, on_grid.real) + 1j * np.interp(f, grid, on_grid.imag)
     else:
-        h = frequency_response(recorded_on, f)[:, FRAME]
+        h = discrete_frame_response(recorded_on, fs_hz, f)
     gain = np.abs(h)
     peak = float(gain.max())
     inverse = np.conj(h) / (gain ** 2 + (regularisation * peak) ** 2)
