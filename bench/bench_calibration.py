@@ -2,9 +2,10 @@
 
 - ``wc-vibration calibrate`` on a 60 s 1 kHz course bag (frame and seat IMU), end to end as a user runs it
   (target <= 2 s), beside the same command's start-up alone (``wc-vibration cushions``);
-- vibration_node with a measured seat at 1 kHz (frame IMU as excitation, seat IMU on ``measured_seat``):
-  drops and input-to-seat-output latency p50/p99 for a stream without any fit, and for the same stream with
-  ``~/calibrate`` called every 5 s (target: p99 unchanged within noise, zero drops);
+- vibration_node with a measured seat at 1 kHz (frame IMU as excitation, seat IMU on ``measured_seat``: the
+  default course's broadband ride on ROHO High as its two IMUs read it, so every fit has a record to fit):
+  drops and input-to-seat-output latency p50/p99 for the stream without any fit, and for the same stream with
+  ``~/calibrate`` called every 5 s (target: every fit succeeds, p99 unchanged within noise, zero drops);
 - the coverage of the 95 % intervals: seeded 60 s rides on every preset (frame and seat IMUs as a course bag
   records them, noise and bias included), each fitted from the records as ``calibrate`` fits them, and how
   often each interval holds the true c4 and k4 (target 90-98 %), beside the Welch curve fit's rate.
@@ -88,8 +89,23 @@ def coverage(seeds: int) -> dict:
             **{f"{how}_{name}": 100.0 * n / fits for how, d in held.items() for name, n in d.items()}}
 
 
+def ride_imus(seconds: float):
+    """The frame and seat-pad IMU z readings [m/s^2] (gravity included) of the default 1 kHz course on ROHO High,
+    repeated to ``seconds``."""
+    import numpy as np
+
+    from wc_vibration.bags.recording import imu_readings
+    from wc_vibration.core import cushions, profiles
+
+    profile = profiles.generate(profiles.load_course(profiles.default_course_path()))
+    frame, seat = imu_readings(profile, cushions.get("roho_high_profile"))
+    reps = int(math.ceil(seconds * 1000 / frame.size))
+    return np.tile(frame, reps).tolist(), np.tile(seat, reps).tolist()
+
+
 def stream(node, seconds: float, calibrate_every_s: float | None) -> dict:
-    """1 kHz frame + seat IMU streams into the node; optionally ~/calibrate every ``calibrate_every_s``."""
+    """1 kHz frame + seat IMU streams of a broadband ride into the node; optionally ~/calibrate every
+    ``calibrate_every_s``."""
     import rclpy
     from sensor_msgs.msg import Imu
     from std_srvs.srv import Trigger
@@ -99,6 +115,7 @@ def stream(node, seconds: float, calibrate_every_s: float | None) -> dict:
     seat_pub = node.create_publisher(Imu, "measured_seat", _qos(False, 100))
     client = node.create_client(Trigger, "/wc_vibration/calibrate")
     calls, answered, durations = [], [], []
+    frame_z, seat_z = ride_imus(seconds)
     with node_process(*MEASURED) as proc:
         sink = Sink(topics, msgtype="geometry_msgs/msg/AccelStamped", latency_topic="wc_vibration/accel/seat")
         try:
@@ -109,15 +126,15 @@ def stream(node, seconds: float, calibrate_every_s: float | None) -> dict:
             frame, seat = Imu(), Imu()
             n = int(1000 * seconds)
             t0 = time.monotonic_ns()
+            wall0 = time.time_ns()  # the IMUs' own clock: sample k stamped at wall0 + k ms, as a driver stamps them
             next_call = 10.0  # the window holds 10 s when the first fit starts
             for k in range(n):
                 wait_until(t0 + k * 1_000_000)
-                stamp = divmod(time.time_ns(), 1_000_000_000)
-                x = math.sin(2 * math.pi * 3.1 * k / 1000) + 0.5 * math.sin(2 * math.pi * 7.3 * k / 1000)
+                stamp = divmod(wall0 + k * 1_000_000, 1_000_000_000)
                 frame.header.stamp.sec, frame.header.stamp.nanosec = stamp
                 seat.header.stamp.sec, seat.header.stamp.nanosec = stamp
-                frame.linear_acceleration.z = x + G
-                seat.linear_acceleration.z = 1.2 * x + G
+                frame.linear_acceleration.z = frame_z[k]
+                seat.linear_acceleration.z = seat_z[k]
                 seat_pub.publish(seat)
                 frame_pub.publish(frame)
                 if calibrate_every_s and k / 1000 >= next_call:
@@ -149,9 +166,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stream-s", type=float, default=30.0, help="length of each 1 kHz stream [s]")
     parser.add_argument("--coverage-seeds", type=int, default=10, help="rides per preset for the coverage")
+    parser.add_argument("--only-live", action="store_true", help="the live node's streams only")
     args = parser.parse_args()
     rows = []
-    cover = coverage(args.coverage_seeds)
+    if not args.only_live:
+        offline_rows(rows, args.coverage_seeds)
+    live_rows(rows, args.stream_s)
+    print_table(rows)
+    return 0
+
+
+def offline_rows(rows: list, seeds: int) -> None:
+    cover = coverage(seeds)
     rows.append((f"95 % intervals holding the truth, {cover['fits']} fits (records): c4 / k4",
                  f"{cover['records_damping']:.1f} / {cover['records_stiffness']:.1f} %", "90-98 %"))
     rows.append(("  the same rides fitted to their Welch curve (4 s segments): c4 / k4",
@@ -160,6 +186,9 @@ def main() -> int:
     bag = calibrate_bag()
     rows.append(("calibrate, 60 s 1 kHz bag, end to end (best of 3)", f"{bag['calibrate_s']:.2f} s", "<= 2 s"))
     rows.append(("  of which command start-up (wc-vibration cushions)", f"{bag['startup_s']:.2f} s", ""))
+
+
+def live_rows(rows: list, stream_s: float) -> None:
     os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -168,17 +197,15 @@ def main() -> int:
     node = rclpy.create_node("bench_calibration")
     try:
         for label, every in (("no fit", None), ("~/calibrate every 5 s", 5.0)):
-            r = stream(node, args.stream_s, every)
+            r = stream(node, stream_s, every)
             fits = (f", fits {r['fits_ok']}/{r['fits']} ok, slowest answer {r['fit_s']:.2f} s" if every else "")
-            rows.append((f"measured seat 1 kHz {args.stream_s:.0f} s, {label}: sent / received on 5",
+            rows.append((f"measured seat 1 kHz {stream_s:.0f} s, {label}: sent / received on 5",
                          f"{r['sent']} / {r['received_min']}{fits}", "0 drops"))
             rows.append(("  latency p50 / p99", f"{r['p50_ms']:.3f} / {r['p99_ms']:.3f} ms",
                          "p99 as without fits"))
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    print_table(rows)
-    return 0
 
 
 if __name__ == "__main__":
