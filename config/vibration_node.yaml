@@ -4,6 +4,7 @@
 /**:
   ros__parameters:
     cushion:
+      set: simulation        # the presets' values: simulation (Table 2, as published) | measured (Table 4's measured peaks)
       preset: roho_high_profile
     input:
       type: imu              # imu | accel | displacement | accel_array

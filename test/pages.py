@@ -1,5 +1,6 @@
-"""Reading the report pages back in tests: the numbers a page carries (every ``data-value``, in order), its
-cushion rows and its ``<code>`` texts (the command that made it)."""
+"""Reading the report pages back in tests: the numbers a page carries (every ``data-value``, and the ends of each
+interval, ``data-low`` and ``data-high``, in order), its cushion rows and its ``<code>`` texts (the command that
+made it)."""
 
 from __future__ import annotations
 
@@ -20,8 +21,9 @@ class PageNumbers(html.parser.HTMLParser):
         a = dict(attrs)
         if tag == "tr" and "data-cushion" in a:
             self.cushions.append(a["data-cushion"])
-        if "data-value" in a:
-            self.values.append(a["data-value"])
+        for key in ("data-value", "data-low", "data-high"):
+            if key in a:
+                self.values.append(a[key])
         self._code = tag == "code"
 
     def handle_data(self, data):

@@ -374,3 +374,36 @@ def test_a_preset_wins_over_the_values_given_with_it_at_start_up_and_at_run_time
             assert values()[0] == "calibrated_pad" and proc.poll() is None
         finally:
             node.destroy_node()
+
+
+def test_the_cushion_set_chooses_the_presets_values_at_start_up_and_at_run_time(rclpy_context):
+    """cushion.set measured gives the preset in use the values that reproduce Table 4's measured peaks; set back to
+    simulation while the node runs, the same preset has Table 2's again (one model switch each); an unknown set is
+    refused with the sets listed, and the model kept."""
+    measured = cushions.presets("measured")["roho_high_profile"]
+    roho = cushions.get("roho_high_profile")
+    S = ParameterType.PARAMETER_STRING
+    names = ["cushion.set", "cushion.preset", "cushion.damping", "cushion.stiffness"]
+    with node_process("-p", "input.type:=accel", "-p", "cushion.set:=measured") as proc:
+        node = rclpy.create_node("probe_cushion_set")
+        set_one = node.create_client(SetParameters, "/wc_vibration/set_parameters")
+        get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
+
+        def values() -> list:
+            future = get.call_async(GetParameters.Request(names=names))
+            assert spin_until(node, future.done, 10, proc)
+            return [v.string_value or v.double_value for v in future.result().values]
+
+        try:
+            assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
+            assert values() == ["measured", "roho_high_profile", measured.damping, measured.stiffness]
+            (result,) = _set_request(node, set_one, proc, [("cushion.set", S, "simulation")])
+            assert result.successful, result.reason
+            assert values() == ["simulation", "roho_high_profile", roho.damping, roho.stiffness]
+            assert output(proc).count("model switched") == 1
+            (result,) = _set_request(node, set_one, proc, [("cushion.set", S, "table9")])
+            assert not result.successful and "unknown cushion set 'table9'; valid: simulation, measured" in result.reason
+            assert values() == ["simulation", "roho_high_profile", roho.damping, roho.stiffness]
+            assert proc.poll() is None
+        finally:
+            node.destroy_node()

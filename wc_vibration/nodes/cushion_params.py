@@ -1,6 +1,7 @@
 """Rules of the node's cushion and model parameters, free of rclpy so they test without DDS.
 
-Parameter names: ``cushion.preset`` (a preset name or ``custom``), ``cushion.damping`` [N*s/m],
+Parameter names: ``cushion.set`` (the presets' parameter set: ``simulation``, Table 2, or ``measured``),
+``cushion.preset`` (a preset name or ``custom``), ``cushion.damping`` [N*s/m],
 ``cushion.stiffness`` [N/m], ``cushion.mass`` [kg], and ``model.<symbol>`` for every Table 1 value.
 """
 
@@ -21,13 +22,14 @@ from ..core.statespace import StateSpace, checked_statespace
 CUSTOM = "custom"
 PRESET = "cushion.preset"
 LIBRARY = "cushion.library"
+SET = "cushion.set"
 CUSHION_FIELDS = {"cushion.damping": "c4", "cushion.stiffness": "k4", "cushion.mass": "m4"}
 _FIELD_KEYS = {"cushion.damping": "damping", "cushion.stiffness": "stiffness", "cushion.mass": "mass"}
 MODEL_SYMBOLS = tuple(s for s in MASS_SYMBOLS + DAMPING_SYMBOLS + STIFFNESS_SYMBOLS if s not in CUSHION_SYMBOLS)
 MODEL_PARAMS = {f"model.{s}": s for s in MODEL_SYMBOLS}
 OWNED = {PRESET, *CUSHION_FIELDS, *MODEL_PARAMS}
 #: The parameters one request sets together (see :func:`resolve`), whichever service it came by.
-CUSHION_GROUP = (LIBRARY, PRESET, *CUSHION_FIELDS)
+CUSHION_GROUP = (LIBRARY, SET, PRESET, *CUSHION_FIELDS)
 
 
 def library_paths(value: Any) -> list[str]:

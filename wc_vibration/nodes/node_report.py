@@ -68,7 +68,7 @@ class ReportMixin:
             cushions=chosen, hours=self._p("exposure.daily_hours"), directory=str(self._report_dir),
             name=f"{self.get_name()}_{when:%Y%m%dT%H%M%SZ}", command=f"ros2 service call "
             f"{self.get_fully_qualified_name()}/report std_srvs/srv/Trigger (at {when:%Y-%m-%d %H:%M:%S} UTC)",
-            topic=self.subscription.topic_name)
+            topic=self.subscription.topic_name, cushion_set=self._p(cp.SET))
 
     async def _report_service(self, _request, response):
         """~/report: the page of the record so far; the path, or why not (the node goes on either way)."""

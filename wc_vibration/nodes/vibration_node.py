@@ -162,7 +162,11 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
                                       "a path or a list of paths): their cushions are cushion.preset names too; "
                                       "setting it at run time reads the files again", dynamic_typing=True)
         self.declare_parameter(cp.LIBRARY, "", library)
-        self.catalog = cushions.catalog(cp.library_paths(self._p(cp.LIBRARY)))
+        self.declare_parameter(cp.SET, cushions.DEFAULT_SET, _descriptor(
+            "the presets' parameter set: simulation (Table 2, the paper's model as published) or measured (the c4/k4 "
+            "that reproduce Table 4's measured f_res and T_peak; docs/calibration.md); setting it at run time gives "
+            "the preset in use that set's values", choices=tuple(cushions.SETS)))
+        self.catalog = cushions.catalog(cp.library_paths(self._p(cp.LIBRARY)), self._p(cp.SET))
         default = cushions.get(cushions.default_preset())
         self.declare_parameter(cp.PRESET, default.name, _descriptor(
             f"cushion preset ({', '.join(self.catalog)}) or 'custom'; a preset sets the three "
@@ -252,13 +256,13 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
             self._request_catalog = None
             requested = {p.name: p for p in parameters}  # the last of a name wins, as rclpy sets them in order
             table = self.catalog
-            if cp.LIBRARY in requested:
-                value = requested[cp.LIBRARY].value
+            if cp.LIBRARY in requested or cp.SET in requested:
+                key = self._catalog_key(requested)
                 try:
-                    table = cushions.catalog(cp.library_paths(value))
+                    table = cushions.catalog(cp.library_paths(key[0]), key[1])
                 except WcVibrationError:
                     return parameters  # refused with the reason by _on_set
-                self._request_catalog = (value, table)  # read once per request: _on_set takes it from here
+                self._request_catalog = (key, table)  # read once per request: _on_set takes it from here
                 if cp.PRESET not in requested:  # the cushion in use, as the files now define it
                     requested[cp.PRESET] = Parameter(cp.PRESET, value=self._p(cp.PRESET))
             given = {name: p.value for name, p in requested.items() if name in cp.CUSHION_GROUP}
@@ -274,6 +278,11 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
             self.callback_failed("pre_set", err)
             return parameters
 
+    def _catalog_key(self, requested: dict[str, Parameter]) -> tuple[Any, str]:
+        """(cushion.library, cushion.set) after a request: the requested values, else those in use."""
+        library = requested[cp.LIBRARY].value if cp.LIBRARY in requested else self._p(cp.LIBRARY)
+        return library, requested[cp.SET].value if cp.SET in requested else self._p(cp.SET)
+
     def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
         if not self._ready:  # declaration: ranges are checked by the descriptors, the model by _build_model
             return SetParametersResult(successful=True)
@@ -283,11 +292,13 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
             for p in parameters:
                 if p.name == "calibration.fit":
                     lc.fit_names(p.value)  # CalibrationError lists the valid names
-                if p.name == cp.LIBRARY:
-                    read = self._request_catalog
-                    table = read[1] if read is not None and read[0] == p.value else \
-                        cushions.catalog(cp.library_paths(p.value))  # a file pre_set could not read: the reason
-                    self._pending_catalog = table
+            if any(p.name in (cp.LIBRARY, cp.SET) for p in parameters):
+                key = self._catalog_key({p.name: p for p in parameters})
+                read = self._request_catalog
+                # what pre_set could not read (a file, a set) is read again here: its error is the reason
+                table = read[1] if read is not None and read[0] == key else \
+                    cushions.catalog(cp.library_paths(key[0]), cushions.check_set(key[1]))
+                self._pending_catalog = table
             changes = {p.name: p.value for p in parameters if p.name in cp.OWNED and p.value != self._p(p.name)}
             preset = next((p.value for p in parameters if p.name == cp.PRESET), self._p(cp.PRESET))
             if self._pending_catalog is not None and preset != cp.CUSTOM and preset not in table:
@@ -326,7 +337,7 @@ class VibrationNode(InputMixin, ExposureMixin, CalibrationMixin, ReportMixin, No
             changed = self._pending_catalog != self.catalog
             self.catalog, self._pending_catalog = self._pending_catalog, None
             if changed:
-                self.get_logger().info(f"cushion library read: {len(self.catalog)} cushions "
+                self.get_logger().info(f"cushions ({self._p(cp.SET)} set) read: {len(self.catalog)} cushions "
                                        f"({', '.join(self.catalog)})")
         if self._pending is not None:
             model, self._pending = self._pending, None

@@ -48,6 +48,7 @@ class LivePage:
     name: str = "report"
     command: str = ""
     topic: str = "/excitation"
+    cushion_set: str = "simulation"
 
 
 def record_of(job: LivePage) -> Record:
@@ -108,7 +109,7 @@ def reproduce_command(job: LivePage, bag: Path, page: Path) -> str:
     names = [c.name for c in job.cushions]
     words = ["wc-vibration", "report", str(bag), "--topic", job.topic, "--input-type",
              "displacement" if job.input_type == "displacement" else "accel", "--point", job.point,
-             "--cushions", *names, "--hours", f"{job.hours:g}"]
+             "--cushions", *names, "--hours", f"{job.hours:g}", "--cushion-set", job.cushion_set]
     if job.current.name != "custom":
         words += ["--current", job.current.name]
     words += ["--out", str(page)]
@@ -137,7 +138,7 @@ def write_page(job: LivePage) -> str:
         try:
             record = record_of(job)
             settings = report.Settings(hours=job.hours, cushions=job.cushions, current=job.current,
-                                       point=job.point, command=command)
+                                       point=job.point, command=command, cushion_set=job.cushion_set)
             data = report.ride(record, None, settings)
             text = report.render(data, report.figures(data))
         except WcVibrationError as err:
