@@ -8,6 +8,9 @@ cushions:
   # preset names (config/cushions.yaml), names from the library files below, 'presets' (the seven of
   # Table 2) or 'all' (presets and every library cushion)
   names: [presets]
+  # the presets' values: simulation (Table 2, the paper's model as published) or measured (the c4/k4 that
+  # reproduce Table 4's measured f_res and T_peak; docs/calibration.md)
+  set: simulation
   # cushion libraries written by `wc-vibration calibrate --save NAME --cushion-library FILE`
   library: []
   # the (damping x stiffness) plane: [low, high, n] each; spacing log or linear; mass m4 [kg] of every

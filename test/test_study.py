@@ -337,6 +337,8 @@ def test_a_corrupt_bag_fails_its_own_cases_and_the_others_finish(tmp_path, rides
 BAD_STUDIES = [
     ({"cushion": {}}, "small.yaml: unknown key 'cushion'"),
     ({"cushions": {"names": ["gel"]}}, "small.yaml: cushions.names[0]: unknown cushion 'gel'"),
+    ({"cushions": {"names": ["presets"], "set": "table9"}},
+     "small.yaml: cushions.set: unknown cushion set 'table9'; valid: simulation, measured"),
     ({"cushions": {"grid": {"damping": [300, 2000, 0], "stiffness": [3e4, 2e5, 4]}}},
      "small.yaml: cushions.grid.damping: n = 0 must be an integer >= 1"),
     ({"cushions": {"grid": {"damping": [300, 2000, 3], "stiffness": [3e4, 2e5, 4], "spacing": "cubic"}}},
@@ -466,3 +468,33 @@ def test_study_plot_draws_the_design_map_rankings_and_occupants(tmp_path):
     assert again.returncode == 0 and sorted(p.name for p in (tmp_path / "again").glob("*.png")) == names
     missing = _here("study-plot", str(tmp_path / "nothing.parquet"), "--out", str(tmp_path / "x"))
     assert missing.returncode == 2 and "no study results" in missing.stderr
+
+
+def test_a_frame_study_inverts_through_each_occupant_in_the_cushion_set_chosen(tmp_path, rides):
+    """A frame IMU study on the measured set: each case equals `compare --recorded-on --cushion-set measured
+    --occupant-mass` of that occupant (the recording inverted through the recorded-on cushion as the set and the
+    occupant have it), and the presets carry the measured set's values."""
+    spec = _write(tmp_path / "frame.yaml", {
+        "name": "frame", "cushions": {"names": ["roho_high_profile", "comfort_mate_foam"], "set": "measured"},
+        "occupants": ["paper", {"name": "heavy", "body_mass_kg": 100}],
+        "excitations": [{"name": "rides", "bags": [str(rides / "ride_5")], "topic": "/wrc/frame_imu",
+                         "input_type": "imu", "recorded_on": "roho_high_profile"}],
+        "metrics": ["seat_a_w", "seat_vdv"], "hours": 4})
+    run = _cli("study", str(spec), "--out", str(tmp_path / "f.parquet"), "--workers", "0")
+    assert run.returncode == 0, run.stderr
+    rows = _rows(tmp_path / "f.parquet")
+    measured = cushions.presets("measured")
+    for occ, mass in (("paper", None), ("heavy", 100)):
+        args = ["compare", str(rides / "ride_5"), "--topic", "/wrc/frame_imu", "--recorded-on", "roho_high_profile",
+                "--cushions", "roho_high_profile", "comfort_mate_foam", "--cushion-set", "measured", "--hours", "4",
+                "--json"] + ([] if mass is None else ["--occupant-mass", str(mass)])
+        done = run_cli(args)
+        assert done.returncode == 0, done.stderr
+        import json
+
+        want = {r["cushion"]: r for r in json.loads(done.stdout)}
+        for name in want:
+            got = next(r for r in rows if r["occupant"] == occ and r["cushion"] == name)
+            assert got["damping"] == measured[name].damping
+            for metric in ("seat_a_w", "seat_vdv"):
+                assert got[metric] == pytest.approx(want[name][metric], rel=1e-9), (occ, name, metric)

@@ -52,6 +52,7 @@ class Task:
     hours: float
     study_sha256: str
     max_static_deflection_m: float | None = None
+    cushion_set: str = "simulation"
 
 
 def case_id(source: Source, occupant: Occupant, cushion: cushions.Cushion) -> str:
@@ -63,7 +64,7 @@ def cushion_kind(cushion: cushions.Cushion) -> str:
     """``preset``, ``grid``, ``optimum`` or the cushion library file it came from."""
     if cushion.source in ("grid", OPTIMUM_PREFIX):
         return cushion.source
-    return "preset" if cushion.source == "config/cushions.yaml" else cushion.source
+    return "preset" if cushion.source in {f"config/{f}" for f in cushions.SETS.values()} else cushion.source
 
 
 def chunk_size(source: Source, n_cases: int, fixed: int | None = None) -> int:
@@ -89,7 +90,7 @@ def plan(study: Study, cases: Sequence[tuple[Source, Occupant, cushions.Cushion]
         size = chunk_size(sources[sid], len(pairs), study.cushions_per_task)
         for lo in range(0, len(pairs), size):
             tasks.append(Task(sources[sid], tuple(pairs[lo:lo + size]), study.metrics, study.hours, study.sha256,
-                              study.max_static_deflection_m))
+                              study.max_static_deflection_m, study.cushion_set))
     return tasks
 
 
@@ -151,14 +152,20 @@ def _run_task(task: Task) -> list[dict[str, Any]]:
     except Exception as err:  # noqa: BLE001 - any failure of this excitation is its cases' error
         return [{**_base_row(task, o, c), "status": FAILED, "error": _message(err)} for o, c in task.cases]
     source = task.source
-    try:
-        how = drive(exc, source.point, source.input_type,
-                    cushions.get(source.recorded_on) if source.recorded_on else None)
-    except Exception as err:  # noqa: BLE001 - an excitation that cannot drive the model fails its cases
-        return [{**_base_row(task, o, c), "status": FAILED, "error": _message(err)} for o, c in task.cases]
+    through = cushions.presets(task.cushion_set)[source.recorded_on] if source.recorded_on else None
+    drives: dict[str, Any] = {}  # per occupant: a frame recording is inverted through the occupant's own model
     rows = []
     for occ, cushion in task.cases:
         row = _base_row(task, occ, cushion)
+        if occ.name not in drives:
+            try:
+                drives[occ.name] = drive(exc, source.point, source.input_type, through, occ.overrides() or None)
+            except Exception as err:  # noqa: BLE001 - an excitation that cannot drive the model fails its cases
+                drives[occ.name] = err
+        how = drives[occ.name]
+        if isinstance(how, Exception):
+            rows.append({**row, "status": FAILED, "error": _message(how)})
+            continue
         row["point"] = how.point
         try:
             fig = figures(how.excitation, cushion, how.point, how.input_type, task.hours, overrides=occ.overrides())

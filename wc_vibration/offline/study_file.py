@@ -109,6 +109,7 @@ class Study:
     hours: float
     cushions_per_task: int | None
     max_static_deflection_m: float | None = None
+    cushion_set: str = "simulation"
 
     @property
     def sets(self) -> list[str]:
@@ -192,8 +193,14 @@ def _grid(raw: Any, where: _Where) -> Grid:
     return grid
 
 
-def _cushions(raw: Any, base: Path, where: _Where) -> tuple[list[cushions.Cushion], Grid | None]:
-    raw = _keys(raw if raw is not None else {"names": ["presets"]}, ("names", "library", "grid"), "cushions", where)
+def _cushions(raw: Any, base: Path, where: _Where) -> tuple[list[cushions.Cushion], Grid | None, str]:
+    raw = _keys(raw if raw is not None else {"names": ["presets"]}, ("names", "set", "library", "grid"), "cushions",
+                where)
+    cushion_set = str(raw.get("set") or cushions.DEFAULT_SET)
+    try:
+        cushions.check_set(cushion_set)
+    except ConfigError as err:
+        raise where.error("cushions.set", str(err)) from None
     libraries = []
     for i, entry in enumerate(_list(raw.get("library"), "cushions.library", where)):
         path = _path(entry, base)
@@ -201,14 +208,14 @@ def _cushions(raw: Any, base: Path, where: _Where) -> tuple[list[cushions.Cushio
             raise where.error(f"cushions.library[{i}]", f"no such file {entry!r}")
         libraries.append(path)
     try:
-        table = cushions.catalog(libraries)
+        table = cushions.catalog(libraries, cushion_set)
     except ConfigError as err:
         raise where.error("cushions.library", str(err)) from None
     chosen: dict[str, cushions.Cushion] = {}
     for i, name in enumerate(_list(raw.get("names"), "cushions.names", where)):
         name = str(name)
         if name == "presets":
-            chosen.update(cushions.presets())
+            chosen.update(cushions.presets(cushion_set))
         elif name == "all":
             chosen.update(table)
         else:
@@ -221,7 +228,7 @@ def _cushions(raw: Any, base: Path, where: _Where) -> tuple[list[cushions.Cushio
         chosen.update({c.name: c for c in grid.cushions()})
     if not chosen:
         raise where.error("cushions", "names no cushion (give names and/or a grid)")
-    return list(chosen.values()), grid
+    return list(chosen.values()), grid, cushion_set
 
 
 def _path(entry: Any, base: Path) -> str:
@@ -420,7 +427,7 @@ def load(path: str | Path) -> Study:
         raise where.error(line, f"not valid YAML ({getattr(err, 'problem', None) or err})") from None
     raw = _keys(raw, TOP_KEYS, "", where)
     base = path.resolve().parent
-    chosen, grid = _cushions(raw.get("cushions"), base, where)
+    chosen, grid, cushion_set = _cushions(raw.get("cushions"), base, where)
     people = [occupants.from_mapping(e, f"{where.file}: occupants[{i}]")
               for i, e in enumerate(_list(raw.get("occupants"), "occupants", where) or [occupants.PAPER])]
     if len({p.name for p in people}) < len(people):
@@ -438,7 +445,8 @@ def load(path: str | Path) -> Study:
                  occupants=tuple(people), sources=tuple(_excitations(raw.get("excitations"), base, where)),
                  metrics=tuple(metrics), hours=hours, cushions_per_task=per_task,
                  max_static_deflection_m=(None if raw.get("max_static_deflection_m") is None else
-                                          _positive(raw["max_static_deflection_m"], "max_static_deflection_m", where)))
+                                          _positive(raw["max_static_deflection_m"], "max_static_deflection_m", where)),
+                 cushion_set=cushion_set)
 
 
 def describe(study: Study) -> str:
@@ -446,6 +454,6 @@ def describe(study: Study) -> str:
     sets = ", ".join(f"{s} ({sum(x.set == s for x in study.sources)})" for s in study.sets)
     grid = (f"; grid {study.grid.damping[2]}x{study.grid.stiffness[2]} ({study.grid.spacing})"
             if study.grid else "")
-    return (f"{len(study.cushions)} cushions{grid} x {len(study.occupants)} occupants x {len(study.sources)} "
+    return (f"{len(study.cushions)} cushions ({study.cushion_set} set){grid} x {len(study.occupants)} occupants x {len(study.sources)} "
             f"excitations [{sets}]")
 
