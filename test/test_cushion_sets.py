@@ -107,3 +107,20 @@ def test_a_preset_in_every_set_and_a_library_cushion_as_it_is():
     assert cushions.in_every_set(cushions.presets("measured")["roho_high_profile"]) == both
     own = cushions.Cushion("mine", "mine", 900.0, 90000.0, 1.5, source="lib.yaml")
     assert cushions.in_every_set(own) == [own]
+
+
+def test_the_documented_measured_set_is_the_shipped_one():
+    """docs/calibration.md's table of the measured set holds the shipped c4 and k4 (to its rounding)."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "calibration.md").read_text(encoding="utf-8")
+    section = text[text.index("## The two cushion parameter sets"):text.index("**A shared occupant adjustment")]
+    measured = cushions.presets("measured")
+    by_label = {c.label: c for c in measured.values()}
+    rows = [line.split("|")[1:4] for line in section.splitlines() if line.startswith("| ") and
+            line.split("|")[1].strip() in by_label]
+    assert len(rows) == 7
+    for label, c4, k4 in rows:
+        cushion = by_label[label.strip()]
+        assert float(c4.replace(",", "")) == pytest.approx(cushion.damping, abs=0.5)
+        assert float(k4.replace(",", "")) == pytest.approx(cushion.stiffness, abs=0.5)
