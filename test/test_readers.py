@@ -345,9 +345,12 @@ def test_compare_over_several_recordings_ranks_each_and_lists_failures(motion, t
     assert code == 0, err
     single = {r["cushion"]: r for r in json.loads(alone)}
     rows = (tmp_path / "c.csv").read_text().splitlines()
-    assert rows[0] == "source,driven_at,cushion,rank,seat_a_w,seat_vdv,head_a_w,seat_percent,error" and len(rows) == 6
+    assert rows[0] == ("source,driven_at,cushion,rank,rank_group,seat_a_w,seat_vdv,seat_vdv_low,seat_vdv_high,head_a_w,"
+                       "seat_percent,outside_validated_band,error") and len(rows) == 6
     for line in rows[1:]:
-        source, driven, cushion, rank, seat_a_w, *_ = line.split(",")
+        source, driven, cushion, rank, group, seat_a_w, seat_vdv, low, high, *_ = line.split(",")
         if source == "ride.tdms":
             assert driven == "frame" and int(rank) == single[cushion]["rank"]
+            assert int(group) == single[cushion]["rank_group"]
+            assert [float(low), float(high)] == pytest.approx(single[cushion]["seat_vdv_ci"], rel=1e-12)
             assert float(seat_a_w) == pytest.approx(single[cushion]["seat_a_w"], rel=1e-12)

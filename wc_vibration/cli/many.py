@@ -174,13 +174,13 @@ def compare_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[st
         listed.append({"source": path, "cushions": [{k: v for k, v in r.items() if k not in ("seat", "head")}
                                                      for r in ranking]})
         for r in ranking:
-            rows.append({"source": path, "driven_at": r["driven_at"], "cushion": r["cushion"],
+            rows.append({"source": path, "driven_at": r["driven_at"], "cushion": r["cushion"], "rank": r["rank"],
                          "rank_group": r["rank_group"], "seat_a_w": r["seat_a_w"], "seat_vdv": r["seat_vdv"],
                          "seat_vdv_low": r["seat_vdv_ci"][0], "seat_vdv_high": r["seat_vdv_ci"][1],
                          "head_a_w": r["head_a_w"], "seat_percent": r["seat_percent"],
                          "outside_validated_band": r["outside_validated_band"], "error": ""})
     for source, reason in failures:
-        rows.append({"source": source, "driven_at": "-", "cushion": "-", "rank_group": None, "seat_a_w": None,
+        rows.append({"source": source, "driven_at": "-", "cushion": "-", "rank": None, "rank_group": None, "seat_a_w": None,
                      "seat_vdv": None, "seat_vdv_low": None, "seat_vdv_high": None, "head_a_w": None,
                      "seat_percent": None, "outside_validated_band": None, "error": reason})
         listed.append({"source": source, "error": reason})
