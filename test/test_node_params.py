@@ -317,6 +317,22 @@ def test_setting_values_to_what_they_are_is_a_no_op(rclpy_context):
             node.destroy_node()
 
 
+def _probe(name: str, proc, names: list[str]):
+    """A node of the test's with the node's set_parameters client (its service up) and ``values()``, the
+    values of ``names`` as get_parameters gives them (text or number)."""
+    node = rclpy.create_node(name)
+    set_one = node.create_client(SetParameters, "/wc_vibration/set_parameters")
+    get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
+
+    def values() -> list:
+        future = get.call_async(GetParameters.Request(names=names))
+        assert spin_until(node, future.done, 10, proc)
+        return [v.string_value or v.double_value for v in future.result().values]
+
+    assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
+    return node, set_one, values
+
+
 def _set_request(node, client, proc, parameters: list[tuple[str, int, object]]):
     future = client.call_async(SetParameters.Request(
         parameters=[ParameterMsg(name=n, value=value_msg(kind, v)) for n, kind, v in parameters]))
@@ -344,17 +360,8 @@ def test_a_preset_wins_over_the_values_given_with_it_at_start_up_and_at_run_time
     cushions.save_to_library(library, pad)
     names = ["cushion.preset", "cushion.damping", "cushion.stiffness", "cushion.mass"]
     with node_process("-p", "input.type:=accel", "--params-file", str(params_file)) as proc:
-        node = rclpy.create_node("probe_param_files")
-        set_one = node.create_client(SetParameters, "/wc_vibration/set_parameters")
-        get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
-
-        def values() -> list:
-            future = get.call_async(GetParameters.Request(names=names))
-            assert spin_until(node, future.done, 10, proc)
-            return [v.string_value or v.double_value for v in future.result().values]
-
+        node, set_one, values = _probe("probe_param_files", proc, names)
         try:
-            assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
             assert values() == ["comfort_mate_foam", foam.damping, foam.stiffness, foam.mass]
             assert "'comfort_mate_foam' wins: its cushion values replace cushion.damping 834.0, " \
                    "cushion.stiffness 94220.0 given with it" in output(proc)
@@ -385,17 +392,8 @@ def test_the_cushion_set_chooses_the_presets_values_at_start_up_and_at_run_time(
     S = ParameterType.PARAMETER_STRING
     names = ["cushion.set", "cushion.preset", "cushion.damping", "cushion.stiffness"]
     with node_process("-p", "input.type:=accel", "-p", "cushion.set:=measured") as proc:
-        node = rclpy.create_node("probe_cushion_set")
-        set_one = node.create_client(SetParameters, "/wc_vibration/set_parameters")
-        get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
-
-        def values() -> list:
-            future = get.call_async(GetParameters.Request(names=names))
-            assert spin_until(node, future.done, 10, proc)
-            return [v.string_value or v.double_value for v in future.result().values]
-
+        node, set_one, values = _probe("probe_cushion_set", proc, names)
         try:
-            assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
             assert values() == ["measured", "roho_high_profile", measured.damping, measured.stiffness]
             (result,) = _set_request(node, set_one, proc, [("cushion.set", S, "simulation")])
             assert result.successful, result.reason
