@@ -8,7 +8,8 @@ import json
 import numpy as np
 
 from . import sources
-from .common import CliError, catalog, fraction, library_option, nonnegative_float, positive_float, unit_interval
+from .common import (CliError, catalog, fraction, library_option, nonnegative_float, occupant_of, positive_float,
+                     unit_interval)
 
 
 def _fit_names(text: str) -> list[str]:
@@ -142,9 +143,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     table = catalog(args)
     start = cushions.get(args.start or cushions.default_preset(), table)
     fit = _fit_names(args.fit)
-    from .rides import _occupant
-
-    person = _occupant(args)
+    person = occupant_of(args)
     body = person.overrides() if person is not None else {}
     assumed = (f"occupant assumed: {person.body_mass_kg:g} kg (the paper's body scaled by {person.scale:.3f})"
                if person is not None else "occupant assumed: the paper's (Table 1; --occupant-mass to state one)")

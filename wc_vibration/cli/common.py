@@ -127,6 +127,21 @@ def library_option(parser: argparse.ArgumentParser) -> None:
                         "are used by name beside the presets")
 
 
+def occupant_of(args: argparse.Namespace):
+    """The occupant of ``--occupant-mass`` (body mass [kg]: the paper's body scaled to it), or None for the
+    paper's; CliError naming the value where it is outside the model's range."""
+    from ..core import occupants
+    from ..core.errors import ConfigError
+
+    mass = getattr(args, "occupant_mass", None)
+    if mass is None:
+        return None
+    try:
+        return occupants.occupant(body_mass_kg=mass)
+    except ConfigError as err:
+        raise CliError(f"--occupant-mass {mass:g}: {err}") from None
+
+
 def cushion_set_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cushion-set", choices=["simulation", "measured"], default="simulation",
                         help="the presets' parameter set: simulation, Table 2 as published (default), or measured, "

@@ -9,22 +9,16 @@ import sys
 from pathlib import Path
 
 from . import sources
-from .common import CliError, catalog, chosen, cushion_set_option, library_option, positive_float
+from .common import CliError, catalog, chosen, cushion_set_option, library_option, occupant_of, positive_float
 
 
 def _settings(args: argparse.Namespace):
-    from ..core import cushions, occupants
-    from ..core.errors import ConfigError
+    from ..core import cushions
     from ..offline.report import Settings
 
     table = catalog(args)
     current = cushions.get(args.current, table) if args.current else None
-    occupant = None
-    if args.occupant_mass is not None:
-        try:
-            occupant = occupants.occupant(body_mass_kg=args.occupant_mass)
-        except ConfigError as err:
-            raise CliError(f"--occupant-mass {args.occupant_mass:g}: {err}") from None
+    occupant = occupant_of(args)
     command = "wc-vibration " + " ".join(shlex.quote(str(a)) for a in getattr(args, "argv", ["report"]))
     return Settings(hours=args.hours, cushions=chosen(args, args.cushions), current=current, occupant=occupant,
                     point=args.point, command=command, cushion_set=args.cushion_set)

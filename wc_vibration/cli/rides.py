@@ -6,7 +6,8 @@ import argparse
 import json
 
 from . import sources
-from .common import CliError, catalog, chosen, cushion_set_option, library_option, positive_float, print_table
+from .common import (CliError, catalog, chosen, cushion_set_option, library_option, occupant_of, positive_float,
+                     print_table)
 
 
 def cmd_profile(args: argparse.Namespace) -> int:
@@ -30,7 +31,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
                                    damping=args.damping or cushion.damping, stiffness=args.stiffness or cushion.stiffness,
                                    mass=cushion.mass)
         cushion.parameters()  # the bounds, before anything is written
-    person = _occupant(args)
+    person = occupant_of(args)
     ride = (f"course {course.name}, {course.length_m:g} m at {course.speed_m_s:g} m/s = {course.duration_s:.1f} s, "
             f"{course.rate_hz:g} Hz, seed {course.seed}; sensors on cushion {cushion.name} (c4 {cushion.damping:g} "
             f"N*s/m, k4 {cushion.stiffness:g} N/m)"
@@ -313,8 +314,6 @@ def _recorded_on(args: argparse.Namespace):
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from ..offline import comparison
-
     names = chosen(args, args.cushions)
     args.source = None
     if args.sources:
@@ -361,8 +360,6 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def _compare_rows(args: argparse.Namespace, path: str, names) -> list[dict]:
     """The ranked rows of every cushion on the recording at ``path`` (as ``compare SOURCE`` prints them)."""
-    from ..offline import comparison
-
     recorded, = sources.records(args, path)
     args.input_type = recorded.input_type
     result = _predict(args, recorded, names)
@@ -370,22 +367,8 @@ def _compare_rows(args: argparse.Namespace, path: str, names) -> list[dict]:
     return [{**r, "driven_at": driven, "band": result["band"]} for r in result["rows"]]
 
 
-def _occupant(args: argparse.Namespace):
-    """The occupant of ``--occupant-mass`` (body mass [kg]), or None for the paper's."""
-    from ..core import occupants
-    from ..core.errors import ConfigError
-
-    mass = getattr(args, "occupant_mass", None)
-    if mass is None:
-        return None
-    try:
-        return occupants.occupant(body_mass_kg=mass)
-    except ConfigError as err:
-        raise CliError(f"--occupant-mass {mass:g}: {err}") from None
-
-
 def _body(args: argparse.Namespace) -> dict | None:
-    person = _occupant(args)
+    person = occupant_of(args)
     return None if person is None else (person.overrides() or None)
 
 
@@ -394,7 +377,7 @@ def _predict(args: argparse.Namespace, recorded, names) -> dict:
     from ..offline import predictions
 
     return predictions.predict(recorded, names, args.point, args.input_type, args.hours,
-                               recorded_on=_recorded_on(args), occupant=_occupant(args),
+                               recorded_on=_recorded_on(args), occupant=occupant_of(args),
                                cushion_set=args.cushion_set)
 
 

@@ -41,6 +41,11 @@ def _rule() -> tuple[float, tuple[float, float]]:
     return fraction, (low, high)
 
 
+def seated_mass_bounds() -> tuple[float, float]:
+    """The seated masses [kg] the model takes (config/model.yaml ``occupant.seated_mass_bounds_kg``)."""
+    return _rule()[1]
+
+
 def reference_seated_mass() -> float:
     """m5 + m6 + m7 + m8 of Table 1 [kg]: the paper's occupant's mass on the seat."""
     masses = load_yaml("model.yaml")["masses"]

@@ -65,7 +65,7 @@ def occupant_range(occupant: occupants.Occupant | None) -> tuple[occupants.Occup
     if occupant is None:
         return (occupants.occupant("population_low", body_mass_kg=low_kg), occupants.paper(),
                 occupants.occupant("population_high", body_mass_kg=high_kg))
-    low, high = occupants._rule()[1]
+    low, high = occupants.seated_mass_bounds()
     seated = occupant.seated_mass_kg
     return (occupants.occupant("stated_low", seated_mass_kg=max(low, seated * (1 - spread))), occupant,
             occupants.occupant("stated_high", seated_mass_kg=min(high, seated * (1 + spread))))
