@@ -26,7 +26,7 @@
       gravity_frame_id: ""   # with input.axis gravity: empty = the input's frame_id + '_gravity' 
     exposure:
       weighting: wk          # ISO 2631-1 weighting of the model's figures (wk vertical seated, wd, wc, wb)
-      daily_hours: 8.0       # daily exposure for the Annex B health guidance zone (8 h: the standard's reference)
+      daily_hours: 0.0       # the daily exposure time for the Annex B zone, A(8) and the day's VDV (0: not given)
       reset_on_switch: false # keep accumulating across cushion switches (figures are also kept per cushion)
     transmissibility:
       window_s: 30.0

@@ -177,7 +177,7 @@ def test_a_fit_from_records_does_not_move_with_the_welch_segment(ride):
     fits = []
     for segment in ("2", "4", "16"):
         result = run("calibrate", ride, "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu",
-                     "--start", START, "--segment", segment, "--json")
+                     "--start-cushion", START, "--segment", segment, "--json")
         assert result.returncode == 0, result.stderr
         fits.append(json.loads(result.stdout))
     for out in fits:
@@ -196,7 +196,7 @@ def test_calibrate_recovers_the_cushion_from_a_bag_and_saves_it(ride, tmp_path):
     library = tmp_path / "lib.yaml"
     plot = tmp_path / "cal.png"
     result = run("calibrate", ride, "--frame-topic", "/wrc/frame_imu", "--seat-topic", "/wrc/seat_imu",
-                 "--start", START, "--json", "--plot", plot, "--save", "measured_roho", "--cushion-library", library)
+                 "--start-cushion", START, "--json", "--plot", plot, "--save", "measured_roho", "--cushion-library", library)
     assert result.returncode == 0, result.stderr
     out = json.loads(result.stdout.split("\nsaved cushion")[0])
     for key in ("fitted", "ci95", "correlation", "deviation_percent_before", "deviation_percent_after",
@@ -256,7 +256,7 @@ def test_transmissibility_csv_reads_back_as_a_measured_curve(tmp_path):
     truth = cushions.get("comfort_mate_foam")
     curve = tmp_path / "t.csv"
     assert run("transmissibility", "--cushion", truth.name, "--csv", curve).returncode == 0
-    fit = run("calibrate", "--curve", curve, "--start", START, "--json")
+    fit = run("calibrate", "--curve", curve, "--start-cushion", START, "--json")
     assert fit.returncode == 0, fit.stderr
     out = json.loads(fit.stdout)
     assert out["fitted"]["damping"] == pytest.approx(truth.damping, rel=1e-3)

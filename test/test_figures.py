@@ -120,16 +120,16 @@ def test_the_60_s_rule_is_one_rule_in_every_command_and_the_study(rides, tmp_pat
 
     row, = results.read(tmp_path / "r.parquet").to_pylist()
     assert row["seat_a_w"] > 0 and row["health_zone"] is None and row["comfort"] is None and row["point"] == "ground"
-    phone = _json("exposure", rides / "ride_phone.csv")
+    phone = _json("exposure", rides / "ride_phone.csv", "--hours", "8")
     assert 59.99 < phone["duration_s"] < 60.0 and phone["comfort"] and phone["health_zone"]
 
 
 def test_the_headline_follows_the_position(rides):
     """exposure --position back weights the vertical Wd with k 0.4 and gives no Annex B zone; the feet Wk with
     k 0.4; the seat Wk, k 1, and its zone."""
-    seat = _json("exposure", rides / "ride", "--topic", "/wrc/seat_imu")
-    back = _json("exposure", rides / "ride", "--topic", "/wrc/seat_imu", "--position", "back")
-    feet = _json("exposure", rides / "ride", "--topic", "/wrc/seat_imu", "--position", "feet")
+    seat = _json("exposure", rides / "ride", "--topic", "/wrc/seat_imu", "--hours", "8")
+    back = _json("exposure", rides / "ride", "--topic", "/wrc/seat_imu", "--position", "back", "--hours", "8")
+    feet = _json("exposure", rides / "ride", "--topic", "/wrc/seat_imu", "--position", "feet", "--hours", "8")
     assert (seat["weighting"], seat["k"], back["weighting"], back["k"], feet["weighting"], feet["k"]) == \
         ("wk", 1.0, "wd", 0.4, "wk", 0.4)
     assert seat["health_zone"]["zone"] and back["health_zone"] is None and feet["health_zone"] is None

@@ -485,7 +485,8 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
     t = np.arange(6000) / fs
     u = 3.0 * np.sin(2 * np.pi * 4.0 * t)
     latest: dict = {}
-    with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", "cushion.preset:=roho_high_profile") as proc:
+    with node_process(*NODE_ARGS, "-p", "input.type:=accel", "-p", "cushion.preset:=roho_high_profile",
+                      "-p", "exposure.daily_hours:=8.0") as proc:
         probe = Probe("accel", segments=("seat",))
         client = AsyncParameterClient(probe.node, "wc_vibration")
         health: list = []

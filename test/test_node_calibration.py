@@ -126,7 +126,7 @@ def test_measurement_needs_frame_input_and_a_library_cushion_is_a_preset(tmp_pat
     library = tmp_path / "lib.yaml"
     peak = find_peak(cushions.get(START).parameters(TRUTH))
     saved = subprocess.run([str(VENV_BIN / "wc-vibration"), "calibrate", "--f-res", repr(peak.f_res_hz), "--t-peak",
-                            repr(peak.t_peak), "--start", START, "--save", "clinic_gel", "--cushion-library",
+                            repr(peak.t_peak), "--start-cushion", START, "--save", "clinic_gel", "--cushion-library",
                             str(library)], capture_output=True, text=True, timeout=120)
     assert saved.returncode == 0, saved.stderr
     entry = yaml.safe_load(library.read_text())["presets"]["clinic_gel"]

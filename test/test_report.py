@@ -92,14 +92,15 @@ def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
     table `compare --json --recorded-on` of the frame (rank, seat a_w, seat VDV, daily VDV, head a_w, SEAT %),
     to the digits carried in the page; --json gives the same figures."""
     code, out, err = _run(["report", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT,
-                           "--current", "roho_high_profile", *CUSHIONS, "--out", tmp_path / "r.html", "--json"], ride)
+                           "--current", "roho_high_profile", *CUSHIONS, "--hours", "8", "--out", tmp_path / "r.html",
+                           "--json"], ride)
     assert code == 0, err
     data = json.loads(out)
     code, out, err = _run(["exposure", ride / "logger.csv", "--columns", SEAT, "--json"], ride)
     assert code == 0, err
     exposure = json.loads(out)
     code, out, err = _run(["compare", ride / "logger.csv", "--columns", FRAME, "--recorded-on", "roho_high_profile",
-                           *CUSHIONS, "--json"], ride)
+                           *CUSHIONS, "--hours", "8", "--json"], ride)
     assert code == 0, err
     compare = {r["cushion"]: r for r in json.loads(out)}
     page = parse(tmp_path / "r.html")

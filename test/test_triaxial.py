@@ -103,8 +103,8 @@ def test_a_tri_axial_record_from_a_bag_and_from_a_text_file_give_the_same_figure
         assert done.returncode == 0, done.stderr
         return json.loads(done.stdout)
 
-    bag = figures(tmp_path / "ride", "--topic", "/wrc/seat_imu")
-    text = figures(tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z")
+    bag = figures(tmp_path / "ride", "--topic", "/wrc/seat_imu", "--hours", "8")
+    text = figures(tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z", "--hours", "8")
     for axis in "xyz":
         for key in ("a_w", "vdv", "mtvv", "crest_factor", "peak"):
             assert text["axes"][axis][key] == pytest.approx(bag["axes"][axis][key], rel=1e-6), (axis, key)
@@ -114,7 +114,7 @@ def test_a_tri_axial_record_from_a_bag_and_from_a_text_file_give_the_same_figure
     # today's keys of the vertical channel stay
     assert text["a_w"] == pytest.approx(bag["a_w"], rel=1e-6) == text["axes"]["z"]["a_w"]
     plot = tmp_path / "tri.png"
-    done = run_cli(["exposure", tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z", "--plot", plot])
+    done = run_cli(["exposure", tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z", "--plot", plot, "--hours", "8"])
     assert done.returncode == 0 and plot.stat().st_size > 30_000 and "dominant axis z" in done.stdout
     back = figures(tmp_path / "logger.csv", "--columns", "Seat X,Seat Y,Seat Z", "--position", "back")
     assert back["health"] is None and back["axes"]["x"]["weighting"] == "wc"

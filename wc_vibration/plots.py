@@ -122,7 +122,8 @@ def comparison_figure(rows: Sequence[dict], caption: str):
                             top=0.91, bottom=0.1)
     panels = [("seat_vdv", "seat VDV [m/s^1.75]", "Seat VDV of the record, with its interval"),
               ("seat_a_w", "seat a_w [m/s²]", "Seat a_w, Annex C comfort bands"),
-              ("daily_vdv", f"daily seat VDV, {rows[0]['daily_hours']:g} h [m/s^1.75]", "Daily VDV, Annex B health guidance"),
+              ("daily_vdv", "daily seat VDV" + ("" if rows[0]["daily_hours"] is None else f", {rows[0]['daily_hours']:g} h")
+               + " [m/s^1.75]", "Daily VDV, Annex B health guidance"),
               ("head_a_w", "head a_w [m/s²]", "Head a_w")]
     axes = []
     for i, (key, xlabel, title) in enumerate(panels):
@@ -296,7 +297,7 @@ def plot_triaxial(path, *figures, **options) -> None:
     save_figure(triaxial_figure(*figures, **options), path, dpi=110)
 
 
-def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float, title: str,
+def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float | None, title: str,
                     provenance=None):
     """One figure of a tri-axial ISO 2631-1 assessment a clinician can hand over.
 
@@ -377,6 +378,12 @@ def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours
                     label=f"vector sum (axes comparable): {both['a_v']:.2f} m/s²: {both['zone']}")
         hx.set_title(f"Annex B health guidance, {daily_hours:g} h/day: {health['zone']} (seated adults; not "
                      "established for wheelchair users)", fontsize=8)
+    elif daily_hours is None and three["position"] == "seat" and not three.get("note"):
+        axis = max(three["axes"], key=lambda a: three["axes"][a]["k_health"] * three["axes"][a]["a_w"])
+        level = three["axes"][axis]["k_health"] * three["axes"][axis]["a_w"]
+        hx.axhline(level, color="k", lw=1.2, label=f"axis {axis}: k a_w {level:.2f} m/s² at any daily time")
+        hx.set_title("Annex B health guidance: no daily exposure time given (--hours), so no zone; the line is this "
+                     "ride's level", fontsize=8)
     elif three.get("note") == ex.NOT_A_SUPPORT:  # a frame sensor: the seat base, which nobody sits on
         hx.set_title("Annex B health guidance: n/a, the sensor is on the frame (the seat base), no support of the "
                      "body", fontsize=8.5)

@@ -1,5 +1,5 @@
 """The ``wc-vibration`` command line: a thin front over the numerical core, one module per command family
-(:mod:`.model`, :mod:`.rides`, :mod:`.calibrate`, :mod:`.report`, :mod:`.study`, :mod:`.replay`) over shared helpers
+(:mod:`.model`, :mod:`.rides`, :mod:`.exposure`, :mod:`.calibrate`, :mod:`.report`, :mod:`.study`, :mod:`.replay`) over shared helpers
 (:mod:`.common`, and :mod:`.sources` for the record source options every offline command takes).
 
 Every error a user can cause ends in one readable line on stderr and exit code 2; Ctrl-C at any moment, one
@@ -16,10 +16,10 @@ from typing import NoReturn
 
 from ..console import EXIT_INTERRUPTED, interrupted_line
 from ..core.errors import WcVibrationError
-from . import calibrate, model, replay, report, rides, sources, study
+from . import calibrate, exposure, model, replay, report, rides, sources, study
 from .common import EXIT_USAGE, PROG, Parser
 
-FAMILIES = (model, rides, calibrate, report, study, replay)
+FAMILIES = (model, rides, exposure, calibrate, report, study, replay)
 
 
 def build_parser() -> Parser:

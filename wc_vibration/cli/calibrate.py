@@ -141,7 +141,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.paper:
         return _calibrate_paper(args)
     table = catalog(args)
-    start = cushions.get(args.start or cushions.default_preset(), table)
+    start = cushions.get(args.start_cushion or cushions.default_preset(), table)
     fit = _fit_names(args.fit)
     person = occupant_of(args)
     body = person.overrides() if person is not None else {}
@@ -251,7 +251,7 @@ def add_parsers(sub) -> None:
     ca.add_argument("--paper", action="store_true", help="fit every cushion to the paper's measured Table 4 pair")
     ca.add_argument("--write-set", metavar="FILE.yaml", help="with --paper: write the measured cushion set (the form "
                     "of config/cushions_measured.yaml, which it made) to FILE.yaml")
-    ca.add_argument("--start", metavar="CUSHION", help="cushion to start from (default: the config default); "
+    ca.add_argument("--start-cushion", dest="start_cushion", metavar="CUSHION", help="cushion to start from (default: the config default); "
                     "every other preset is tried as a start too")
     ca.add_argument("--fit", default="damping,stiffness",
                     help="comma-separated values to fit: damping, stiffness, mass, or Table 1 symbols (c5, k5, ...)")

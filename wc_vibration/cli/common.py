@@ -127,6 +127,11 @@ def library_option(parser: argparse.ArgumentParser) -> None:
                         "are used by name beside the presets")
 
 
+def day_label(hours: float | None) -> str:
+    """The daily time a health verdict is for, as printed: ``8 h/day``, or that none was given."""
+    return "no daily time given (--hours H)" if hours is None else f"{hours:g} h/day"
+
+
 def occupant_of(args: argparse.Namespace):
     """The occupant of ``--occupant-mass`` (body mass [kg]: the paper's body scaled to it), or None for the
     paper's; CliError naming the value where it is outside the model's range."""

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..core.errors import InputError
-from .common import CliError, print_table
+from .common import CliError, day_label, print_table
 
 _GLOB = set("*?[")
 
@@ -132,7 +132,7 @@ def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[s
                 r[key] = numeric(key, fmt)(next(x for x in rows if x["source"] == r["source"]))
         ok = [r for r in shown if not r["error"]]
         print(f"{len(paths) + len(bad)} source(s): {len(ok)} read, {len(failures)} failed; ISO 2631-1 at the "
-              f"{args.position}, {args.hours:g} h/day (a_w and VDV of the vertical, Wk; a_v of the three axes)")
+              f"{args.position}, {day_label(args.hours)} (a_w and VDV of the vertical, Wk; a_v of the three axes)")
         if ok:
             print_table(ok, [("source", "name", "s"), ("read", "read", "s"), ("s", "duration_s", "s"),
                              ("Hz", "rate_hz", "s"), ("tilt", "tilt_deg", "s"), ("a_w z", "a_w_z", "s"),

@@ -119,7 +119,8 @@ def add_parsers(sub) -> None:
                     "cushion's prediction goes through the excitation it implies (as compare --recorded-on)")
     rp.add_argument("--occupant-mass", type=positive_float, metavar="KG", help="the occupant's body mass [kg]: the "
                     "paper's body scaled to it (config/model.yaml's rule; default the paper's occupant)")
-    rp.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
+    rp.add_argument("--hours", type=positive_float, help="the daily exposure time [h] (default none: no daily "
+                    "verdict, the times at this ride's level to the Directive's values instead)")
     rp.add_argument("--out", metavar="FILE.html|DIR", help="the page to write (several recordings: a folder)")
     rp.add_argument("--json", action="store_true", help="print the report's figures as JSON")
     _point_options_only(rp)

@@ -6,8 +6,8 @@ import argparse
 import json
 
 from . import sources
-from .common import (CliError, catalog, chosen, cushion_set_option, library_option, occupant_of, positive_float,
-                     print_table)
+from .common import (CliError, catalog, chosen, cushion_set_option, day_label, library_option, occupant_of,
+                     positive_float, print_table)
 
 
 def cmd_profile(args: argparse.Namespace) -> int:
@@ -116,7 +116,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                          ("model T_peak", "model_t_peak", ".3f")])
     print("accelerations in m/s^2 (absolute, vertical)")
     if rows and rows[0].get("seat_a_w") is not None:
-        print(f"ISO 2631-1 (Wk; health guidance for {args.hours:g} h/day):")
+        print(f"ISO 2631-1 (Wk; health guidance: {day_label(args.hours)}):")
         print_table([{**r, "interval": f"{r['seat_vdv_ci'][0]:.2f}-{r['seat_vdv_ci'][1]:.2f}",
                       "group": "-" if r["rank_group"] is None else str(r["rank_group"])} for r in rows],
                     [("cushion", "cushion", "s"), ("group", "group", "s"), ("seat a_w", "seat_a_w", ".3f"),
@@ -135,103 +135,6 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     _print_measured(measured, point if how.recorded_on is None else "frame")
     if out is not None:
         print(f"wrote {out}/summary.csv, {out}/<cushion>.png and {out}/<cushion>_outputs/ (bags)")
-    return 0
-
-
-def _exposure(args: argparse.Namespace, path: str) -> dict:
-    """The ISO 2631-1 figures of one source (the ``--json`` dict; ``_record``, ``_e`` and ``_three`` kept for the
-    printed report); InputError or CliError where it cannot be read or assessed."""
-    from ..core import exposure as ex
-    from ..core import triaxial
-    from ..offline.comparison import weighted
-
-    record, = sources.records(args, path)
-    fs = record.rate_hz
-    values = record.values
-    duration = values.size / fs
-    if duration < ex.MIN_RECORD_S:
-        raise CliError(f"{path}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
-                       f"the {ex.MIN_RECORD_S:g} s running r.m.s. window every ISO 2631-1 figure here needs")
-    # the vertical channel as the position weights it: Wk at the seat and the feet, Wd at the backrest, each
-    # with its comfort k; health guidance (Annex B) is defined for the seat surface only
-    z = triaxial.factors(args.position)["z"]
-    weighting = args.weighting or z.weighting
-    k = z.k_comfort if args.weighting is None else 1.0
-    seat = args.position == "seat"
-    e = ex.metrics(weighted(record, weighting).values, fs, weighting, args.hours if seat else None)
-    note = ex.assessment(duration, fs)
-    comfort = note or ex.comfort_band(k * e.a_w)
-    three = axes_weighted = None
-    if record.axes is not None:
-        axes_weighted = triaxial.weighted_axes(record.axes, fs, args.position, record.pieces())
-        three = triaxial.assess(axes_weighted, fs, args.position, args.hours)
-    no_health = f"none: ISO 2631-1 gives health guidance for the seat surface only, not the {args.position}"
-    out = {"source": str(path), "signal": record.source, "rate_hz": fs, **e.to_dict(), "position": args.position,
-           "k": k, "k_a_w": k * e.a_w, "comfort": None if note else comfort,
-           "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
-    if note or not seat:
-        out.update(health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note if seat else no_health})
-    if three is not None:
-        out.update({k_: three[k_] for k_ in ("position", "axes", "vector_sum")},
-                   health=three.get("health"), vector_sum_health=three.get("vector_sum_health"))
-    out.update(_record=record, _e=e, _three=three, _weighted=axes_weighted, _note=note, _k=k, _no_health=no_health)
-    return out
-
-
-def _public(out: dict) -> dict:
-    return {k: v for k, v in out.items() if not k.startswith("_")}
-
-
-def cmd_exposure(args: argparse.Namespace) -> int:
-    from .many import expand, exposure_table
-
-    paths, bad = expand(args.files)
-    if bad or len(paths) != 1 or args.csv:
-        if args.plot:
-            raise CliError("--plot draws one record: give one source")
-        return exposure_table(args, paths, bad, _exposure, _public)
-    out = _exposure(args, paths[0])
-    record, e, three, note, k = out["_record"], out["_e"], out["_three"], out["_note"], out["_k"]
-    fs, values, name = record.rate_hz, record.values, record.source
-    if args.plot:
-        if three is None:
-            raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
-        from ..plots import plot_triaxial
-
-        plot_triaxial(args.plot, out["_weighted"], fs, three, args.hours, f"{args.position}", provenance=record)
-    seat = args.position == "seat"
-    if args.json:
-        print(json.dumps(_public(out), indent=2))
-        return 0
-    comfort = note or out["comfort"]
-    no_health = out["_no_health"]
-    zone = e.health_zone
-    print(f"{name}: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting {e.weighting.upper()}"
-          + (f", k {k:g} ({args.position})" if k != 1.0 else ""))
-    print("\n".join(sources.notes(record)))
-    lines = [("a_w (weighted r.m.s.)", f"{e.a_w:.3f} m/s^2"), ("MTVV (max 1 s running r.m.s.)", f"{e.mtvv:.3f} m/s^2"),
-             ("VDV", f"{e.vdv:.3f} m/s^1.75"), ("crest factor", f"{e.crest_factor:.2f}"),
-             ("eVDV (1.4 a_w T^1/4)", f"{e.evdv:.3f} m/s^1.75"),
-             ("MTVV / a_w, VDV / (a_w T^1/4)", f"{e.mtvv_ratio:.2f} (limit 1.5), {e.vdv_ratio:.2f} (limit 1.75)"),
-             ("r.m.s. method sufficient", "yes" if e.rms_sufficient else "no: use VDV / MTVV (ISO 2631-1 6.3.3)")]
-    if k != 1.0:
-        lines.append((f"k a_w (k {k:g} at the {args.position})", f"{k * e.a_w:.3f} m/s^2"))
-    lines.append((f"comfort (Annex C{', on k a_w' if k != 1.0 else ''})", comfort))
-    if not seat:
-        lines.append(("health guidance (Annex B)", no_health))
-    else:
-        lines.append((f"health guidance zone, {args.hours:g} h/day (Annex B)", note or
-                      f"{zone['zone']} (r.m.s. rule: {zone['rms_rule']}, {zone['rms_limits'][0]:.2f}-"
-                      f"{zone['rms_limits'][1]:.2f} m/s^2; VDV rule: {zone['vdv_rule']}, daily VDV {zone['daily_vdv']:.1f})"))
-    width = max(len(k_) for k_, _ in lines)
-    if three is not None:
-        print(f"vertical channel ({e.weighting.upper()}{f', k {k:g}' if k != 1.0 else ''}):")
-    for key, value in lines:
-        print(f"  {key.ljust(width)}  {value}")
-    if three is not None:
-        _print_triaxial(three, args.hours)
-        if args.plot:
-            print(f"wrote plot: {args.plot}")
     return 0
 
 
@@ -258,33 +161,6 @@ def _print_measured(three: dict | None, point: str) -> None:
         print("  the seat base is weighted as the seat for SEAT %; it is no support of the body: no comfort band or "
               "health zone")
     print("  the model is vertical: it takes z alone, and its seat and head figures above are vertical only")
-
-
-def _print_triaxial(three: dict, hours: float) -> None:
-    """The per-axis table and the totals of a tri-axial assessment (x fore-aft, y lateral, z vertical)."""
-    rows = [{"axis": axis, **a, "k_h": "-" if a["k_health"] is None else f"{a['k_health']:g}",
-             "k_c": f"{a['k_comfort']:g}", "w": a["weighting"].upper()} for axis, a in three["axes"].items()]
-    print(f"three axes at the {three['position']} (ISO 2631-1; x fore-aft, y lateral, z vertical, aligned to gravity):")
-    print_table(rows, [("axis", "axis", "s"), ("weighting", "w", "s"), ("k health", "k_h", "s"),
-                       ("k comfort", "k_c", "s"), ("a_w", "a_w", ".3f"), ("VDV", "vdv", ".3f"), ("MTVV", "mtvv", ".3f"),
-                       ("crest", "crest_factor", ".2f"), ("peak", "peak", ".2f")])
-    total = three["vector_sum"]
-    print(f"  point vibration total value a_v = sqrt(sum (k a_w)^2): {total['a_v']:.3f} m/s^2; total VDV "
-          f"(sum (k VDV)^4)^1/4: {total['vdv']:.3f} m/s^1.75")
-    print(f"  comfort on a_v (Annex C): {three['note'] or total['comfort']}")
-    health = three.get("health")
-    if health is None:
-        why = three["note"] or f"ISO 2631-1 gives health factors for the seat surface only, not the {three['position']}"
-        print(f"  health guidance ({hours:g} h/day): {why}")
-        return
-    print(f"  health guidance ({hours:g} h/day, Annex B) on the dominant axis {health['axis']}: k a_w "
-          f"{health['k_a_w']:.3f} m/s^2, k VDV {health['k_vdv']:.3f}: {health['zone']}")
-    both = three.get("vector_sum_health")
-    if both is not None:
-        from ..core.triaxial import comparable_fraction
-
-        print(f"  {', '.join(health['comparable'])} comparable (>= {100 * comparable_fraction():.0f} % of it): on the vector sum of "
-              f"the k-weighted axes, a_v {both['a_v']:.3f} m/s^2, VDV {both['vdv']:.3f}: {both['zone']}")
 
 
 def _comparison_excitation(args: argparse.Namespace):
@@ -336,7 +212,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                   else f"{args.input_type} at the {result['point']}")
         plot_comparison([{**r, "cushion_object": by_name[r["cushion"]], "model_overrides": _body(args)} for r in rows],
                         args.plot, f"{source}, input {driven}; ISO 2631-1 Wk weighting (exact); "
-                        f"health guidance for {args.hours:g} h/day; {args.cushion_set} cushion set")
+                        f"health guidance: {day_label(args.hours)}; {args.cushion_set} cushion set")
     measured = _measured_triaxial(recorded, args.hours, result["point"] if result["recorded_on"] is None else "frame")
     if args.json:
         print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "point": result["point"],
@@ -351,7 +227,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print_predictions(result)
     for r in rows:
         print(f"  {r['cushion']}: " + (r["assessment_note"] or f"{r['comfort']}; health guidance "
-                                       f"({args.hours:g} h/day): {r['health_zone']}"))
+                                       f"({day_label(args.hours)}): {r['health_zone']}"))
     _print_measured(measured, result["point"] if result["recorded_on"] is None else "frame")
     if args.plot:
         print(f"wrote plot: {args.plot}")
@@ -435,31 +311,14 @@ def add_parsers(sub) -> None:
     an.add_argument("--cushion", default="all", help="preset name or 'all' (default all)")
     an.add_argument("--out", metavar="DIR", help="write per-cushion output bags, summary.csv and plots here")
     an.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap", help="storage of output bags")
-    an.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the ISO 2631-1 "
-                    "health guidance zone (default 8)")
+    an.add_argument("--hours", type=positive_float, help="the daily exposure time [h] for the ISO 2631-1 "
+                    "health guidance zone (default none: no daily verdict)")
     cushion_set_option(an)
     an.add_argument("--json", action="store_true", help="print JSON")
     an.add_argument("--progress", action="store_true", help="show the progress bar even when not a terminal")
     library_option(an)
     an.set_defaults(func=cmd_analyze)
 
-    ex = sub.add_parser("exposure", help="ISO 2631-1 figures of an acceleration record (text file or bag topic)")
-    ex.add_argument("files", nargs="+", metavar="SOURCE", help="a recording (a logger's, meter's or phone's file, an "
-                    "app's export folder or zip, TDMS, WAV, Excel) or a bag with --topic; several (files, folders of "
-                    "them, globs): one table, a row each")
-    sources.add_source_options(ex, what="acceleration")
-    ex.add_argument("--column", dest="columns", help="alias of --columns for one channel")
-    ex.add_argument("--position", choices=["seat", "back", "feet"], default="seat",
-                    help="where a tri-axial sensor measured (its weightings and k factors; default seat)")
-    ex.add_argument("--plot", metavar="FILE.png", help="a tri-axial record's figure: weighted axes, running r.m.s. "
-                    "and MTVV, k a_w and k VDV per axis beside the vector sum, the Annex B chart")
-    ex.add_argument("--weighting", choices=["wk", "wd", "wc", "wb"], help="weighting of the vertical channel "
-                    "(default the position's: Wk at the seat and the feet, Wd at the backrest, with its k)")
-    ex.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] for the health zone "
-                    "(default 8, the standard's reference)")
-    ex.add_argument("--json", action="store_true", help="print JSON (several sources: a list)")
-    ex.add_argument("--csv", metavar="FILE", help="write the table of the sources (one row each) as CSV")
-    ex.set_defaults(func=cmd_exposure)
 
     co = sub.add_parser("compare", help="all cushions on one excitation, ranked by ISO 2631-1 seat VDV")
     co.add_argument("sources", nargs="*", metavar="SOURCE", help="recording or bag with the excitation (default: the "
@@ -468,7 +327,8 @@ def add_parsers(sub) -> None:
     _point_options(co)
     co.add_argument("--course", metavar="FILE", help="course YAML to generate instead of a bag")
     co.add_argument("--cushions", nargs="+", default=["all"], help="preset names or 'all' (default all)")
-    co.add_argument("--hours", type=positive_float, default=8.0, help="daily exposure [h] (default 8)")
+    co.add_argument("--hours", type=positive_float, help="the daily exposure time [h] (default none: no daily "
+                    "verdict, the times at each cushion's level to the Directive's values instead)")
     co.add_argument("--occupant-mass", type=positive_float, metavar="KG", help="the occupant's body mass [kg]: the "
                     "paper's body scaled to it (default the paper's occupant, with the population range in the "
                     "intervals)")

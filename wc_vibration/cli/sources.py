@@ -53,8 +53,23 @@ def add_source_options(parser: argparse.ArgumentParser, roles: tuple[str, ...] =
                       "orientation (default z: a phone lying flat, a seat pad)")
     text.add_argument("--scale", metavar="FACTOR", help="raw value to --accel-unit (WAV channels of meters and DAQs: "
                       "the calibration factor)")
+    trim = parser.add_argument_group("what of the record to take")
+    trim.add_argument("--start", type=_seconds, metavar="S", help="drop what comes before S seconds after the "
+                      "record's first sample (the sensor being placed, the ride not started)")
+    trim.add_argument("--end", type=_seconds, metavar="S", help="drop what comes after S seconds after the first "
+                      "sample (the sensor picked up at the end)")
     text.add_argument("--sheet", metavar="NAME", help="the sheet of a workbook (default: the one the app's layout "
                       "names, or the only one with a time column)")
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number of seconds >= 0")
+    return value
 
 
 def spec(args: argparse.Namespace, path: str, role: str = "") -> Spec:
@@ -68,7 +83,8 @@ def spec(args: argparse.Namespace, path: str, role: str = "") -> Spec:
         raise CliError(f"give {flag}topic (a bag) or {flag}columns (a text file), not both")
     return Spec(path=str(path), topic=topic, columns=parse_columns(columns), input_type=getattr(args, "input_type", None),
                 time=args.time, time_unit=args.time_unit, accel_unit=args.accel_unit, resample=args.resample,
-                forward=args.forward, vertical=args.vertical, rate=args.rate, scale=args.scale, sheet=args.sheet)
+                forward=args.forward, vertical=args.vertical, rate=args.rate, scale=args.scale, sheet=args.sheet,
+                start_s=getattr(args, "start", None), end_s=getattr(args, "end", None))
 
 
 #: Warnings of the records read by the running command: printed when it has finished, so that a command

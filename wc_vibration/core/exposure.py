@@ -58,6 +58,11 @@ VDV_RATIO_LIMIT = 1.75
 CREST_FACTOR_LIMIT = 9.0
 #: Integration time of the running r.m.s. (ISO 2631-1 6.3.1, "slow" = 1 s) [s].
 RUNNING_TAU_S = 1.0
+#: The running r.m.s. of ISO 2631-1 6.3.1 by which the MTVV is taken: ``linear`` integration over the last
+#: second (eq. 2, the default: the MTVV is then the r.m.s. of the worst second) or ``exponential`` averaging with
+#: a 1 s time constant (eq. 3: the "slow" detector of a meter, ISO 8041, which reads a shock lower).
+MTVV_METHODS = ("linear", "exponential")
+DEFAULT_MTVV = "linear"
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,8 @@ class Exposure:
     health_zone: dict | None
     #: why ``comfort`` and ``health_zone`` are None (a record under a minute, a point that is no support)
     note: str | None = None
+    #: the running r.m.s. the MTVV was taken by (:data:`MTVV_METHODS`)
+    mtvv_method: str = DEFAULT_MTVV
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -137,12 +144,22 @@ def health_zone(a_w: float, vdv: float, duration_s: float, daily_hours: float) -
             "daily_vdv": float(daily_vdv), "a8": float(a_w * np.sqrt(daily_hours / 8.0))}
 
 
-def running_rms(weighted: np.ndarray, fs_hz: float, tau_s: float = RUNNING_TAU_S) -> np.ndarray:
-    """Running r.m.s. with linear integration over the last ``tau_s`` (ISO 2631-1 eq. 2), shape (N,).
+def running_rms(weighted: np.ndarray, fs_hz: float, tau_s: float = RUNNING_TAU_S,
+                method: str = DEFAULT_MTVV) -> np.ndarray:
+    """Running r.m.s. of ``weighted`` (N,), shape (N,): ``linear`` integration over the last ``tau_s`` (ISO 2631-1
+    eq. 2) or ``exponential`` averaging with time constant ``tau_s`` (eq. 3), ``y[n] = a y[n-1] + (1 - a) x[n]^2``,
+    ``a = exp(-1 / (tau fs))``, the exact average of a signal held over each sample.
 
-    The window before the first sample counts as zero, so the first ``tau_s`` read low (as a logger's).
+    Before the first sample counts as zero, so the first ``tau_s`` read low (as a logger's).
     """
+    if method not in MTVV_METHODS:
+        raise InputError(f"running r.m.s. method {method!r} unknown; valid: {', '.join(MTVV_METHODS)}")
     x = np.asarray(weighted, dtype=float)
+    if method == "exponential":
+        import scipy.signal
+
+        a = float(np.exp(-1.0 / (tau_s * fs_hz)))
+        return np.sqrt(np.maximum(scipy.signal.lfilter([1.0 - a], [1.0, -a], x * x), 0.0))
     n = max(int(round(tau_s * fs_hz)), 1)
     energy = np.cumsum(x * x)
     window = energy.copy()
@@ -151,7 +168,7 @@ def running_rms(weighted: np.ndarray, fs_hz: float, tau_s: float = RUNNING_TAU_S
 
 
 def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,
-            at_support: bool = True) -> Exposure:
+            at_support: bool = True, mtvv_method: str = DEFAULT_MTVV) -> Exposure:
     """Exposure figures of an already weighted acceleration ``weighted`` (N,) sampled at ``fs_hz``.
 
     The comfort band and (with ``daily_hours``) the health zone are given for a record of at least a minute
@@ -167,7 +184,7 @@ def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hou
     duration = x.size / fs_hz
     x2 = x * x
     a_w = float(np.sqrt(np.mean(x2)))
-    mtvv = float(np.max(running_rms(x, fs_hz)))
+    mtvv = float(np.max(running_rms(x, fs_hz, method=mtvv_method)))
     vdv = float((np.dot(x2, x2) / fs_hz) ** 0.25)
     peak = float(np.max(np.abs(x)))
     crest = peak / a_w if a_w > 0 else float("nan")
@@ -179,7 +196,7 @@ def metrics(weighted: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hou
     zone = health_zone(a_w, vdv, duration, daily_hours) if daily_hours is not None and note is None else None
     return Exposure(weighting, duration, a_w, mtvv, vdv, crest, peak, 1.4 * a_w * duration ** 0.25, mtvv_ratio,
                     vdv_ratio, sufficient, None if note else comfort_band(a_w), daily_hours,
-                    zone["daily_vdv"] if zone else None, zone, note)
+                    zone["daily_vdv"] if zone else None, zone, note, mtvv_method)
 
 
 def exposures(signals: np.ndarray, fs_hz: float, weighting: str = "wk", daily_hours: float | None = None,

@@ -78,7 +78,7 @@ def weighted_axes(axes: np.ndarray, fs_hz: float, position: str = "seat",
 
 
 def assess(weighted: np.ndarray, fs_hz: float, position: str = "seat", daily_hours: float | None = None,
-           at_support: bool = True) -> dict:
+           at_support: bool = True, mtvv_method: str = ex.DEFAULT_MTVV) -> dict:
     """Per-axis figures and totals of already weighted axes ``weighted`` (N, 3) at ``position``.
 
     Returns a dict: ``axes`` {x|y|z: {weighting, k_health, k_comfort, a_w, vdv, mtvv, crest_factor, peak}},
@@ -91,7 +91,7 @@ def assess(weighted: np.ndarray, fs_hz: float, position: str = "seat", daily_hou
     f = factors(position)
     per_axis = {}
     for j, axis in enumerate(AXES):
-        m = ex.metrics(np.ascontiguousarray(weighted[:, j]), fs_hz, f[axis].weighting)
+        m = ex.metrics(np.ascontiguousarray(weighted[:, j]), fs_hz, f[axis].weighting, mtvv_method=mtvv_method)
         per_axis[axis] = {"weighting": f[axis].weighting, "k_health": f[axis].k_health,
                           "k_comfort": f[axis].k_comfort, "a_w": m.a_w, "vdv": m.vdv, "mtvv": m.mtvv,
                           "crest_factor": m.crest_factor, "peak": m.peak}
@@ -138,9 +138,11 @@ def health(per_axis: dict, duration_s: float, daily_hours: float) -> dict:
 
 
 def exposure(axes: np.ndarray, fs_hz: float, position: str = "seat", daily_hours: float | None = None,
-             pieces: Sequence[slice] | None = None, at_support: bool = True) -> dict:
+             pieces: Sequence[slice] | None = None, at_support: bool = True,
+             mtvv_method: str = ex.DEFAULT_MTVV) -> dict:
     """:func:`assess` of unweighted basicentric axes ``axes`` (N, 3) [m/s^2] sampled at ``fs_hz``."""
-    return assess(weighted_axes(axes, fs_hz, position, pieces), fs_hz, position, daily_hours, at_support)
+    return assess(weighted_axes(axes, fs_hz, position, pieces), fs_hz, position, daily_hours, at_support,
+                  mtvv_method)
 
 
 class LiveTriaxial:

@@ -52,7 +52,7 @@ class ExposureMixin:
         """Flush the buffered samples into the exposure figures and publish ``~/exposure/*``, each a
         DiagnosticArray of one status stamped with the newest sample's stamp (the input's clock)."""
         self._flush_exposure()
-        hours = self._p("exposure.daily_hours")
+        hours = self._p("exposure.daily_hours") or None  # 0: not given
         stamp = self.exposure.newest_stamp_ns
         for segment in EXPOSURE_SEGMENTS:
             figures = self.exposure.figures(segment, hours, at_support=segment in SUPPORTS)
@@ -70,7 +70,7 @@ class ExposureMixin:
         """The final figures of a record that ended (``tracker`` a snapshot of it) on the latched
         ``~/exposure/previous/<segment>``, ``record_ended`` saying why, stamped with the record's last sample
         (``last_ns`` where the caller knows it); a summary for the log ('' if empty)."""
-        hours = self._p("exposure.daily_hours")
+        hours = self._p("exposure.daily_hours") or None  # 0: not given
         stamp = tracker.newest_stamp_ns if last_ns is None else last_ns
         summary = ""
         for segment in EXPOSURE_SEGMENTS:

@@ -121,8 +121,9 @@ PARAMETERS: tuple[Param, ...] = (
           "the launch file sets it with a namespace, so two chairs keep apart in an aggregator)", read_only=True),
     Param("exposure.weighting", "wk", "ISO 2631-1 frequency weighting of the model's exposure figures",
           choices=tuple(wt.WEIGHTINGS), read_only=True),
-    Param("exposure.daily_hours", 8.0, "daily exposure duration for the ISO 2631-1 Annex B health guidance zone",
-          "h", 0.01, 24.0),
+    Param("exposure.daily_hours", 0.0, "the daily exposure time: the ISO 2631-1 Annex B health guidance zone, A(8) "
+          "and the day's VDV (0: not given, no daily verdict; the times at the level so far to the Directive's "
+          "values are published either way)", "h", 0.0, 24.0),
     Param("exposure.reset_on_switch", False, "restart the cumulative exposure on a cushion switch (default: keep "
           "it; figures are also kept per cushion)"),
     Param("measurement.type", "none", "measured seat-pad input on 'measured_seat' (needs input.point frame; the "

@@ -65,7 +65,7 @@ class ReportMixin:
             stamps_ns=stamps, values=values, axes=axes, input_type="displacement" if self.input_type == "displacement"
             else "accel", point=self.point, source=f"{self.get_fully_qualified_name()} input "
             f"{self.subscription.topic_name}", frame_id=self.input_frame or "", current=self._current_cushion(),
-            cushions=chosen, hours=self._p("exposure.daily_hours"), directory=str(self._report_dir),
+            cushions=chosen, hours=self._p("exposure.daily_hours") or None, directory=str(self._report_dir),
             name=f"{self.get_name()}_{when:%Y%m%dT%H%M%SZ}", command=f"ros2 service call "
             f"{self.get_fully_qualified_name()}/report std_srvs/srv/Trigger (at {when:%Y-%m-%d %H:%M:%S} UTC)",
             topic=self.subscription.topic_name, cushion_set=self._p(cp.SET))

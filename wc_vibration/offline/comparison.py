@@ -24,8 +24,8 @@ from ..core.frequency import find_peak
 from ..core.ground_estimate import ground_from_frame
 from ..recordings import Record, sample_rate
 
-#: Daily exposure assumed for the health guidance zone when none is given: the standard's 8 h reference.
-DEFAULT_DAILY_HOURS = 8.0
+#: Daily exposure for the health guidance zone when none is given: none (no daily verdict, the times to the values).
+DEFAULT_DAILY_HOURS = None
 
 
 def course_excitation(course: profiles.Course) -> Record:
@@ -145,8 +145,18 @@ def figures(exc: Record, cushion: str | cushions.Cushion, point: str = "ground",
         "comfort": seat.comfort, "health_zone": seat.health_zone["zone"] if seat.health_zone else None,
         "assessment_note": seat.note, "daily_vdv": seat.daily_vdv,
         "rms_sufficient": seat.rms_sufficient, "duration_s": seat.duration_s, "daily_hours": daily_hours,
+        **_day_of(seat, daily_hours),
         "gap_restarts": restarts, "seat": seat.to_dict(), "head": head.to_dict(),
     }
+
+
+def _day_of(seat: ex.Exposure, daily_hours: float | None) -> dict:
+    """The seat's (vertical) daily figures and the times at its level to the Directive's values."""
+    from ..core import daily
+
+    day = daily.day([{"axes": {"z": (seat.a_w, seat.vdv)}, "duration_s": seat.duration_s, "hours": daily_hours}])
+    return {key: day[key] for key in ("a8", "vdv_day", "exposure_points", "time_to_eav_h", "time_to_elv_h",
+                                      "time_to_vdv_eav_h", "time_to_vdv_elv_h")}
 
 
 def iso_summary(exc: Record, cushion: str | cushions.Cushion, point: str, input_type: str,

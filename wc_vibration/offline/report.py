@@ -35,7 +35,7 @@ class Settings:
     """What the report was asked: daily hours, the cushions, the one recorded on, the occupant, the input point,
     and the command line that made it."""
 
-    hours: float = 8.0
+    hours: float | None = None
     cushions: Sequence[cushions.Cushion] = ()
     current: cushions.Cushion | None = None
     occupant: occupants.Occupant | None = None
@@ -69,17 +69,34 @@ def _finite(value):
     return value
 
 
-def measured(record: Record, hours: float, at_support: bool) -> dict:
+def measured(record: Record, hours: float | None, at_support: bool, mtvv: str = "linear") -> dict:
     """The three-axis ISO 2631-1 assessment of a tri-axial record at the seat position (``at_support`` False for
     a frame sensor: the seat base, weighted as the seat, no band or zone), or of its vertical alone."""
     from ..core import exposure as ex
     from .comparison import weighted
 
     fs = record.rate_hz
-    e = ex.metrics(weighted(record, "wk").values, fs, "wk", hours if at_support else None, at_support=at_support)
-    out = {"vertical": e.to_dict(), "three": None}
+    from ..core import daily, ends
+
+    vertical = weighted(record, "wk").values
+    e = ex.metrics(vertical, fs, "wk", hours if at_support else None, at_support=at_support, mtvv_method=mtvv)
+    out = {"vertical": e.to_dict(), "three": None, "daily": None, "horizontal_dominates": False}
+    axes_weighted = None
     if record.axes is not None:
-        out["three"] = triaxial.exposure(record.axes, fs, "seat", hours, record.pieces(), at_support=at_support)
+        axes_weighted = triaxial.weighted_axes(record.axes, fs, "seat", record.pieces())
+        out["three"] = triaxial.assess(axes_weighted, fs, "seat", hours, at_support=at_support, mtvv_method=mtvv)
+    k = np.array([triaxial.factors("seat")[a].k_health for a in "xyz"])
+    out["checks"] = ends.handling(vertical if axes_weighted is None else axes_weighted * k, fs, record.source)
+    if at_support:  # the Directive's day for whoever sat on it; a frame is nobody's seat
+        three = out["three"]
+        axes = ({a: (v["k_health"] * v["a_w"], v["k_health"] * v["vdv"]) for a, v in three["axes"].items()}
+                if three is not None else {"z": (e.a_w, e.vdv)})
+        out["daily"] = daily.day([{"axes": axes, "duration_s": e.duration_s, "hours": hours}],
+                                 "--hours" if hours is not None else "--hours H states the day")
+        out["daily"]["described"] = daily.describe(out["daily"])
+    if out["three"] is not None:  # the model is vertical: a horizontal axis above it is said beside its figures
+        a = out["three"]["axes"]
+        out["horizontal_dominates"] = max(1.4 * a["x"]["a_w"], 1.4 * a["y"]["a_w"]) > a["z"]["a_w"]
     return out
 
 
@@ -280,7 +297,8 @@ def figures(data: dict) -> dict[str, str]:
     driven = (f"ground from the frame, recorded on {data['predicted']['recorded_on']}"
               if data["predicted"]["recorded_on"] else f"acceleration at the {data['predicted']['point']}")
     out["cushions"] = _png(comparison_figure(objects, f"{_name(frame)}, input {driven}; "
-                                                      f"ISO 2631-1 Wk; {data['settings']['hours']:g} h/day"))
+                                                      "ISO 2631-1 Wk; " + ("no daily time given" if data['settings']['hours'] is None
+                                                                             else f"{data['settings']['hours']:g} h/day")))
     pad = data["seat_pad"]
     if pad is not None:
         curve, result, start = pad["_curve"], pad["_result"], pad["_start"]

@@ -43,7 +43,7 @@ class LivePage:
     frame_id: str
     current: cushions.Cushion
     cushions: list = field(default_factory=list)
-    hours: float = 8.0
+    hours: float | None = None
     directory: str = ""
     name: str = "report"
     command: str = ""
@@ -109,7 +109,8 @@ def reproduce_command(job: LivePage, bag: Path, page: Path) -> str:
     names = [c.name for c in job.cushions]
     words = ["wc-vibration", "report", str(bag), "--topic", job.topic, "--input-type",
              "displacement" if job.input_type == "displacement" else "accel", "--point", job.point,
-             "--cushions", *names, "--hours", f"{job.hours:g}", "--cushion-set", job.cushion_set]
+             "--cushions", *names, *([] if job.hours is None else ["--hours", f"{job.hours:g}"]),
+             "--cushion-set", job.cushion_set]
     if job.current.name != "custom":
         words += ["--current", job.current.name]
     words += ["--out", str(page)]

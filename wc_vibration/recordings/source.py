@@ -55,6 +55,8 @@ class Spec:
     ``auto``, ``off`` or a rate [Hz] as text. ``forward``: the sensor axis closest to the chair's forward
     (``auto``: chosen from gravity); ``vertical``: the sensor axis that is up where the readings carry no
     gravity. ``scale``: raw value to ``accel_unit`` (a WAV's channels). ``sheet``: a workbook's sheet.
+    ``start_s`` / ``end_s``: only the samples from / to that many seconds after the first are taken, before
+    anything else is done with them (clock, resampling, gravity): the record of a file cut beforehand.
     """
 
     path: str
@@ -70,6 +72,8 @@ class Spec:
     rate: str | float | None = None
     scale: str | float | None = None
     sheet: str | None = None
+    start_s: float | None = None
+    end_s: float | None = None
 
     @property
     def is_bag(self) -> bool:
@@ -474,6 +478,24 @@ def _from_readings(spec: Spec, r: Readings) -> Record:
 
 
 # -- common ----------------------------------------------------------------------------------------------
+def _trim(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, orientation: np.ndarray | None,
+          markers: list, notes: list[str]):
+    """The samples between ``spec.start_s`` and ``spec.end_s`` after the first (RecordError where none is left)."""
+    span = (int(stamps[-1]) - int(stamps[0])) / 1e9
+    lo, hi = spec.start_s or 0.0, span if spec.end_s is None else spec.end_s
+    if hi <= lo:
+        raise RecordError(f"{source}: --end {hi:g} s must come after --start {lo:g} s")
+    t = (stamps - stamps[0]) / 1e9
+    keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    if np.count_nonzero(keep) < 4:
+        raise RecordError(f"{source}: --start {lo:g} s / --end {hi:g} s leave {np.count_nonzero(keep)} samples of its "
+                          f"{span:.3f} s; a record needs at least 4")
+    kept = stamps[keep]
+    notes.append(f"trimmed to {lo:g}-{min(hi, span):g} s of its {span:.3f} s (--start / --end)")
+    return (kept, readings[keep], None if orientation is None else orientation[keep],
+            [(t_ns, name) for t_ns, name in markers if kept[0] <= t_ns <= kept[-1]])
+
+
 def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, names: list[str], rejected: Counter,
             markers: list, orientation: np.ndarray | None, notes: list[str], warnings: list[str],
             gravity: bool | None = None, kind: str = "accel", scale: float = 1.0,
@@ -481,6 +503,9 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
     """Clock, resampling, gravity and checks: the steps every source shares (``intervals``: ``np.diff(stamps)``
     when the source has computed it; ``gravity``: whether tri-axial readings carry it, None: they tell;
     ``vertical``: the sensor axis taken as up for readings without gravity)."""
+    if spec.start_s is not None or spec.end_s is not None:
+        stamps, readings, orientation, markers = _trim(spec, source, stamps, readings, orientation, markers, notes)
+        intervals = None
     if stamps.size < 4:
         raise RecordError(f"{source}: {stamps.size} samples; a record needs at least 4")
     intervals = np.diff(stamps) if intervals is None else intervals
