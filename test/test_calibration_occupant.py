@@ -107,12 +107,14 @@ def test_the_page_names_the_occupant_and_refuses_an_inadequate_calibration(pads,
     pad = data["seat_pad"]
     assert pad["model_adequate"] is True and "100 kg" in pad["occupant"]
     assert 830 < pad["damping"] < 838 and pad["measured_peak"]["f_res_hz"] > 0
-    assert "calibrated" in [r["cushion"] for r in data["predicted"]["rows"]]
+    roho, = [r for r in data["predicted"]["rows"] if r["cushion"] == "roho_high_profile"]
+    assert roho["label"] == "ROHO High Profile, calibrated to this seat pad"  # its row, not a second one
     page = (tmp_path / "heavy.html").read_text(encoding="utf-8")
     assert "the measured curve's: f_res" in page and "an occupant of 100 kg" in page and "Held-out check" in page
     done = run_cli(["report", pads["c5"], *COLUMNS, "--current", "roho_high_profile", "--out", tmp_path / "c5.html",
                     "--json"])
     data = json.loads(done.stdout)
     assert data["seat_pad"]["model_adequate"] is False
-    assert "calibrated" not in [r["cushion"] for r in data["predicted"]["rows"]]
+    roho, = [r for r in data["predicted"]["rows"] if r["cushion"] == "roho_high_profile"]
+    assert "calibrated" not in roho["label"]
     assert 'id="not-adequate"' in (tmp_path / "c5.html").read_text(encoding="utf-8")

@@ -88,9 +88,10 @@ def rows(page: _Page, table: str) -> dict[str, list[float | None]]:
 
 
 def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
-    """A logger with frame and seat pad: the measured table is `exposure --json` of the seat pad, the predicted
-    table `compare --json --recorded-on` of the frame (rank, seat a_w, seat VDV, daily VDV, head a_w, SEAT %),
-    to the digits carried in the page; --json gives the same figures."""
+    """A logger with frame and seat pad: the measured table is `exposure --json` of the seat pad; the predicted
+    table is `compare --json --recorded-on` of the frame through the cushion the pad calibrates (saved by
+    `calibrate --save`), which takes the recorded-on cushion's row (seat a_w, seat VDV, daily VDV, SEAT %, f_res,
+    T_peak), to the digits carried in the page; a change is shown exactly where the intervals do not overlap."""
     code, out, err = _run(["report", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT,
                            "--current", "roho_high_profile", *CUSHIONS, "--hours", "8", "--out", tmp_path / "r.html",
                            "--json"], ride)
@@ -99,10 +100,17 @@ def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
     code, out, err = _run(["exposure", ride / "logger.csv", "--columns", SEAT, "--json"], ride)
     assert code == 0, err
     exposure = json.loads(out)
-    code, out, err = _run(["compare", ride / "logger.csv", "--columns", FRAME, "--recorded-on", "roho_high_profile",
-                           *CUSHIONS, "--hours", "8", "--json"], ride)
+    library = tmp_path / "lib.yaml"
+    code, out, err = _run(["calibrate", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT,
+                           "--start-cushion", "roho_high_profile", "--save", "roho_pad", "--cushion-library", library],
+                          ride)
     assert code == 0, err
-    compare = {r["cushion"]: r for r in json.loads(out)}
+    others = [c for c in CUSHIONS[1:] if c != "roho_high_profile"]
+    code, out, err = _run(["compare", ride / "logger.csv", "--columns", FRAME, "--recorded-on", "roho_pad",
+                           "--cushions", *others, "roho_pad", "--cushion-library", library, "--hours", "8", "--json"],
+                          ride)
+    assert code == 0, err
+    compare = {("roho_high_profile" if r["cushion"] == "roho_pad" else r["cushion"]): r for r in json.loads(out)}
     page = parse(tmp_path / "r.html")
     measured = rows(page, "measured-axes")
     for axis in "xyz":
@@ -112,27 +120,26 @@ def test_the_pages_numbers_are_those_of_exposure_and_compare(ride, tmp_path):
                                                         rel=1e-12)
     assert float(page.spans[0]) == pytest.approx(exposure["vector_sum"]["a_v"], rel=1e-12)
     predicted = rows(page, "predicted-cushions")
-    assert set(predicted) == set(compare) | {"calibrated"}  # the seat pad's cushion predicted beside them
-    calibrated = predicted.pop("calibrated")
-    assert {r["cushion"]: r["rank_group"] for r in data["predicted"]["rows"]}["calibrated"] == calibrated[0]
+    assert set(predicted) == set(compare)  # the calibrated cushion in its own row: none added
     by_vdv = sorted(predicted, key=lambda k: predicted[k][1])
     assert by_vdv == list(compare)  # compare's order (by nominal seat VDV)
-    current = compare["roho_high_profile"]
+    json_rows = {r["cushion"]: r for r in data["predicted"]["rows"]}
+    current = json_rows["roho_high_profile"]
+    assert current["label"] == "ROHO High Profile, calibrated to this seat pad"
     for name, (group, seat_vdv, seat_a_w, daily_vdv, seat_percent, change, f_res, t_peak) in predicted.items():
         want = compare[name]
-        assert group == want["rank_group"]
+        assert group == json_rows[name]["rank_group"]
         assert (seat_a_w, seat_vdv, daily_vdv, seat_percent, t_peak, f_res) == pytest.approx(
             (want["seat_a_w"], want["seat_vdv"], want["daily_vdv"], want["seat_percent"], want["t_peak"],
-             want["f_res_hz"]), rel=1e-12)
-        apart = want["seat_vdv_ci"][0] > current["seat_vdv_ci"][1] or want["seat_vdv_ci"][1] < current["seat_vdv_ci"][0]
+             want["f_res_hz"]), rel=1e-9)
+        low, high = json_rows[name]["seat_vdv_ci"]
+        apart = low > current["seat_vdv_ci"][1] or high < current["seat_vdv_ci"][0]
         if apart:  # a change only where the intervals do not overlap
             assert change == pytest.approx(100 * (want["seat_vdv"] / current["seat_vdv"] - 1), rel=1e-9)
         else:
             assert change is None
-    assert {r["cushion"]: r["seat_vdv"] for r in data["predicted"]["rows"] if r["cushion"] != "calibrated"} == \
-        pytest.approx({k: v["seat_vdv"] for k, v in compare.items()}, rel=1e-12)
     pad = data["seat_pad"]
-    row = next(r for r in data["predicted"]["rows"] if r["cushion"] == "calibrated")
+    row = json_rows["roho_high_profile"]
     assert row["t_peak"] == pytest.approx(pad["t_peak"], rel=1e-9) and row["f_res_hz"] == pytest.approx(pad["f_res_hz"],
                                                                                                       rel=1e-9)
     assert pad["start"] == "roho_high_profile" and set(pad["fit"]["fitted"]) == {"damping", "stiffness"}

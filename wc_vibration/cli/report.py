@@ -21,12 +21,16 @@ def _settings(args: argparse.Namespace):
     occupant = occupant_of(args)
     command = "wc-vibration " + " ".join(shlex.quote(str(a)) for a in getattr(args, "argv", ["report"]))
     return Settings(hours=args.hours, cushions=chosen(args, args.cushions), current=current, occupant=occupant,
-                    point=args.point, command=command, cushion_set=args.cushion_set)
+                    point=args.point, command=command, cushion_set=args.cushion_set, placement=args.placement,
+                    mtvv=args.mtvv)
 
 
 def _one(args: argparse.Namespace, path: str, settings) -> dict:
     from ..offline import report
 
+    if args.placement == "seat" and (args.seat_columns or args.seat_topic):
+        raise CliError("--placement seat names where a single recording was; a seat pad beside the frame is given "
+                       "with --seat-columns/--seat-topic (no --placement)")
     if args.frame_columns or args.frame_topic:
         frame, seat = sources.records(args, path, ("frame", "seat")) if (args.seat_columns or args.seat_topic) \
             else (*sources.records(args, path, ("frame",)), None)
@@ -121,6 +125,12 @@ def add_parsers(sub) -> None:
                     "paper's body scaled to it (config/model.yaml's rule; default the paper's occupant)")
     rp.add_argument("--hours", type=positive_float, help="the daily exposure time [h] (default none: no daily "
                     "verdict, the times at this ride's level to the Directive's values instead)")
+    rp.add_argument("--placement", choices=["unknown", "frame", "seat"], default="unknown",
+                    help="where a single recording's sensor was: frame (under the cushion), seat (assessed as the seat, "
+                    "and turned into the ground excitation through --current) or unknown (default: assumed at the "
+                    "frame, and said)")
+    rp.add_argument("--mtvv", choices=["linear", "exponential"], default="linear", help="the running r.m.s. of the "
+                    "measured MTVV (default linear, 1 s; exponential: a meter's 1 s slow detector)")
     rp.add_argument("--out", metavar="FILE.html|DIR", help="the page to write (several recordings: a folder)")
     rp.add_argument("--json", action="store_true", help="print the report's figures as JSON")
     _point_options_only(rp)

@@ -59,7 +59,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
     names = chosen(args, [args.cushion])
     recorded, = sources.records(args, args.source)
-    how = comparison.drive(recorded, args.point, recorded.input_type, _recorded_on(args))
+    how = comparison.drive(recorded, args.point, recorded.input_type, _recorded_on(args), placement=args.placement)
     exc, kind, point = how.excitation, how.input_type, how.point
     from contextlib import nullcontext
 
@@ -125,7 +125,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                             ("crest", "seat_crest_factor", ".2f"), ("head a_w", "head_a_w", ".3f"),
                             ("head VDV", "head_vdv", ".2f")])
         for r in rows:
-            print(f"  {r['cushion']}: " + (r["assessment_note"] or f"{r['seat_comfort']}; {r['health_zone']}"))
+            print(f"  {r['cushion']}: " + (r["assessment_note"] or r["seat_comfort"] + (
+                f"; {r['health_zone']}" if r["health_zone"] else "")))
         if predicted is not None:
             from ..offline.predictions import describe
 
@@ -213,7 +214,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         plot_comparison([{**r, "cushion_object": by_name[r["cushion"]], "model_overrides": _body(args)} for r in rows],
                         args.plot, f"{source}, input {driven}; ISO 2631-1 Wk weighting (exact); "
                         f"health guidance: {day_label(args.hours)}; {args.cushion_set} cushion set")
-    measured = _measured_triaxial(recorded, args.hours, result["point"] if result["recorded_on"] is None else "frame")
+    measured = _measured_triaxial(recorded, args.hours, "seat" if args.placement == "seat" else
+                                  result["point"] if result["recorded_on"] is None else "frame")
     if args.json:
         print(json.dumps([{**{k: v for k, v in r.items() if k not in ("seat", "head")}, "point": result["point"],
                            "recorded_on": result["recorded_on"], "drive_notes": result["notes"],
@@ -226,12 +228,18 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print("\n".join(f"  {line}" for line in result["notes"]))
     print_predictions(result)
     for r in rows:
-        print(f"  {r['cushion']}: " + (r["assessment_note"] or f"{r['comfort']}; health guidance "
-                                       f"({day_label(args.hours)}): {r['health_zone']}"))
-    _print_measured(measured, result["point"] if result["recorded_on"] is None else "frame")
+        verdict = (f"; health guidance ({day_label(args.hours)}): {r['health_zone']}" if r["health_zone"] else
+                   f"; the VDV action value after {_hours(r['time_to_vdv_eav_h'])} a day at this level")
+        print(f"  {r['cushion']}: " + (r["assessment_note"] or r["comfort"] + verdict))
+    _print_measured(measured, "seat" if args.placement == "seat" else
+                    result["point"] if result["recorded_on"] is None else "frame")
     if args.plot:
         print(f"wrote plot: {args.plot}")
     return 0
+
+
+def _hours(h: float) -> str:
+    return "never" if h == float("inf") else (f"{60 * h:.0f} min" if h < 1 else f"{h:.1f} h")
 
 
 def _compare_rows(args: argparse.Namespace, path: str, names) -> list[dict]:
@@ -254,7 +262,7 @@ def _predict(args: argparse.Namespace, recorded, names) -> dict:
 
     return predictions.predict(recorded, names, args.point, args.input_type, args.hours,
                                recorded_on=_recorded_on(args), occupant=occupant_of(args),
-                               cushion_set=args.cushion_set)
+                               cushion_set=args.cushion_set, placement=getattr(args, "placement", "unknown"))
 
 
 def print_predictions(result: dict) -> None:
@@ -279,6 +287,9 @@ def _point_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--point", choices=["auto", "ground", "frame"], default="auto",
                         help="where the input acts (default auto, by the source: a recorded acceleration drives the "
                         "frame; a displacement, a course or a topic stamped in frame 'ground' the tire contacts)")
+    parser.add_argument("--placement", choices=["unknown", "frame", "seat"], default="unknown",
+                        help="where the sensor was: frame (under the cushion), seat (a seat pad: turned into the ground "
+                        "excitation through --recorded-on) or unknown (default: assumed by the source, and said)")
     parser.add_argument("--recorded-on", metavar="CUSHION",
                         help="the cushion a frame recording was made on: every cushion is then driven at the ground "
                         "with the tire-contact excitation that this cushion's frame response implies")

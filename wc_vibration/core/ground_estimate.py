@@ -58,18 +58,23 @@ class GroundEstimate:
     recovered_hz: float
     regularisation: float
 
+    segment: str = "frame"
+
     def describe(self) -> str:
         """One line for the command line's notes."""
-        return (f"|Z3/Z0| of the recorded-on cushion stays >= {self.min_gain:.3f} of its peak over "
+        z = "Z3" if self.segment == "frame" else "Z4"
+        return (f"|{z}/Z0| of the recorded-on cushion stays >= {self.min_gain:.3f} of its peak over "
                 f"{self.band_hz[0]:g}-{self.band_hz[1]:g} Hz (Tikhonov {self.regularisation:g}); recovered to "
                 f"{self.recovered_hz:.1f} Hz")
 
 
-def discrete_frame_response(params: ModelParameters, fs_hz: float, freqs_hz: np.ndarray) -> np.ndarray:
-    """The frame's absolute acceleration over the ground acceleration, shape (nf,), as the FOH-discretised model
-    at ``fs_hz`` gives it at ``freqs_hz`` (nf,) (modal form: one division per eigenvalue of Phi)."""
+def discrete_frame_response(params: ModelParameters, fs_hz: float, freqs_hz: np.ndarray,
+                            segment: str = "frame") -> np.ndarray:
+    """A segment's (the frame's) absolute acceleration over the ground acceleration, shape (nf,), as the
+    FOH-discretised model at ``fs_hz`` gives it at ``freqs_hz`` (nf,) (modal form: one division per eigenvalue of
+    Phi)."""
     ss = model_statespace(params, "ground", "acceleration")
-    row = ss.output_index("acceleration", "frame")
+    row = ss.output_index("acceleration", segment)
     phi, g0, g1 = discretize_foh(ss.A, ss.B, 1.0 / fs_hz)
     lam, vec = np.linalg.eig(phi)
     c = ss.C[row] @ vec
@@ -80,8 +85,9 @@ def discrete_frame_response(params: ModelParameters, fs_hz: float, freqs_hz: np.
 
 
 def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelParameters,
-                      regularisation: float = REGULARISATION) -> GroundEstimate:
-    """The ground (tire-contact) acceleration that makes ``recorded_on``'s frame move as ``frame_accel``.
+                      regularisation: float = REGULARISATION, segment: str = "frame") -> GroundEstimate:
+    """The ground (tire-contact) acceleration that makes ``recorded_on``'s frame (or another ``segment``: the
+    seat, for a seat-pad record) move as ``frame_accel``.
 
     Parameters
     ----------
@@ -112,10 +118,10 @@ def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelP
     f = np.fft.rfftfreq(n, 1.0 / fs_hz)
     if f.size > RESPONSE_POINTS:  # a long record: |Z3/Z0| is smooth, interpolate it from a fine grid
         grid = np.linspace(0.0, f[-1], RESPONSE_POINTS)
-        on_grid = discrete_frame_response(recorded_on, fs_hz, grid)
+        on_grid = discrete_frame_response(recorded_on, fs_hz, grid, segment)
         h = np.interp(f, grid, on_grid.real) + 1j * np.interp(f, grid, on_grid.imag)
     else:
-        h = discrete_frame_response(recorded_on, fs_hz, f)
+        h = discrete_frame_response(recorded_on, fs_hz, f, segment)
     gain = np.abs(h)
     peak = float(gain.max())
     inverse = np.conj(h) / (gain ** 2 + (regularisation * peak) ** 2)
@@ -126,4 +132,4 @@ def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelP
     weak = np.flatnonzero((gain < regularisation * peak) & (f > 0))
     recovered = float(f[weak[0]]) if weak.size else float(f[-1])
     return GroundEstimate(accel, float(gain[band].min() / peak) if np.any(band) else float("nan"),
-                          (ISO_BAND_HZ[0], float(top)), recovered, float(regularisation))
+                          (ISO_BAND_HZ[0], float(top)), recovered, float(regularisation), segment)

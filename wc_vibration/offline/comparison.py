@@ -36,11 +36,14 @@ def course_excitation(course: profiles.Course) -> Record:
     return Record(stamps, profile.a, Counter(), markers, source=f"course {course.name}", frame_id=GROUND_FRAME_ID)
 
 
-#: Said beside a ranking whose cushions were all driven at the frame with one recorded motion.
+#: Said beside a ranking whose cushions were all driven at the frame with one recorded motion ({option}: the
+#: command's option that names the cushion the ride was recorded on).
 FRAME_DRIVEN_NOTE = ("every cushion is driven at the frame with the one recorded frame motion, but the frame's "
                      "motion depends on the cushion on it: the figures are exact for the cushion the ride was "
                      "recorded on and off for the others (-4 % to +14 % of seat a_w on the default ride); give "
-                     "--recorded-on CUSHION to drive each at the ground with the excitation the recording implies")
+                     "{option} CUSHION to drive each at the ground with the excitation the recording implies")
+#: Where a sensor's record was taken, as ``--placement`` names it (unknown: assumed by the source and said so).
+PLACEMENTS = ("unknown", "frame", "seat")
 
 
 @dataclass(frozen=True)
@@ -55,36 +58,54 @@ class Drive:
 
 
 def drive(exc: Record, point: str | None, input_type: str, recorded_on: cushions.Cushion | None = None,
-          overrides: Mapping[str, float] | None = None) -> Drive:
+          overrides: Mapping[str, float] | None = None, placement: str = "unknown",
+          option: str = "--recorded-on") -> Drive:
     """Where ``exc`` drives the model (``point`` as given, or by the source when ``auto``/None), and, with
-    ``recorded_on``, the ground excitation its frame motion implies for that cushion (and ``overrides``' body).
+    ``recorded_on``, the ground excitation its frame motion (a seat record's, ``placement`` seat: the seat
+    motion) implies for that cushion (and ``overrides``' body). ``option`` names the option that gives
+    ``recorded_on`` in the notes (``--recorded-on``; the report's ``--current``).
 
     Raises
     ------
     WcVibrationError
-        ``recorded_on`` with a source that does not drive the frame, or that is not an acceleration.
+        ``recorded_on`` with a source that does not drive the frame, or that is not an acceleration; a seat
+        record without ``recorded_on``.
     """
-    where, why = resolve_point(exc, point)
+    if placement not in PLACEMENTS:
+        raise WcVibrationError(f"--placement {placement!r}: valid: {', '.join(PLACEMENTS)}")
+    accel = INPUTS[input_type][2] == "acceleration"
+    if placement == "seat":
+        if recorded_on is None or not accel:
+            raise WcVibrationError(f"--placement seat: a seat record is turned into the ground excitation through "
+                                   f"the cushion it was recorded on: give {option} CUSHION (and an acceleration)")
+        where, why = "frame", "as given"
+    else:
+        where, why = resolve_point(exc, point)
     notes = [f"input at the {where}" + ("" if why == "as given" else f" (by the source: {why}; --point to "
                                                                        "choose)")]
+    if placement == "unknown" and where == "frame" and accel and why != "as given":
+        notes[0] = (f"sensor assumed at the frame (under the cushion): give --placement frame|seat "
+                    f"({why}; --point to choose)")
     if recorded_on is None:
-        if where == "frame" and INPUTS[input_type][2] == "acceleration":
-            notes.append(FRAME_DRIVEN_NOTE)
+        if where == "frame" and accel:
+            notes.append(FRAME_DRIVEN_NOTE.format(option=option))
         return Drive(exc, where, input_type, tuple(notes))
-    if where != "frame" or INPUTS[input_type][2] != "acceleration":
-        raise WcVibrationError(f"--recorded-on {recorded_on.name}: takes an acceleration recorded on the frame; "
+    if where != "frame" or not accel:
+        raise WcVibrationError(f"{option} {recorded_on.name}: takes an acceleration recorded on the frame; "
                                f"this source drives the {where} as {input_type}")
     fs = sample_rate(exc.stamps_ns, exc.source or "excitation")
     pieces = exc.pieces()
     accel = np.empty_like(exc.values, dtype=float)
     params = recorded_on.parameters(overrides)
     estimates = []
+    segment = "seat" if placement == "seat" else "frame"
     for part in pieces:  # a gap ends a piece: nothing is inverted across it
-        est = ground_from_frame(exc.values[part], fs, params)
+        est = ground_from_frame(exc.values[part], fs, params, segment=segment)
         accel[part] = est.accel
         estimates.append(est)
-    notes = [f"recorded on {recorded_on.name}: every cushion is driven at the ground with the tire-contact "
-             f"excitation that the frame motion implies for {recorded_on.name} (its frame response inverted)",
+    assumed = [notes[0]] if notes[0].startswith("sensor assumed") else []
+    notes = [*assumed, f"recorded on {recorded_on.name}: every cushion is driven at the ground with the tire-contact "
+             f"excitation that the {segment} motion implies for {recorded_on.name} (its {segment} response inverted)",
              f"  {min(estimates, key=lambda e: e.min_gain).describe()}"]
     ground = Record(exc.stamps_ns, accel, exc.rejected, exc.segments, source=exc.source, input_type="accel",
                     path=exc.path, frame_id=GROUND_FRAME_ID)

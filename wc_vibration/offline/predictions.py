@@ -107,7 +107,8 @@ def _variant(cushion: cushions.Cushion, cushion_set: str) -> cushions.Cushion:
 def predict(record: Record, names: Sequence[cushions.Cushion], point: str | None, input_type: str, hours: float,
             *, recorded_on: cushions.Cushion | None = None, occupant: occupants.Occupant | None = None,
             cushion_set: str = cushions.DEFAULT_SET, current: str | None = None,
-            alternatives: Mapping[str, Sequence[cushions.Cushion]] | None = None) -> dict:
+            alternatives: Mapping[str, Sequence[cushions.Cushion]] | None = None, placement: str = "unknown",
+            option: str = "--recorded-on") -> dict:
     """Every cushion's figures on ``record`` (:func:`~wc_vibration.offline.comparison.figures`) with their
     envelopes, rank groups, the change from ``current`` and the validated band (the module docstring).
 
@@ -117,6 +118,9 @@ def predict(record: Record, names: Sequence[cushions.Cushion], point: str | None
         The cushions, as the chosen set has them.
     recorded_on
         The cushion a frame record was made on: each variant drives through it as that variant has it.
+    placement, option
+        Where the sensor was (``seat``: the record is inverted through ``recorded_on``'s seat) and the option
+        the notes name for ``recorded_on`` (:func:`~wc_vibration.offline.comparison.drive`).
     alternatives
         Further values of a cushion (by name) that the envelope spans, e.g. a calibrated cushion's interval
         corners.
@@ -142,7 +146,7 @@ def predict(record: Record, names: Sequence[cushions.Cushion], point: str | None
         for person in people:
             overrides = person.overrides() or None
             through = None if recorded_on is None else _variant(recorded_on, set_name)
-            how = comparison.drive(record, point, input_type, through, overrides)
+            how = comparison.drive(record, point, input_type, through, overrides, placement, option)
             is_nominal = set_name == cushion_set and person is nominal_person
             if is_nominal:
                 nominal_how = how

@@ -46,6 +46,10 @@ class Settings:
     cushion_set: str = "simulation"  # cushions.DEFAULT_SET (the field `cushions` hides the module here)
     #: further values of a cushion (by name) its interval spans: the calibrated cushion's interval corners
     alternatives: dict = field(default_factory=dict)
+    #: where a single record's sensor was: unknown (assumed at the frame, and said), frame or seat
+    placement: str = "unknown"
+    #: the running r.m.s. of the measured MTVV (core/exposure.py MTVV_METHODS)
+    mtvv: str = "linear"
 
 
 def recording_date(record: Record) -> str | None:
@@ -109,13 +113,15 @@ def predicted(record: Record, settings: Settings) -> dict:
     where, _ = comparison.resolve_point(record, settings.point)
     # a frame recording goes through the cushion it was recorded on; a ground excitation drives every cushion as is
     through = settings.current if where == "frame" and record.input_type != "displacement" else None
-    names = list(settings.cushions)
-    if settings.current is not None and settings.current.name not in {c.name for c in names}:
+    if settings.placement == "seat":
+        through = settings.current
+    names = [c for c in settings.cushions if settings.current is None or c.name != settings.current.name]
+    if settings.current is not None:  # the cushion it was recorded on once (calibrated to the pad, where it was)
         names.append(settings.current)
     return predictions.predict(record, names, settings.point, record.input_type, settings.hours, recorded_on=through,
                                occupant=settings.occupant, cushion_set=settings.cushion_set,
                                current=settings.current.name if settings.current is not None else None,
-                               alternatives=settings.alternatives)
+                               alternatives=settings.alternatives, placement=settings.placement, option="--current")
 
 
 def seat_pad(frame: Record, seat: Record, settings: Settings) -> dict:
@@ -170,6 +176,36 @@ def _with_peak(cushion: cushions.Cushion, body: dict | None = None) -> _Peaked:
     return _Peaked(cushion.name, cushion.damping, cushion.stiffness, peak.f_res_hz, peak.t_peak)
 
 
+def said(data: dict) -> list[str]:
+    """What the measured section says beside its tables: the sensor's place where it was assumed, the MTVV's
+    method, ISO 2631-1 6.3.3 where r.m.s. underestimates, a horizontal health axis, the record's ends."""
+    from ..core import exposure as ex
+
+    m, settings = data["measured"], data["settings"]
+    v = m["vertical"]
+    out = []
+    if settings["placement"] == "unknown":
+        out.append("The sensor's place was not given: it is assumed at the frame (under the cushion); give "
+                   "--placement frame|seat.")
+    method = ("linear integration over the last second (ISO 2631-1 eq. 2)" if settings["mtvv"] == "linear" else
+              "exponential averaging, 1 s time constant (ISO 2631-1 eq. 3, a meter's slow detector)")
+    out.append(f"MTVV: the highest running r.m.s., by {method}; --mtvv chooses.")
+    over = [f"{name} {value:.2f} > {limit:g}" for name, value, limit in (
+        ("crest factor", v["crest_factor"], ex.CREST_FACTOR_LIMIT), ("MTVV/a_w", v["mtvv_ratio"], ex.MTVV_RATIO_LIMIT),
+        ("VDV/(a_w T^1/4)", v["vdv_ratio"], ex.VDV_RATIO_LIMIT)) if value > limit]
+    if over:
+        out.append(f"The r.m.s. underestimates this record's shocks (ISO 2631-1 6.3.3: {', '.join(over)}): the VDV "
+                   "is the figure to use.")
+    if m["horizontal_dominates"]:
+        a = m["three"]["axes"]
+        axis = "x" if a["x"]["a_w"] >= a["y"]["a_w"] else "y"
+        out.append(f"The measured {'fore-aft' if axis == 'x' else 'lateral'} ({axis}) k·a_w {1.4 * a[axis]['a_w']:.3f} "
+                   f"m/s² exceeds the vertical {a['z']['a_w']:.3f}: {axis} is the health axis (ISO 2631-1 7.2.3); "
+                   "the cushion predictions are vertical and do not cover it.")
+    out.extend(m["checks"])
+    return out
+
+
 def limits(record: Record, data: dict) -> list[str]:
     """What the reader of the page must know, where it applies."""
     from ..core import exposure as ex
@@ -200,19 +236,25 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
 
     import dataclasses
 
-    at = "seat pad" if seat is not None else "frame"
+    alone_on_seat = seat is None and settings.placement == "seat"
+    at = "seat pad" if seat is not None else "seat" if alone_on_seat else "frame"
     shown = seat if seat is not None else frame
     pad = seat_pad(frame, seat, settings) if seat is not None else None
-    if pad is not None and pad["model_adequate"] is not False:  # the calibrated cushion predicted beside the others
+    if pad is not None and pad["model_adequate"] is not False:  # the calibrated cushion predicted with the others
         start = pad["_start"]
-        calibrated = cushions.Cushion(name="calibrated", label=f"{start.label}, calibrated to this seat pad",
+        # calibrating the cushion it was recorded on gives that cushion's best model: it takes its row (and drives
+        # the others); calibrating the default preset, for a pad on an unnamed cushion, is a cushion of its own
+        name = start.name if settings.current is not None else "calibrated"
+        calibrated = cushions.Cushion(name=name, label=f"{start.label}, calibrated to this seat pad",
                                       damping=pad["damping"], stiffness=pad["stiffness"], mass=start.mass,
                                       source="this ride's seat pad")
         ci = pad["fit"]["ci95"]
         corners = [dataclasses.replace(calibrated, damping=c, stiffness=k) for c in ci.get("damping", [pad["damping"]])
                    for k in ci.get("stiffness", [pad["stiffness"]])]
-        settings = dataclasses.replace(settings, cushions=[*settings.cushions, calibrated],
-                                       alternatives={**settings.alternatives, "calibrated": corners})
+        settings = dataclasses.replace(
+            settings, cushions=[c for c in settings.cushions if c.name != name] + [calibrated],
+            current=calibrated if settings.current is not None else None,
+            alternatives={**settings.alternatives, name: corners})
     data = {
         "title": f"Ride report: {_name(frame)}",
         "generated": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
@@ -223,15 +265,20 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
                      "occupant": None if settings.occupant is None else
                      {"name": settings.occupant.name, "seated_mass_kg": settings.occupant.seated_mass_kg,
                       "body_mass_kg": settings.occupant.body_mass_kg, "scale": settings.occupant.scale},
-                     "point": settings.point, "measured_at": "seat" if seat is not None else "frame"},
-        "read": [_read(r, role) for r, role in ((frame, "frame"), (seat, "seat pad")) if r is not None],
-        "measured": {"at": at, **measured(shown, settings.hours, at_support=seat is not None)},
+                     "point": settings.point, "measured_at": "seat" if seat is not None or alone_on_seat else "frame",
+                     "placement": "seat pad and frame" if seat is not None else settings.placement,
+                     "mtvv": settings.mtvv},
+        "read": [_read(r, role) for r, role in ((frame, "seat" if alone_on_seat else "frame"), (seat, "seat pad"))
+                 if r is not None],
+        "measured": {"at": at, **measured(shown, settings.hours, at_support=seat is not None or alone_on_seat,
+                                          mtvv=settings.mtvv)},
         "predicted": predicted(frame, settings),
         "seat_pad": pad,
     }
     from .predictions import describe
 
     data["predicted"]["described"] = describe(data["predicted"])
+    data["measured"]["said"] = said(data)
     data["limits"] = limits(shown, data)
     data["_records"] = (frame, seat)
     data["_occupant"] = settings.occupant
