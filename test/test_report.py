@@ -216,9 +216,13 @@ def _chromium() -> str | None:
 
 @pytest.mark.skipif(_chromium() is None or shutil.which("pdftoppm") is None,
                     reason="chromium and poppler-utils are not on PATH (Debian: apt-get install chromium poppler-utils)")
-def test_the_page_in_a_real_browser_fits_the_screen_and_prints_on_four_pages(ride, tmp_path):
+def test_the_page_in_a_real_browser_fits_the_screen_and_prints_legibly(ride, tmp_path):
     """Headless Chromium, network resolving nowhere: at 1280 px nothing overflows to the right (no scrollbar
-    row, the right margin blank), and the printed PDF has at most 4 A4 pages whose right margins are blank."""
+    row, the right margin blank); the printed PDF has at most 6 A4 pages whose right margins are blank, and every
+    figure is printed at a scale where its smallest text is at least 7 pt (the text's size in the figure, carried
+    in the PNG, times the figure's printed width, from the PDF's image resolution, over its own width)."""
+    import io
+
     from PIL import Image
 
     code, _, err = _run(["report", ride / "logger.csv", "--frame-columns", FRAME, "--seat-columns", SEAT,
@@ -227,7 +231,7 @@ def test_the_page_in_a_real_browser_fits_the_screen_and_prints_on_four_pages(rid
     browser = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--host-resolver-rules=MAP * ~NOTFOUND",
                f"--user-data-dir={tmp_path / 'profile'}"]
     url = (tmp_path / "r.html").as_uri()
-    subprocess.run([*browser, f"--screenshot={tmp_path / 'shot.png'}", "--window-size=1280,5000", url],
+    subprocess.run([*browser, f"--screenshot={tmp_path / 'shot.png'}", "--window-size=1280,12000", url],
                    check=True, capture_output=True, timeout=180, start_new_session=True)
     shot = Image.open(tmp_path / "shot.png").convert("L")
     assert shot.size[0] == 1280
@@ -237,8 +241,18 @@ def test_the_page_in_a_real_browser_fits_the_screen_and_prints_on_four_pages(rid
                    check=True, capture_output=True, timeout=180, start_new_session=True)
     info = subprocess.run(["pdfinfo", str(tmp_path / "r.pdf")], check=True, capture_output=True, text=True).stdout
     pages = int(re.search(r"Pages:\s+(\d+)", info).group(1))
-    assert 1 <= pages <= 4, info
+    assert 1 <= pages <= 6, info
     assert "(A4)" in info, info  # pdfinfo names the paper size
+    listed = subprocess.run(["pdfimages", "-list", str(tmp_path / "r.pdf")], check=True, capture_output=True,
+                            text=True).stdout.splitlines()[2:]
+    printed = [(int(line.split()[3]), float(line.split()[12])) for line in listed]  # (width px, x-ppi)
+    embedded = [Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1]))) for src in parse(tmp_path / "r.html").images]
+    assert len(printed) == len(embedded) == 3
+    for image, (width_px, ppi) in zip(embedded, printed):
+        assert image.size[0] == width_px
+        own_width_in = float(image.text["width_in"])
+        smallest = float(image.text["min_font_pt"]) * (width_px / ppi) / own_width_in
+        assert smallest >= 6.95, (image.text, ppi)
     subprocess.run(["pdftoppm", "-png", "-r", "40", str(tmp_path / "r.pdf"), str(tmp_path / "page")], check=True,
                    timeout=120)
     for png in sorted(tmp_path.glob("page-*.png")):

@@ -99,8 +99,42 @@ def plot_analysis(path, cushion, segments: Sequence[str], exc, accel: np.ndarray
     save_figure(fig, path, dpi=110)
 
 
-def comparison_figure(rows: Sequence[dict], caption: str):
-    """The figure of :func:`plot_comparison` (returned, not saved), one quantity per axis.
+#: The width [in] of a figure made for a page (``page=True``): A4's 186 mm between 12 mm margins, so that the
+#: printed page carries the figure at its own size, and every text in it at its own size: :data:`PAGE_MIN_FONT_PT`.
+PAGE_WIDTH_IN = 7.3
+PAGE_MIN_FONT_PT = 7.0
+
+
+def at_least(fig, size_pt: float = PAGE_MIN_FONT_PT) -> float:
+    """Raise every text of ``fig`` to ``size_pt`` (tick labels included) and return the smallest size left [pt]."""
+    import matplotlib.text
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                for label in (tick.label1, tick.label2):
+                    label.set_fontsize(max(label.get_fontsize(), size_pt))
+        ax.tick_params(labelsize=max(size_pt, ax.xaxis.get_ticklabels()[0].get_fontsize()
+                                     if ax.xaxis.get_ticklabels() else size_pt))
+    for text in fig.findobj(matplotlib.text.Text):
+        if text.get_fontsize() < size_pt:
+            text.set_fontsize(size_pt)
+    return smallest_font(fig)
+
+
+def smallest_font(fig) -> float:
+    """The smallest size [pt] of the texts ``fig`` draws (visible and not empty), after a draw."""
+    import matplotlib.text
+
+    fig.canvas.draw()
+    sizes = [t.get_fontsize() for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text().strip()]
+    return float(min(sizes)) if sizes else float("nan")
+
+
+def comparison_figure(rows: Sequence[dict], caption: str, page: bool = False):
+    """The figure of :func:`plot_comparison` (returned, not saved), one quantity per axis; ``page``: laid out at
+    :data:`PAGE_WIDTH_IN` for a printed page (the four panels two by two), no text under
+    :data:`PAGE_MIN_FONT_PT`.
 
     Small multiples share the cushion order (ranked by seat VDV, 1 = lowest) and one colour per cushion:
     seat VDV of the record; seat a_w over the Annex C comfort bands; the daily seat VDV for the assumed
@@ -117,9 +151,15 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     labels = [f"{place(r)}. {r['label']}" for r in rows]
     colours = [f"C{i % 10}" for i in range(len(rows))]
     y = np.arange(len(rows))[::-1]
-    fig = plt.figure(figsize=(13.5, 7.5))
-    grid = fig.add_gridspec(2, 4, height_ratios=[1.0, 1.1], hspace=0.45, wspace=0.12, left=0.17, right=0.98,
-                            top=0.91, bottom=0.1)
+    if page:
+        fig = plt.figure(figsize=(PAGE_WIDTH_IN, 9.6), layout="constrained")
+        grid = fig.add_gridspec(3, 2, height_ratios=[1.0, 1.0, 1.5])
+        cells = [grid[0, 0], grid[0, 1], grid[1, 0], grid[1, 1]]
+    else:
+        fig = plt.figure(figsize=(13.5, 7.5))
+        grid = fig.add_gridspec(2, 4, height_ratios=[1.0, 1.1], hspace=0.45, wspace=0.12, left=0.17, right=0.98,
+                                top=0.91, bottom=0.1)
+        cells = [grid[0, i] for i in range(4)]
     panels = [("seat_vdv", "seat VDV [m/s^1.75]", "Seat VDV of the record, with its interval"),
               ("seat_a_w", "seat a_w [m/s²]", "Seat a_w, Annex C comfort bands"),
               ("daily_vdv", "daily seat VDV" + ("" if rows[0]["daily_hours"] is None else f", {rows[0]['daily_hours']:g} h")
@@ -127,7 +167,7 @@ def comparison_figure(rows: Sequence[dict], caption: str):
               ("head_a_w", "head a_w [m/s²]", "Head a_w")]
     axes = []
     for i, (key, xlabel, title) in enumerate(panels):
-        ax = fig.add_subplot(grid[0, i], sharey=axes[0] if axes else None)
+        ax = fig.add_subplot(cells[i], sharey=axes[0] if axes else None)
         assessed = all(r[key] is not None for r in rows)
         values = [r[key] if assessed else 0.0 for r in rows]
         top = 1.15 * max(values) if assessed else 1.0
@@ -145,9 +185,10 @@ def comparison_figure(rows: Sequence[dict], caption: str):
             for r, yi in zip(rows, y):
                 if r["comfort"]:
                     ax.text(max(r["seat_a_w"], (r.get("seat_a_w_ci") or [0, 0])[1]), yi, f" {r['comfort']}", va="center", fontsize=6.5)
-        if key == "daily_vdv" and not assessed:  # the 60 s rule: no day is extrapolated from a short record
-            ax.text(0.5, 0.5, "n/a: the record is\nshorter than 60 s", transform=ax.transAxes, ha="center",
-                    va="center", fontsize=8, color="0.35")
+        if key == "daily_vdv" and not assessed:  # no daily time given, or the 60 s rule: no day from a short record
+            why = ("n/a: no daily exposure\ntime given (--hours)" if rows[0]["daily_hours"] is None
+                   else "n/a: the record is\nshorter than 60 s")
+            ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center", va="center", fontsize=8, color="0.35")
             ax.set_xticks([])
         elif key == "daily_vdv":
             top = max(top, 1.1 * ex.CAUTION_VDV[1])
@@ -161,15 +202,15 @@ def comparison_figure(rows: Sequence[dict], caption: str):
             ax.errorbar(values, y, xerr=[low, high], fmt="none", ecolor="k", elinewidth=1.0, capsize=3)
             top = max(top, 1.08 * max(r[interval][1] for r in rows))
         ax.set_xlim(0, top)
-        ax.set_title(title, fontsize=8.5, y=1.17)  # one line for all four, above the comfort-band names
+        ax.set_title(title, fontsize=8.5, y=1.17 if not page or key == "seat_a_w" else 1.0)
         ax.set_xlabel(xlabel, fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(axis="x", alpha=0.3)
-        if axes:
+        if axes and (not page or i % 2):
             ax.tick_params(labelleft=False)
         axes.append(ax)
     axes[0].set_yticks(y, labels, fontsize=7.5)
-    bx = fig.add_subplot(grid[1, 0:3])
+    bx = fig.add_subplot(grid[2, :] if page else grid[1, 0:3])
     f = np.linspace(0.1, 20.0, 400)
     bx.axvspan(*RESONANCE_BAND_HZ, color="0.92")
     styles = ["-", "--", "-.", ":"]
@@ -185,8 +226,16 @@ def comparison_figure(rows: Sequence[dict], caption: str):
     bx.set_xlabel("frequency [Hz]", fontsize=8)
     bx.set_ylabel("model T_seat = |Z4/Z3| [-]", fontsize=8)
     bx.grid(alpha=0.3)
-    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
-              title="cushion (group)" if "rank_group" in rows[0] else "cushion (rank)", title_fontsize=7.5)
+    legend_title = "cushion (group)" if "rank_group" in rows[0] else "cushion (rank)"
+    if page:
+        import textwrap
+
+        bx.legend(fontsize=7, loc="upper right", title=legend_title, title_fontsize=7.5, ncol=1)
+        fig.suptitle(textwrap.fill(caption, 120), fontsize=7.5, y=0.0, va="bottom")
+        fig.get_layout_engine().set(rect=(0, 0.03, 1, 0.97))
+        at_least(fig)
+        return fig
+    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), title=legend_title, title_fontsize=7.5)
     fig.text(0.5, 0.015, caption, ha="center", fontsize=8.5)
     return fig
 
@@ -227,7 +276,8 @@ def plot_calibration(path: str | os.PathLike[str], *curves, **options) -> None:
 
 def calibration_figure(measured_f: np.ndarray, measured_t: np.ndarray,
                        coherence: np.ndarray | None, model_f: np.ndarray, start: tuple[str, np.ndarray],
-                       fitted: tuple[str, np.ndarray], title: str, min_coherence: float | None = None):
+                       fitted: tuple[str, np.ndarray], title: str, min_coherence: float | None = None,
+                       page: bool = False):
     """Measured T_seat (markers, dotted line) against the starting and the fitted model (solid lines), with
     the coherence below, in the manner of the paper's Figures 3-6.
 
@@ -240,7 +290,8 @@ def calibration_figure(measured_f: np.ndarray, measured_t: np.ndarray,
     start, fitted : (label, T_seat (nm,))
     """
     rows = 2 if coherence is not None else 1
-    fig, axes = plt.subplots(rows, 1, figsize=(8.0, 6.5 if rows == 2 else 4.5), dpi=120, sharex=True,
+    size = (PAGE_WIDTH_IN, 6.0 if rows == 2 else 4.2) if page else (8.0, 6.5 if rows == 2 else 4.5)
+    fig, axes = plt.subplots(rows, 1, figsize=size, dpi=120, sharex=True,
                              gridspec_kw={"height_ratios": [3, 1]} if rows == 2 else None, squeeze=False)
     ax = axes[0, 0]
     ax.axvspan(*RESONANCE_BAND_HZ, color="0.9")
@@ -262,6 +313,8 @@ def calibration_figure(measured_f: np.ndarray, measured_t: np.ndarray,
         cx.set_ylabel("coherence [-]")
         cx.grid(True, alpha=0.3)
     axes[-1, 0].set_xlabel("frequency [Hz]")
+    if page:
+        at_least(fig)
     fig.tight_layout()
     return fig
 
@@ -298,7 +351,7 @@ def plot_triaxial(path, *figures, **options) -> None:
 
 
 def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours: float | None, title: str,
-                    provenance=None):
+                    provenance=None, page: bool = False, mtvv_method: str = "linear"):
     """One figure of a tri-axial ISO 2631-1 assessment a clinician can hand over.
 
     Left: each axis weighted (x fore-aft, y lateral, z vertical), its 1 s running r.m.s. and the MTVV marked.
@@ -315,22 +368,36 @@ def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours
         Where the sensor measured (``seat``, ...), or any short label.
     provenance : Record, optional
         The record drawn: its file's name goes in the title, its full source and notes in the footer.
+    page : bool
+        Stacked at :data:`PAGE_WIDTH_IN` for a printed page, no text under :data:`PAGE_MIN_FONT_PT`.
+    mtvv_method : str
+        The running r.m.s. drawn (``linear`` or ``exponential``, as the MTVV was taken).
     """
     from .core import exposure as ex
 
     footer = provenance_lines(provenance) if provenance is not None else []
-    fig = plt.figure(figsize=(13.0, 8.0))
-    grid = fig.add_gridspec(3, 3, width_ratios=[2.2, 1.0, 1.0], hspace=0.45, wspace=0.35, left=0.06, right=0.98,
-                            top=0.9, bottom=0.08 + 0.016 * len(footer))
+    if page:  # stacked for a printed page: the axes over the full width, the bars side by side, then the chart
+        fig = plt.figure(figsize=(PAGE_WIDTH_IN, 9.6), layout="constrained")
+        grid = fig.add_gridspec(5, 2, height_ratios=[1.0, 1.0, 1.0, 1.0, 1.9])
+        trace_cells = [grid[i, :] for i in range(3)]
+        bar_cells = [grid[3, 0], grid[3, 1]]
+        chart_cell = grid[4, :]
+    else:
+        fig = plt.figure(figsize=(13.0, 8.0))
+        grid = fig.add_gridspec(3, 3, width_ratios=[2.2, 1.0, 1.0], hspace=0.45, wspace=0.35, left=0.06, right=0.98,
+                                top=0.9, bottom=0.08 + 0.016 * len(footer))
+        trace_cells = [grid[i, 0] for i in range(3)]
+        bar_cells = [grid[0, 1], grid[0, 2]]
+        chart_cell = grid[1:, 1:]
     t = np.arange(weighted.shape[0]) / fs_hz
     step = max(1, t.size // 20000)
     names = {"x": "x fore-aft", "y": "y lateral", "z": "z vertical"}
     for row, axis in enumerate(("x", "y", "z")):  # each axis on its own scale: the titles give the figures
-        ax = fig.add_subplot(grid[row, 0])
+        ax = fig.add_subplot(trace_cells[row])
         a = three["axes"][axis]
-        running = ex.running_rms(weighted[:, row], fs_hz)
+        running = ex.running_rms(weighted[:, row], fs_hz, method=mtvv_method)
         ax.plot(t[::step], weighted[::step, row], color="0.6", lw=0.5, label=f"weighted ({a['weighting'].upper()})")
-        ax.plot(t[::step], running[::step], color="C0", lw=1.4, label="1 s running r.m.s.")
+        ax.plot(t[::step], running[::step], color="C0", lw=1.4, label=f"1 s running r.m.s. ({mtvv_method})")
         peak = int(np.argmax(running))
         ax.plot(t[peak], running[peak], "v", color="C3", markersize=8, label=f"MTVV {a['mtvv']:.3g} m/s²")
         top = 1.15 * float(np.max(np.abs(weighted[:, row]))) or 1.0
@@ -347,7 +414,7 @@ def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours
     k_vdv = [three["axes"][a]["k_comfort"] * three["axes"][a]["vdv"] for a in "xyz"] + [three["vector_sum"]["vdv"]]
     colours = ["C0", "C1", "C2", "0.3"]
     for col, (values, what) in enumerate(((k_aw, "k a_w [m/s²] (comfort k)"), (k_vdv, "k VDV [m/s^1.75]"))):
-        bx = fig.add_subplot(grid[0, 1 + col])
+        bx = fig.add_subplot(bar_cells[col])
         bx.bar(labels, values, color=colours)
         for x, v in enumerate(values):
             bx.text(x, v, f"{v:.3g}", ha="center", va="bottom", fontsize=7)
@@ -355,7 +422,7 @@ def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours
         bx.set_title(what, fontsize=8.5)
         bx.tick_params(labelsize=7)
         bx.grid(axis="y", alpha=0.3)
-    hx = fig.add_subplot(grid[1:, 1:])
+    hx = fig.add_subplot(chart_cell)
     hours = np.geomspace(10 / 60, 24, 200)
     rms_lo, rms_hi = (v * np.sqrt(8.0 / hours) for v in ex.CAUTION_RMS_8H)
     vdv_lo, vdv_hi = (v / (1.4 * (hours * 3600.0) ** 0.25) for v in ex.CAUTION_VDV)
@@ -409,8 +476,22 @@ def triaxial_figure(weighted: np.ndarray, fs_hz: float, three: dict, daily_hours
     comfort = three["vector_sum"]["comfort"] or ("n/a (the seat base)" if three.get("note") == ex.NOT_A_SUPPORT
                                                  else "n/a (under 60 s)")
     name = f" of {short_name(provenance)}" if provenance is not None else ""
-    fig.suptitle(f"ISO 2631-1 on three axes{name}, {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
-                 f"{comfort}", fontsize=10)
+    heading = (f"ISO 2631-1 on three axes{name}, {title}; comfort on a_v {three['vector_sum']['a_v']:.3f} m/s²: "
+               f"{comfort}")
+    if page:
+        import textwrap
+
+        lines = textwrap.fill(heading, 100)
+        fig.text(0.5, 0.997, lines, fontsize=9, ha="center", va="top")
+        bottom = 0.0
+        if footer:
+            small = textwrap.fill(" ".join(footer), 135)
+            fig.text(0.01, 0.0, small, fontsize=7, color="0.3", va="bottom", ha="left")
+            bottom = 0.014 * (1 + small.count("\n"))
+        fig.get_layout_engine().set(rect=(0, bottom, 1, 0.995 - 0.018 * (1 + lines.count("\n")) - bottom))
+        at_least(fig)
+        return fig
+    fig.suptitle(heading, fontsize=10)
     if footer:
         fig.text(0.01, 0.006, "\n".join(footer), fontsize=6.5, color="0.3", va="bottom", ha="left")
     return fig

@@ -26,8 +26,9 @@ from ..core import cushions, occupants
 from ..core import triaxial
 from ..recordings.record import Record
 
-#: Resolution of the embedded figures [dpi]: sharp on a laptop and on A4 at the page's width.
-FIGURE_DPI = 96
+#: Resolution of the embedded figures [dpi]: they are drawn at the printed page's width (plots.PAGE_WIDTH_IN),
+#: 1,095 px across at this resolution, sharp on a laptop and on A4.
+FIGURE_DPI = 150
 
 
 @dataclass
@@ -311,11 +312,16 @@ def public(data: dict) -> dict:
 
 
 def _png(fig) -> str:
+    """The figure as base64 PNG, carrying its smallest text size [pt] at its own size (``min_font_pt``) and its
+    width [in] in the PNG's text chunks: a printed page shows what its fonts become."""
     from matplotlib import pyplot as plt
+
+    from ..plots import smallest_font
 
     buffer = io.BytesIO()
     try:
-        fig.savefig(buffer, format="png", dpi=FIGURE_DPI)
+        metadata = {"min_font_pt": f"{smallest_font(fig):g}", "width_in": f"{fig.get_figwidth():g}"}
+        fig.savefig(buffer, format="png", dpi=FIGURE_DPI, metadata=metadata)
     finally:
         plt.close(fig)
     return base64.b64encode(buffer.getvalue()).decode("ascii")
@@ -335,7 +341,7 @@ def figures(data: dict) -> dict[str, str]:
         axes = triaxial.weighted_axes(shown.axes, shown.rate_hz, "seat", shown.pieces())
         where = "seat pad" if seat is not None else "frame (seat base)"
         out["measured"] = _png(triaxial_figure(axes, shown.rate_hz, three, data["settings"]["hours"], where,
-                                               provenance=shown))
+                                               provenance=shown, page=True, mtvv_method=data["settings"]["mtvv"]))
     rows = data["predicted"]["rows"]
     by_name = data["_cushions"]
     occupant = data["_occupant"]
@@ -343,9 +349,10 @@ def figures(data: dict) -> dict[str, str]:
     objects = [{**r, "cushion_object": by_name[r["cushion"]], "model_overrides": body or None} for r in rows]
     driven = (f"ground from the frame, recorded on {data['predicted']['recorded_on']}"
               if data["predicted"]["recorded_on"] else f"acceleration at the {data['predicted']['point']}")
-    out["cushions"] = _png(comparison_figure(objects, f"{_name(frame)}, input {driven}; "
-                                                      "ISO 2631-1 Wk; " + ("no daily time given" if data['settings']['hours'] is None
-                                                                             else f"{data['settings']['hours']:g} h/day")))
+    hours = data["settings"]["hours"]
+    out["cushions"] = _png(comparison_figure(objects, f"{_name(frame)}, input {driven}; ISO 2631-1 Wk; "
+                                             + ("no daily time given" if hours is None else f"{hours:g} h/day"),
+                                             page=True))
     pad = data["seat_pad"]
     if pad is not None:
         curve, result, start = pad["_curve"], pad["_result"], pad["_start"]
@@ -356,7 +363,7 @@ def figures(data: dict) -> dict[str, str]:
             ("calibrated: " + ", ".join(f"{k} {v:.4g}" for k, v in result.fitted.items()),
              seat_transmissibility(result.params, model_f)),
             f"seat pad / frame: Deviation {result.deviation_percent_before:.1f} % -> "
-            f"{result.deviation_percent_after:.1f} %"))
+            f"{result.deviation_percent_after:.1f} %", page=True))
     return out
 
 
