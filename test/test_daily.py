@@ -150,3 +150,66 @@ def test_handling_at_an_end_is_named_with_its_trim(tmp_path):
     assert "within 3 s of the end" in check and 65.0 < end < 67.5
     trimmed = _exposure(path, "--end", end)
     assert trimmed["record"]["checks"] == [] and trimmed["mtvv"] < 0.5 * got["mtvv"]
+
+
+@pytest.fixture(scope="module")
+def ride(tmp_path_factory) -> Path:
+    """The default course as a logger (frame and seat pad) and a phone under the chair record it."""
+    folder = tmp_path_factory.mktemp("ride")
+    done = run_cli(["profile", "--export", "logger", folder / "logger.csv", "--export", "phone", folder / "phone.csv"])
+    assert done.returncode == 0, done.stderr
+    return folder
+
+
+SEAT = "Seat X,Seat Y,Seat Z"
+
+
+def _report(*args) -> tuple[dict, str]:
+    page = Path(args[0]).with_suffix(".html")
+    done = run_cli(["report", *map(str, args), "--out", page, "--json"])
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout), page.read_text(encoding="utf-8")
+
+
+def test_a_report_without_a_day_gives_the_times_and_with_one_the_values(ride, tmp_path):
+    """The seat pad alone (--placement seat), no --hours: no daily zone and no A(8), the times to each value shown;
+    with --hours 0.9: A(8) = k a_w (0.9 / 8)^1/2 and the day's VDV against the action and limit values."""
+    source = tmp_path / "pad.csv"
+    source.write_bytes((ride / "logger.csv").read_bytes())
+    common = ("--columns", SEAT, "--placement", "seat", "--current", "roho_high_profile", "--cushions",
+              "roho_high_profile", "meridian_wave")
+    data, page = _report(source, *common)
+    day = data["measured"]["daily"]
+    assert day["a8"] is None and day["vdv_day"] is None and data["measured"]["three"].get("health") is None
+    assert all(r["health_zone"] is None for r in data["predicted"]["rows"])
+    assert "no daily exposure time given" in page and "reached after, at this level" in page
+    seat = _exposure(source, "--columns", SEAT)
+    assert day["time_to_vdv_eav_h"] == pytest.approx(seat["time_to_vdv_eav_h"], rel=1e-9)
+    data, page = _report(source, *common, "--hours", 0.9)
+    day = data["measured"]["daily"]
+    assert day["a8"] == pytest.approx(seat["a_w"] * np.sqrt(0.9 / 8), rel=1e-9)
+    assert day["vdv_day"] == pytest.approx(seat["vdv"] * (0.9 * 3600 / seat["duration_s"]) ** 0.25, rel=1e-9)
+    assert day["a8_standing"] == "below the action value" and day["vdv_standing"] == "at or above the action value"
+    assert "0.9 h a day (--hours)" in page and "exposure points" in page
+
+
+def test_the_sensors_place_is_said_and_a_seat_record_is_inverted_through_its_cushion(ride, tmp_path):
+    """The phone alone: "assumed" at the frame, the hint naming --current (which report has). The logger's seat
+    pad as the only record with --placement seat --current roho_high_profile: measured as the seat, and ROHO
+    High's predicted seat a_w within 1 % of the seat pad's measured one."""
+    phone = tmp_path / "phone.csv"
+    phone.write_bytes((ride / "phone.csv").read_bytes())
+    data, page = _report(phone, "--cushions", "roho_high_profile", "meridian_wave")
+    assert data["settings"]["placement"] == "unknown" and "assumed" in page
+    assert any("give --current CUSHION" in n for n in data["predicted"]["notes"])
+    assert not any("--recorded-on" in n for n in data["predicted"]["notes"])
+    pad = tmp_path / "pad.csv"
+    pad.write_bytes((ride / "logger.csv").read_bytes())
+    data, page = _report(pad, "--columns", SEAT, "--placement", "seat", "--current", "roho_high_profile",
+                         "--cushions", "roho_high_profile", "meridian_wave")
+    measured = data["measured"]["vertical"]["a_w"]
+    roho, = [r for r in data["predicted"]["rows"] if r["cushion"] == "roho_high_profile"]
+    assert data["measured"]["at"] == "seat" and roho["seat_a_w"] == pytest.approx(measured, rel=0.01)
+    assert "seat (--placement seat)" in page
+    refused = run_cli(["report", pad, "--columns", SEAT, "--placement", "seat", "--out", tmp_path / "x.html"])
+    assert refused.returncode == 2 and "give --current CUSHION" in refused.stderr
