@@ -84,8 +84,7 @@ def drive(exc: Record, point: str | None, input_type: str, recorded_on: cushions
     notes = [f"input at the {where}" + ("" if why == "as given" else f" (by the source: {why}; --point to "
                                                                        "choose)")]
     if placement == "unknown" and where == "frame" and accel and why != "as given":
-        notes[0] = (f"sensor assumed at the frame (under the cushion): give --placement frame|seat "
-                    f"({why}; --point to choose)")
+        notes[0] += "; the sensor assumed at the frame (under the cushion): give --placement frame|seat"
     if recorded_on is None:
         if where == "frame" and accel:
             notes.append(FRAME_DRIVEN_NOTE.format(option=option))
@@ -103,7 +102,7 @@ def drive(exc: Record, point: str | None, input_type: str, recorded_on: cushions
         est = ground_from_frame(exc.values[part], fs, params, segment=segment)
         accel[part] = est.accel
         estimates.append(est)
-    assumed = [notes[0]] if notes[0].startswith("sensor assumed") else []
+    assumed = [notes[0]] if "sensor assumed" in notes[0] else []
     notes = [*assumed, f"recorded on {recorded_on.name}: every cushion is driven at the ground with the tire-contact "
              f"excitation that the {segment} motion implies for {recorded_on.name} (its {segment} response inverted)",
              f"  {min(estimates, key=lambda e: e.min_gain).describe()}"]
