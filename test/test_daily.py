@@ -213,3 +213,20 @@ def test_the_sensors_place_is_said_and_a_seat_record_is_inverted_through_its_cus
     assert "seat (--placement seat)" in page
     refused = run_cli(["report", pad, "--columns", SEAT, "--placement", "seat", "--out", tmp_path / "x.html"])
     assert refused.returncode == 2 and "give --current CUSHION" in refused.stderr
+
+
+def test_the_day_is_a_section_of_the_report(ride, tmp_path):
+    """report --day FILE: the page's day is exposure --day's, part by part, and says so."""
+    day = tmp_path / "day.yaml"
+    day.write_text(f"parts:\n  - {{source: {ride / 'logger.csv'}, hours: 0.5, columns: '{SEAT}'}}\n"
+                   f"  - {{source: {ride / 'logger.csv'}, hours: 1.5, columns: '{SEAT}', start: 20}}\n")
+    done = run_cli(["exposure", "--day", day, "--json"])
+    assert done.returncode == 0, done.stderr
+    alone = json.loads(done.stdout)["day"]
+    phone = tmp_path / "phone.csv"
+    phone.write_bytes((ride / "phone.csv").read_bytes())
+    data, page = _report(phone, "--current", "roho_high_profile", "--cushions", "roho_high_profile", "--day", day)
+    got = data["day"]["figures"]
+    assert got["a8"] == pytest.approx(alone["a8"], rel=1e-12) and got["vdv_day"] == pytest.approx(alone["vdv_day"],
+                                                                                                 rel=1e-12)
+    assert [p["hours"] for p in data["day"]["parts"]] == [0.5, 1.5] and 'id="day-parts"' in page

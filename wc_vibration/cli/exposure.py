@@ -71,6 +71,34 @@ PART_OPTIONS = ("topic", "columns", "input_type", "time", "time_unit", "accel_un
 
 def _day(args: argparse.Namespace) -> int:
     """``exposure --day FILE.yaml``: each part's figures, and the day they make (core/daily.py)."""
+    day, outs, parts = day_of(args, args.day)
+    if args.json:
+        print(json.dumps({"day": day, "parts": [_public(o) for o in outs]}, indent=2))
+        return 0
+    print(f"a day of {len(parts)} part(s) ({args.day}): A(8) by energy, VDV by the fourth power, per axis, then the "
+          "highest axis (Directive 2002/44/EC, as the HSE calculator combines them)")
+    print_table(day_rows(day, outs, parts), [("part", "part", "d"), ("source", "source", "s"), ("hours", "hours", "g"),
+                                            ("recorded [s]", "duration", ".1f"),
+                                            (f"k a_w {day['health_axis']}", "k_a_w", ".3f"),
+                                            (f"k VDV {day['vdv_axis']}", "k_vdv", ".3f")])
+    from ..core import daily
+
+    for line in daily.describe(day):
+        print(f"  {line}")
+    return 0
+
+
+def day_rows(day: dict, outs: list[dict], parts: list[dict]) -> list[dict]:
+    """A row per part of a day: its source, hours, span and its k a_w and k VDV on the day's axes."""
+    return [{"part": i + 1, "source": o["signal"], "hours": p["hours"], "k_a_w": p["axes"][day["health_axis"]][0],
+             "k_vdv": p["axes"][day["vdv_axis"]][1], "duration": p["duration_s"]}
+            for i, (o, p) in enumerate(zip(outs, parts))]
+
+
+def day_of(args: argparse.Namespace, file: str) -> tuple[dict, list[dict], list[dict]]:
+    """The day of a day file (``parts: [{source, hours, ...source options}]``): the combined figures
+    (:func:`~wc_vibration.core.daily.day`), each part's exposure figures and the parts as combined; CliError
+    naming the file and the part for anything wrong."""
     import copy
     from pathlib import Path
 
@@ -78,7 +106,7 @@ def _day(args: argparse.Namespace) -> int:
     from ..core.config import read_mapping
     from ..core.errors import ConfigError
 
-    where = Path(args.day)
+    where = Path(file)
     raw = read_mapping(where, ConfigError, f"day file {where}")
     unknown = sorted(set(raw) - {"parts"})
     if unknown or not isinstance(raw.get("parts"), list) or not raw["parts"]:
@@ -114,20 +142,7 @@ def _day(args: argparse.Namespace) -> int:
         parts.append({"axes": out["_health_axes"], "duration_s": out["_e"].duration_s, "hours": hours})
     if len({tuple(p["axes"]) for p in parts}) > 1:
         raise CliError(f"{where}: every part must be tri-axial, or every part vertical only, to be combined per axis")
-    day = daily.day(parts, f"the parts' hours in {where.name}")
-    if args.json:
-        print(json.dumps({"day": day, "parts": [_public(o) for o in outs]}, indent=2))
-        return 0
-    print(f"a day of {len(parts)} part(s) ({where}): A(8) by energy, VDV by the fourth power, per axis, then the "
-          "highest axis (Directive 2002/44/EC, as the HSE calculator combines them)")
-    rows = [{"part": i + 1, "source": o["signal"], "hours": p["hours"], "k_a_w": p["axes"][day["health_axis"]][0],
-             "k_vdv": p["axes"][day["vdv_axis"]][1], "duration": p["duration_s"]} for i, (o, p) in enumerate(zip(outs, parts))]
-    print_table(rows, [("part", "part", "d"), ("source", "source", "s"), ("hours", "hours", "g"),
-                       ("recorded [s]", "duration", ".1f"), (f"k a_w {day['health_axis']}", "k_a_w", ".3f"),
-                       (f"k VDV {day['vdv_axis']}", "k_vdv", ".3f")])
-    for line in daily.describe(day):
-        print(f"  {line}")
-    return 0
+    return daily.day(parts, f"the parts' hours in {where.name}"), outs, parts
 
 
 def _health_k(position: str):

@@ -37,7 +37,20 @@ def _one(args: argparse.Namespace, path: str, settings) -> dict:
     else:
         frame, = sources.records(args, path)
         seat = None
-    return report.ride(frame, seat, settings)
+    data = report.ride(frame, seat, settings)
+    if args.day:  # the user's day of several rides, this one among them or not: its own section
+        import copy
+
+        from .exposure import day_of, day_rows
+
+        one = copy.copy(args)
+        one.position, one.weighting, one.hours = "seat", None, None
+        day, outs, parts = day_of(one, args.day)
+        data["day"] = {"file": str(args.day), "figures": day, "parts": day_rows(day, outs, parts)}
+        from ..core import daily
+
+        data["day"]["described"] = daily.describe(day)
+    return data
 
 
 def _write(path: Path, text: str) -> None:
@@ -131,6 +144,8 @@ def add_parsers(sub) -> None:
                     "frame, and said)")
     rp.add_argument("--mtvv", choices=["linear", "exponential"], default="linear", help="the running r.m.s. of the "
                     "measured MTVV (default linear, 1 s; exponential: a meter's 1 s slow detector)")
+    rp.add_argument("--day", metavar="FILE.yaml", help="the day of several rides (exposure --day's file): a section "
+                    "of its own, combined as the Directive combines them")
     rp.add_argument("--out", metavar="FILE.html|DIR", help="the page to write (several recordings: a folder)")
     rp.add_argument("--json", action="store_true", help="print the report's figures as JSON")
     _point_options_only(rp)

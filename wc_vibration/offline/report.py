@@ -275,6 +275,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
                                           mtvv=settings.mtvv)},
         "predicted": predicted(frame, settings),
         "seat_pad": pad,
+        "day": None,
     }
     from .predictions import describe
 
