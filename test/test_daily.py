@@ -182,7 +182,7 @@ def test_a_report_without_a_day_gives_the_times_and_with_one_the_values(ride, tm
     day = data["measured"]["daily"]
     assert day["a8"] is None and day["vdv_day"] is None and data["measured"]["three"].get("health") is None
     assert all(r["health_zone"] is None for r in data["predicted"]["rows"])
-    assert "no daily exposure time given" in page and "reached after, at this level" in page
+    assert "no daily exposure time given" in page and "action value reached after [h], at this level" in page
     seat = _exposure(source, "--columns", SEAT)
     assert day["time_to_vdv_eav_h"] == pytest.approx(seat["time_to_vdv_eav_h"], rel=1e-9)
     data, page = _report(source, *common, "--hours", 0.9)
