@@ -75,8 +75,10 @@ class Robot:
                 spin_until(self.node, lambda: len(self.seat) - base >= min(k - 150, expect), 30, proc)
         assert spin_until(self.node, lambda: len(self.seat) - base >= expect, 30, proc), (len(self.seat) - base, expect)
 
-    def status_where(self, proc, condition, timeout: float = 15.0) -> tuple[int, str, dict]:
-        start = len(self.model)
+    def status_where(self, proc, condition, timeout: float = 15.0, since: int | None = None) -> tuple[int, str, dict]:
+        """The first model status from ``since`` (an index into the statuses received; default: those to come)
+        that meets ``condition``: one received while the test spun for something else counts where it is due."""
+        start = len(self.model) if since is None else since
         assert spin_until(self.node, lambda: any(condition(*m) for m in self.model[start:]), timeout, proc), \
             self.model[-2:]
         return next(m for m in self.model[start:] if condition(*m))
@@ -154,6 +156,7 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             wait_for_subscriber(robot.node, sensor, proc)
             third = int(second[-1]) + DT_NS * np.arange(1, 601)  # 3 s more of the stream
             base = len(robot.seat)
+            mark = len(robot.model)  # the statuses from here on may show the second sensor
             for k, t_ns in enumerate(third):
                 robot.pub.publish(imu(int(t_ns), 0.1))
                 sensor.publish(imu(k * DT_NS + 1, 0.1, frame="imu_1"))  # a sensor clock from 0
@@ -161,7 +164,7 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
                     spin_until(robot.node, lambda: len(robot.seat) - base >= k - 150, 30, proc)
             assert spin_until(robot.node, lambda: len(robot.seat) - base >= 600, 30, proc)
             level, message, v = robot.status_where(
-                proc, lambda lv, m, v: "imu_1" in v["input_frame_ids_recent"] and "2 publishers" in m)
+                proc, lambda lv, m, v: "imu_1" in v["input_frame_ids_recent"] and "2 publishers" in m, since=mark)
             assert level == DiagnosticStatus.WARN and "imu_link" in message and "imu_1" in message
             assert "two sensors on one topic" in message
             robot.status_where(proc, lambda lv, m, v: int(v["rejected_stamp_out_of_line"]) >= 590)
