@@ -586,7 +586,8 @@ def test_exposure_restarts_on_a_switch_only_when_asked(rclpy_context):
             assert spin_until(probe.node, lambda: futures[0].done(), 10, proc)
             assert futures[0].result().results[0].successful
             # the input has stopped: within the weighting's 2 s lag plus a 1 Hz report the record is ended
-            spin_until(probe.node, lambda: int(latest.get("v", {}).get("samples", 0)) > int(2 * FS), 6.0, proc)
+            assert spin_until(probe.node, lambda: int(latest.get("v", {}).get("samples", 0)) > int(2 * FS), 30.0,
+                              proc), latest  # a bound for a hung node, not a timing goal: a busy machine waits
             v = latest["v"]
         finally:
             probe.destroy()
