@@ -66,7 +66,7 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
     from . import bags
     from .bags import cdr
     from . import recordings
-    from .offline import analysis, comparison
+    from .offline import analysis
     from .core import cushions
     from .plots import plot_comparison, plot_replay
 
@@ -144,13 +144,19 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
               f"{exposure.get('comfort')}")
 
         exc = recordings.topic(bag, INPUT_TOPIC, "accel")
-        rows = comparison.compare(exc, [first, second])
+        from .core import cushions
+        from .offline import predictions
+
+        result = predictions.predict(exc, [cushions.get(first), cushions.get(second)], None, "accel", None)
+        rows = result["rows"]
         print("\noffline (wc-vibration compare): both cushions over the whole course, the fair comparison:")
-        print(f"  {'rank':<5}{'cushion':<36} {'seat a_w':>9} {'seat VDV':>9} {'head a_w':>9} {'SEAT %':>7} "
+        print(f"  {'group':<6}{'cushion':<36} {'seat a_w':>9} {'seat VDV':>9} {'interval':>12} {'SEAT %':>7} "
               f"{'T_peak':>7} {'f_res':>6}  comfort")
         for r in rows:
-            print(f"  {r['rank']:<5}{r['cushion']:<36} {r['seat_a_w']:9.3f} {r['seat_vdv']:9.2f} {r['head_a_w']:9.3f} "
-                  f"{r['seat_percent']:7.1f} {r['t_peak']:7.3f} {r['f_res_hz']:6.2f}  {r['comfort']}")
+            interval = f"{r['seat_vdv_ci'][0]:.2f}-{r['seat_vdv_ci'][1]:.2f}"
+            print(f"  {r['rank_group'] or '-'!s:<6}{r['cushion']:<36} {r['seat_a_w']:9.3f} {r['seat_vdv']:9.2f} "
+                  f"{interval:>12} {r['seat_percent']:7.1f} {r['t_peak']:7.3f} {r['f_res_hz']:6.2f}  {r['comfort']}")
+        print("\n".join(f"  {line}" for line in predictions.describe(result)))
         # the live first half is the offline first cushion, sample for sample
         segments, accel, _ = analysis.integrate(exc, first, "ground", "accel")
         offline_seat = accel[:, segments.index("seat")]
@@ -160,7 +166,8 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
         out.mkdir(parents=True, exist_ok=True)
         plot_replay(out / "replay_live.png", (stamps - stamps[0]) / 1e9, seat, head, (stamps[cut - 1] - stamps[0]) / 1e9,
                     [((t - stamps[0]) / 1e9, label) for t, label in exc.segments], first, second)
-        plot_comparison(rows, out / "compare.png", f"{bag.name}: {first} vs {second}, ISO 2631-1 Wk, 8 h/day")
+        plot_comparison(rows, out / "compare.png", f"{bag.name}: {first} vs {second}, ISO 2631-1 Wk; no daily time "
+                        "given")
         print(f"wrote {out / 'replay_live.png'} and {out / 'compare.png'}")
         return 0 if same < 1e-6 else 1
     finally:
