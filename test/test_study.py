@@ -498,3 +498,23 @@ def test_a_frame_study_inverts_through_each_occupant_in_the_cushion_set_chosen(t
             assert got["damping"] == measured[name].damping
             for metric in ("seat_a_w", "seat_vdv"):
                 assert got[metric] == pytest.approx(want[name][metric], rel=1e-9), (occ, name, metric)
+
+
+def test_a_study_takes_a_recording_trimmed_as_the_cli_trims_it(tmp_path, rides):
+    """start / end in a study's excitation are the CLI's --start / --end: a case equals compare of the trimmed ride."""
+    spec = _write(tmp_path / "trim.yaml", {
+        "name": "trim", "cushions": {"names": ["roho_high_profile"]},
+        "excitations": [{"name": "rides", "bags": [str(rides / "ride_5")], "topic": "/wrc/ground_accel",
+                         "input_type": "accel", "start": 2, "end": 9}],
+        "metrics": ["seat_a_w", "seat_vdv"]})
+    run = _cli("study", str(spec), "--out", str(tmp_path / "t.parquet"), "--workers", "0")
+    assert run.returncode == 0, run.stderr
+    row, = _rows(tmp_path / "t.parquet")
+    import json
+
+    done = run_cli(["compare", str(rides / "ride_5"), "--topic", "/wrc/ground_accel", "--cushions", "roho_high_profile",
+                    "--start", "2", "--end", "9", "--json"])
+    assert done.returncode == 0, done.stderr
+    want, = json.loads(done.stdout)
+    assert row["seat_a_w"] == pytest.approx(want["seat_a_w"], rel=1e-12)
+    assert row["duration_s"] == pytest.approx(7.0, abs=0.01)

@@ -89,8 +89,8 @@ class Source:
         options = dict(self.options)
         columns = parse_columns(options.pop("columns", None))
         if self.kind == "bag":
-            return Spec(path=self.path, topic=self.topic, input_type=self.input_type, **options)
-        return Spec(path=self.path, columns=columns, **options)
+            return Spec(path=self.path, topic=self.topic, input_type=self.input_type, **spec_options(options))
+        return Spec(path=self.path, columns=columns, **spec_options(options))
 
 
 @dataclass(frozen=True)
@@ -237,9 +237,16 @@ def _path(entry: Any, base: Path) -> str:
 
 
 #: Keys of a recorded excitation that say how to read it (the CLI's source options), by kind.
-READ_KEYS = {"bag": ("resample", "forward"),
+READ_KEYS = {"bag": ("resample", "forward", "start", "end"),
              "file": ("columns", "time", "time_unit", "accel_unit", "resample", "forward", "vertical", "rate", "scale",
-                      "sheet")}
+                      "sheet", "start", "end")}
+#: Read keys whose Spec field is named otherwise (seconds after the first sample).
+SPEC_NAMES = {"start": "start_s", "end": "end_s"}
+
+
+def spec_options(options: Mapping[str, str]) -> dict:
+    """A source's read options as :class:`~wc_vibration.recordings.Spec` fields (``start``/``end`` in seconds)."""
+    return {SPEC_NAMES.get(k, k): (float(v) if k in SPEC_NAMES else v) for k, v in options.items()}
 
 
 def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[tuple[str, str], ...]:
@@ -252,10 +259,17 @@ def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[t
             value = raw[key]
             if key == "columns" and isinstance(value, (list, tuple)):
                 value = ",".join(str(v) for v in value)
+            if key in SPEC_NAMES:
+                try:
+                    seconds = float(value)
+                except (TypeError, ValueError):
+                    seconds = -1.0
+                if not 0 <= seconds < math.inf or isinstance(value, bool):
+                    raise where.error(f"{place}.{key}", f"{value!r} must be a number of seconds >= 0")
             options[key] = str(value)
     try:
         columns = parse_columns(options.get("columns"))
-        check_spec(Spec(path="", columns=columns, **{k: v for k, v in options.items() if k != "columns"}))
+        check_spec(Spec(path="", columns=columns, **spec_options({k: v for k, v in options.items() if k != "columns"})))
     except RecordError as err:
         raise where.error(place, str(err)) from None
     return tuple(sorted(options.items()))
