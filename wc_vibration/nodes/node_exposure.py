@@ -391,8 +391,14 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
         return status
     zone = figures.get("health_zone")
     status.level = _ZONE_LEVEL[zone["zone"]] if zone else DiagnosticStatus.OK
-    status.message = (f"{figures['comfort']}; health guidance: {zone['zone']}" if zone
-                      else f"a_w {_fmt(figures['a_w'])} m/s^2 ({tracker.weighting.upper()}); {figures['note']}")
+    if zone:
+        status.message = f"{figures['comfort']}; health guidance: {zone['zone']}"
+    elif figures["note"]:
+        status.message = f"a_w {_fmt(figures['a_w'])} m/s^2 ({tracker.weighting.upper()}); {figures['note']}"
+    else:  # assessed, with no daily time: the times at this level instead of a verdict
+        status.message = (f"{figures['comfort']}; no daily time given (exposure.daily_hours): at this level the VDV "
+                          f"action value is reached in {_duration(numbers['time_to_vdv_eav_h'])}, the A(8) action "
+                          f"value in {_duration(numbers['time_to_eav_h'])}")
     none = "none"
     values.update({
         "weighting": tracker.weighting, "cushion": cushion, "comfort": figures["comfort"] or none,
@@ -410,6 +416,13 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
         values[f"duration_s {other}"] = f"{fig['duration_s']:.6f}"
     status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
     return status
+
+
+def _duration(hours: float) -> str:
+    """A time to a value as said: minutes under an hour, hours above, never for a level of 0."""
+    if not np.isfinite(hours):
+        return "never"
+    return f"{60 * hours:.0f} min" if hours < 1 else f"{hours:.1f} h"
 
 
 def triaxial_status(node: str, name: str, live, daily_hours: float, hardware: str) -> DiagnosticStatus:
