@@ -230,3 +230,23 @@ def test_the_day_is_a_section_of_the_report(ride, tmp_path):
     assert got["a8"] == pytest.approx(alone["a8"], rel=1e-12) and got["vdv_day"] == pytest.approx(alone["vdv_day"],
                                                                                                  rel=1e-12)
     assert [p["hours"] for p in data["day"]["parts"]] == [0.5, 1.5] and 'id="day-parts"' in page
+
+
+def test_a_sensor_picked_up_at_the_end_is_named_by_its_turn(tmp_path):
+    """The logger's last 2 s with gravity along its x instead of its z (turned 90 deg: picked up): the reader says
+    so with the --end that leaves it out; that trim reads without the warning."""
+    path = tmp_path / "turned.csv"
+    ins.rate_logger(path, ins.motion(70.0, seed=6), rate_hz=200.0)
+    lines = path.read_text().splitlines()
+    out = []
+    for line in lines:
+        cells = line.split(",")
+        if line[:1].isdigit() and int(cells[0]) >= (70.0 - 2.5) * 200:
+            cells[1], cells[3] = cells[3], cells[1]  # x <-> z: the sensor on its side
+        out.append(",".join(cells))
+    path.write_text("\n".join(out) + "\n")
+    got = _exposure(path)
+    turned, = [w for w in got["record"]["warnings"] if "turns" in w]
+    end = float(turned.split("--end ")[1].split()[0])
+    assert 66.0 < end < 67.6 and "picked up?" in turned
+    assert not [w for w in _exposure(path, "--end", end - 0.5)["record"]["warnings"] if "turns" in w]

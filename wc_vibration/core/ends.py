@@ -17,6 +17,8 @@ from .exposure import RUNNING_TAU_S, running_rms
 EDGE_S = 3.0
 #: ... where it is this many times the worst second of the rest of the record (a steady ride's seconds are alike).
 HANDLING_FACTOR = 1.5
+#: A sensor turned by more than this [deg] within EDGE_S of an end, against its median orientation, was handled.
+TURNED_DEG = 20.0
 
 
 def handling(weighted: np.ndarray, fs_hz: float, what: str = "the record") -> list[str]:
@@ -52,4 +54,32 @@ def handling(weighted: np.ndarray, fs_hz: float, what: str = "the record") -> li
         out.append(f"{what}: the worst second ({begin_t:.1f}-{end_t:.1f} s of {span:.1f} s, running r.m.s. "
                    f"{level[i]:.3g} m/s^2) lies within {EDGE_S:g} s of the end: the sensor picked up? --end "
                    f"{math.floor(begin_t * 10) / 10:g} leaves it out")
+    return out
+
+
+def turned(up: np.ndarray, up_rate_hz: float, what: str = "the record") -> list[str]:
+    """Warnings for a sensor whose up direction ``up`` (M, 3), sampled at ``up_rate_hz``, turns by more than
+    :data:`TURNED_DEG` within :data:`EDGE_S` of an end against the rest of the record (the phone picked up, a
+    logger put down), each with the trim that leaves it out."""
+    u = np.asarray(up, dtype=float)
+    n = u.shape[0]
+    edge = int(round(EDGE_S * up_rate_hz))
+    if n < 4 * edge or edge < 1:
+        return []
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    middle = np.median(u[edge:n - edge], axis=0)
+    middle /= np.linalg.norm(middle)
+    angle = np.degrees(np.arccos(np.clip(u @ middle, -1.0, 1.0)))
+    span = (n - 1) / up_rate_hz
+    out = []
+    head = np.flatnonzero(angle[:edge] > TURNED_DEG)
+    if head.size:
+        last = (head[-1] + 1) / up_rate_hz
+        out.append(f"{what}: the sensor is turned {angle[:edge].max():.0f} deg from its ride orientation in the first "
+                   f"{last:.1f} s: being placed? --start {math.ceil(last * 10) / 10:g} leaves it out")
+    tail = np.flatnonzero(angle[n - edge:] > TURNED_DEG)
+    if tail.size:
+        first = (n - edge + tail[0]) / up_rate_hz
+        out.append(f"{what}: the sensor turns {angle[n - edge:].max():.0f} deg from its ride orientation at "
+                   f"{first:.1f} s of {span:.1f} s: picked up? --end {math.floor(first * 10) / 10:g} leaves it out")
     return out

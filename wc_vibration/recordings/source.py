@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core import gravity as grav
+from ..core.ends import turned
 from . import apps, checks, clocks, text
 from .bag import INPUTS, Readings, read_topics
 from .record import ACCEL_UNITS, AXES, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES, Record, RecordError
@@ -553,6 +554,7 @@ def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, n
             axes, up = grav.align(readings, rate_hz, forward, up, scale,
                                   overwrite=kind == "text")  # a text file's readings are this record's own
             tilt = grav.tilt_deg(up)
+            warnings.extend(turned(up, up.shape[0] * rate_hz / readings.shape[0], source))  # up: blocks or samples
             u = np.mean(up, axis=0)
             u /= np.linalg.norm(u)
             how = "from the IMU's orientation" if orientation is not None else "estimated from the readings"
