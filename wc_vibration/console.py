@@ -16,12 +16,7 @@ import signal
 import sys
 from typing import NoReturn
 
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a command ended by Ctrl-C
-
-
-def interrupted_line(prog: str) -> str:
-    """The one line a command interrupted by Ctrl-C prints."""
-    return f"{prog}: interrupted (nothing half-written is left behind)\n"
+from .exits import EXIT_INTERRUPTED, interrupted_line
 
 
 def _starting(prog: str) -> None:

@@ -195,8 +195,10 @@ def main(argv: list[str] | None = None) -> int:
         ensure_bag(bag)
         return run(bag, args.first, args.second, Path(args.out))
     except WcVibrationError as err:
-        print(f"wc_vibration demo: error: {err}", file=sys.stderr)
-        return 2
+        from .exits import EXIT_USAGE, error_line
+
+        sys.stderr.write(error_line("wc_vibration demo", err))
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

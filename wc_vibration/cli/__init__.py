@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ..console import EXIT_INTERRUPTED, interrupted_line
+from ..exits import EXIT_INTERRUPTED, interrupted_line
 from ..core.errors import WcVibrationError
 from . import calibrate, exposure, model, replay, report, rides, sources, study
 from .common import EXIT_USAGE, PROG, Parser

@@ -4,29 +4,22 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..core.errors import WcVibrationError
+from ..exits import EXIT_USAGE, Parser  # noqa: F401 - the command families take them from here
 
 if TYPE_CHECKING:  # the cushion tables and the model (PyYAML, the config files) load when a command runs
     from ..core import cushions
     from ..core.model import ModelParameters
 
 PROG = "wc-vibration"
-EXIT_USAGE = 2
 
 
 class CliError(WcVibrationError, ValueError):
     """A bad combination of command-line arguments."""
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage dump)."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
 def parsed(text: str, kind: type = float):

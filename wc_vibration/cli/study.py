@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..exits import EXIT_INTERRUPTED
 from .common import CliError, count_type
 
 
@@ -73,7 +74,7 @@ def cmd_study(args: argparse.Namespace) -> int:
           f"{summary.failed} failed; {summary.seconds:.1f} s")
     if summary.interrupted:
         print(f"interrupted: what finished is in {args.out}; the same command with --resume goes on", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     for line in summary.errors[:10]:
         print(f"  failed: {line}")
     if len(summary.errors) > 10:

@@ -11,7 +11,6 @@ under one lock. See :mod:`wc_vibration.bags.replay` for the ROS-free parts.
 
 from __future__ import annotations
 
-import argparse
 import gc
 import importlib
 import sys
@@ -32,12 +31,12 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ..core.errors import WcVibrationError
+from ..exits import EXIT_USAGE, Parser
 from ..bags.replay import (CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead, ReplayError, add_arguments,
                       options_from)
 from .parameter_requests import as_declared_types
 
 NAME = "bag_replay"
-EXIT_ERROR = 2
 _REL = {"reliable": ReliabilityPolicy.RELIABLE, "best_effort": ReliabilityPolicy.BEST_EFFORT,
         "system_default": ReliabilityPolicy.SYSTEM_DEFAULT}
 _DUR = {"volatile": DurabilityPolicy.VOLATILE, "transient_local": DurabilityPolicy.TRANSIENT_LOCAL,
@@ -288,7 +287,7 @@ class BagReplay(Node):
             text = ", ".join(f"{t} {got} of {want}" for t, (got, want) in short.items())
             print(f"{NAME}: error: {self.source.path}: fewer messages than the bag says it holds ({text}); "
                   "truncated or inconsistent bag", file=sys.stderr)
-            return EXIT_ERROR
+            return EXIT_USAGE
         if not self.options.quiet:
             print(f"{NAME}: published {sum(self.published.values())} messages on {len(self.publishers_)} topics "
                   f"from {self.source.path}")
@@ -301,7 +300,7 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
         source = BagSource(options)
     except WcVibrationError as err:
         print(f"{NAME}: error: {err}", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_USAGE
     # The read-ahead and executor threads hold the GIL for up to the switch interval (default 5 ms) when
     # the player's next message is due; 0.5 ms keeps that below the timing budget.
     sys.setswitchinterval(0.0005)
@@ -332,7 +331,7 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
         return 0
     except WcVibrationError as err:
         print(f"{NAME}: error: {err}", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_USAGE
     finally:
         # The executor thread ends first (it finishes the callback it is in and takes no other), then the
         # executor, and only then the node: a diagnostics timer that fired while the node was being destroyed
@@ -348,11 +347,6 @@ def run(options: Options, ros_args: Sequence[str] | None = None) -> int:
         source.close()
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):
-        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
-
-
 def main(args: list[str] | None = None) -> None:
     """Entry point of ``ros2 run wc_vibration bag_replay BAG [options] [--ros-args ...]``."""
     argv = list(sys.argv if args is None else args)
@@ -360,14 +354,14 @@ def main(args: list[str] | None = None) -> None:
     # ROS remap rules, and rclpy's remove_ros_args would drop them.
     cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     ours, ros_args = argv[1:cut], argv[:1] + argv[cut:]
-    parser = _Parser(prog=NAME, description="Replay a rosbag2 bag (sqlite3 or mcap) onto live ROS 2 topics.")
+    parser = Parser(prog=NAME, description="Replay a rosbag2 bag (sqlite3 or mcap) onto live ROS 2 topics.")
     add_arguments(parser)
     parsed = parser.parse_args(ours)
     try:
         options = options_from(parsed)
     except WcVibrationError as err:
         print(f"{NAME}: error: {err}", file=sys.stderr)
-        raise SystemExit(EXIT_ERROR) from None
+        raise SystemExit(EXIT_USAGE) from None
     raise SystemExit(run(options, ros_args))
 
 

@@ -251,7 +251,7 @@ def spec_options(options: Mapping[str, str]) -> dict:
 
 def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[tuple[str, str], ...]:
     from ..recordings import RecordError, Spec
-    from ..recordings.source import check_spec, parse_columns
+    from ..recordings.spec import check_spec, parse_columns
 
     options = {}
     for key in READ_KEYS[kind]:

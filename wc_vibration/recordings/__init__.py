@@ -1,7 +1,9 @@
 """Recordings as the field makes them, ROS-free: bag topics (through :mod:`wc_vibration.bags`) and text files of
 loggers, vibration meters and phones, read into one :class:`Record` that every offline command takes.
 
-:mod:`.source` (what a source goes through, what is refused), :mod:`.text` (text tables), :mod:`.clocks`
+:mod:`.source` (reading a source: dispatch and the text table reader), :mod:`.spec` (what to read, checked),
+:mod:`.columns` (which columns), :mod:`.units` (which unit), :mod:`.pipeline` (what every source goes through
+after its readings, what is refused), :mod:`.text` (text tables), :mod:`.clocks`
 (time units, jitter, resampling), :mod:`.bag` (topic readings), :mod:`.checks` (plausibility), :mod:`.export`
 (a course ride written as an instrument would) and :mod:`.record` (the record itself).
 
@@ -15,7 +17,7 @@ import importlib
 from typing import Any
 
 _HOMES = {"Record": "record", "RecordError": "record", "pieces": "record", "sample_rate": "record",
-          "Spec": "source", "is_bag_path": "source", "parse_columns": "source", "read": "source",
+          "Spec": "spec", "is_bag_path": "spec", "parse_columns": "spec", "read": "source",
           "read_many": "source", "topic": "source"}
 
 __all__ = sorted(_HOMES)

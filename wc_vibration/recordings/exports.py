@@ -102,7 +102,7 @@ def _is_sensor_logger(path: Path) -> bool:
 
 
 def _sensor_logger(spec, tables, names, label, finish) -> Record:
-    from .source import Companion
+    from .pipeline import Companion
 
     used = None
     companion = None
@@ -130,7 +130,7 @@ def _sensor_logger(spec, tables, names, label, finish) -> Record:
 
 def _vectors(path: Path, columns: tuple[str, ...], source: str, what: str):
     """A Sensor Logger file's ``columns`` on its own clock, as a :class:`~.source.Companion`."""
-    from .source import Companion
+    from .pipeline import Companion
 
     lay = text.layout(path)
     lower = [n.lower() for n in lay.names]

@@ -35,7 +35,7 @@ def _pick(spec, path: Path, names: list[str], aliases: list[str] | None = None) 
         return out
     if len(names) == 1:
         return [0]
-    from .source import _xyz_triple
+    from .columns import xyz_triple as _xyz_triple
 
     class _Names:
         pass
@@ -51,7 +51,7 @@ def _pick(spec, path: Path, names: list[str], aliases: list[str] | None = None) 
 
 def _finish(spec, source, stamps, readings, names, notes, warnings, scale) -> Record:
     from . import checks
-    from .source import _finish as finish
+    from .pipeline import finish
 
     warnings.extend(checks.recorded(readings, scale, names, source))
     if readings.shape[1] == 1:
@@ -152,7 +152,7 @@ def tdms_readings(spec) -> tuple:
         row, col = (int(v) for v in np.argwhere(~np.isfinite(readings))[0])
         raise RecordError(f"{path}: channel {names[picked[col]]!r}, sample {row}: the value is not finite")
     units = [text.normal_unit(c.properties.get("unit_string")) for c in chosen]
-    from .source import gravity_scale, stated_scale
+    from .units import gravity_scale, stated_scale
 
     scale = stated_scale(spec, units, str(path), notes)
     if scale is None:
@@ -161,7 +161,7 @@ def tdms_readings(spec) -> tuple:
 
 
 def _is_time(name: str) -> bool:
-    from .source import TIME_NAMES
+    from .columns import TIME_NAMES
 
     return bool(TIME_NAMES.match(text.split_name(name)[0]))
 
@@ -195,7 +195,7 @@ def wav_readings(spec) -> tuple:
         kind = f"{data.dtype.kind}{8 * data.dtype.itemsize}"
         raise RecordError(f"{path}: a WAV holds raw values ({kind}); give --scale FACTOR, the calibration factor from "
                           "one raw unit to --accel-unit (default m/s^2), e.g. --scale 0.001 for a channel in mm/s^2")
-    from .source import ACCEL_SCALE
+    from .units import ACCEL_SCALE
 
     unit = "m/s2" if spec.accel_unit == "auto" else spec.accel_unit
     scale = spec.scale_factor * ACCEL_SCALE[unit]

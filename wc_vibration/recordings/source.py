@@ -1,4 +1,6 @@
-"""A record source — a bag topic or columns of a text file — read into a :class:`Record`.
+"""A record source — a bag topic or columns of a text file — read into a :class:`Record`: dispatch by format and
+the text table reader; the :class:`~.spec.Spec`, column and unit inference and the shared steps
+(:func:`~.pipeline.finish`) live in modules of their own below.
 
 What every source goes through, in this order:
 
@@ -23,127 +25,27 @@ gives no accelerometer's rate, an ambiguous choice of columns, a record under 4 
 
 from __future__ import annotations
 
-import re
 from collections import Counter
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..core import gravity as grav
-from ..core.ends import turned
 from . import apps, checks, clocks, text
-from .bag import INPUTS, Readings, read_topics
-from .record import ACCEL_UNITS, AXES, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES, Record, RecordError
-
-ACCEL_SCALE = {"m/s2": 1.0, "g": checks.G, "mg": 1e-3 * checks.G}
-TIME_NAMES = re.compile(r"^(t|time|times|timestamp|time ?stamp|zeit|date|datetime|date ?time|seconds_elapsed|"
-                        r"elapsed|elapsed time|sec|seconds|clock|epoc|epoch|x_value|sampletimefine)$", re.I)
-_AXIS_NAME = re.compile(r"^(?P<prefix>.*?)[ _\-]?(?P<axis>[xyz])(?:[ _\-]?axis)?$", re.I)
-_ACCEL_PREFIX = re.compile(r"^(a|acc|accel|acceleration|accelerometer)$|acc", re.I)
-_AXIS_FIRST = re.compile(r"^(?P<prefix>.*?)(?:axis[ _\-]?)(?P<axis>[xyz])$", re.I)
-RESAMPLE_CHOICES = ("auto", "off")
+from .bag import Readings, read_topics
+from .columns import TIME_NAMES, xyz_triple
+from .pipeline import Companion, finish
+from .record import AXES, Record, RecordError
+from .spec import Spec, check_spec, is_bag_path
+from .units import ACCEL_SCALE, gravity_scale, stated_scale
 
 
-@dataclass(frozen=True)
-class Spec:
-    """How to read one record.
-
-    ``path`` is a bag (directory, .mcap, .db3) with ``topic``, or a recording: a text file, an app's export
-    (folder or zip), a TDMS, WAV or Excel file, with ``columns`` (one name or 1-based index for a vertical
-    channel, three for a tri-axial sensor's x, y, z; None: choose, or refuse and list). ``time`` names the
-    time column (None: the one named like time); ``rate`` [Hz] puts rows without a clock on one. ``resample``:
-    ``auto``, ``off`` or a rate [Hz] as text. ``forward``: the sensor axis closest to the chair's forward
-    (``auto``: chosen from gravity); ``vertical``: the sensor axis that is up where the readings carry no
-    gravity. ``scale``: raw value to ``accel_unit`` (a WAV's channels). ``sheet``: a workbook's sheet.
-    ``start_s`` / ``end_s``: only the samples from / to that many seconds after the first are taken, before
-    anything else is done with them (clock, resampling, gravity): the record of a file cut beforehand.
-    """
-
-    path: str
-    topic: str | None = None
-    columns: tuple[str, ...] | None = None
-    input_type: str | None = None
-    time: str | None = None
-    time_unit: str = "auto"
-    accel_unit: str = "auto"
-    resample: str = "auto"
-    forward: str = "auto"
-    vertical: str = "z"
-    rate: str | float | None = None
-    scale: str | float | None = None
-    sheet: str | None = None
-    start_s: float | None = None
-    end_s: float | None = None
-
-    @property
-    def is_bag(self) -> bool:
-        return self.topic is not None
-
-    @property
-    def rate_hz(self) -> float | None:
-        return None if self.rate is None else float(self.rate)
-
-    @property
-    def scale_factor(self) -> float | None:
-        return None if self.scale is None else float(self.scale)
-
-    def describe(self) -> str:
-        if self.is_bag:
-            return f"{self.path} {self.topic}"
-        return f"{self.path} [{','.join(self.columns)}]" if self.columns else str(self.path)
 
 
-def is_bag_path(path: str | Path) -> bool:
-    """Whether ``path`` names a bag (a rosbag2 directory, an MCAP or SQLite file) rather than a recording."""
-    from .detect import kind
-
-    return kind(path) == "bag"
 
 
-def parse_columns(text_value: str | None) -> tuple[str, ...] | None:
-    """``"ax,ay,az"`` -> ("ax", "ay", "az"); RecordError unless one or three names are given."""
-    if text_value is None:
-        return None
-    names = tuple(n.strip() for n in text_value.split(",") if n.strip())
-    if len(names) not in (1, 3):
-        raise RecordError(f"columns {text_value!r}: give one column (a vertical channel) or three (x,y,z), got "
-                          f"{len(names)}")
-    return names
 
 
-def check_spec(spec: Spec) -> Spec:
-    """``spec`` with its options checked (RecordError naming the option)."""
-    if spec.time_unit not in TIME_UNITS:
-        raise RecordError(f"time unit {spec.time_unit!r} unknown; valid: {', '.join(TIME_UNITS)}")
-    if spec.accel_unit not in ACCEL_UNITS:
-        raise RecordError(f"acceleration unit {spec.accel_unit!r} unknown; valid: {', '.join(ACCEL_UNITS)}")
-    if spec.forward not in FORWARD_AXES:
-        raise RecordError(f"forward axis {spec.forward!r} unknown; valid: {', '.join(FORWARD_AXES)}")
-    if spec.vertical not in VERTICAL_AXES:
-        raise RecordError(f"vertical axis {spec.vertical!r} unknown; valid: {', '.join(VERTICAL_AXES)}")
-    for name, value in (("rate", spec.rate), ("scale", spec.scale)):
-        if value is None:
-            continue
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            raise RecordError(f"{name} {value!r}: give a number") from None
-        if not (np.isfinite(number) and number > 0 if name == "rate" else np.isfinite(number) and number != 0):
-            raise RecordError(f"{name} {value!r}: " + ("a rate must be a finite number > 0 Hz" if name == "rate"
-                                                       else "a scale must be a finite number other than 0"))
-    if spec.resample not in RESAMPLE_CHOICES:
-        try:
-            rate = float(spec.resample)
-        except ValueError:
-            raise RecordError(f"resample {spec.resample!r}: give auto, off or a rate in Hz") from None
-        if not (np.isfinite(rate) and rate > 0):
-            raise RecordError(f"resample {spec.resample!r}: a rate must be a finite number > 0 Hz")
-    if spec.is_bag and spec.columns:
-        raise RecordError(f"{spec.path}: give --topic for a bag or --columns for a text file, not both")
-    if spec.input_type is not None and spec.input_type not in INPUTS:
-        raise RecordError(f"input type {spec.input_type!r} unknown; valid: {', '.join(INPUTS)}")
-    return spec
+
 
 
 def read(spec: Spec) -> Record:
@@ -219,7 +121,7 @@ def _value_columns(spec: Spec, lay, time_col: int | None, plan: apps.Plan | None
     if len(candidates) == 1:
         notes.append(f"channel: {lay.names[candidates[0]]} (the only column beside the time)")
         return candidates
-    triple = _xyz_triple(lay, candidates)
+    triple = xyz_triple(lay, candidates)
     if triple is not None:
         notes.append(f"channels: {', '.join(lay.names[k] for k in triple)} as x, y, z (the one x/y/z triple; "
                      "--columns to choose)")
@@ -230,57 +132,10 @@ def _value_columns(spec: Spec, lay, time_col: int | None, plan: apps.Plan | None
                       f"{', '.join(lay.names[k] for k in candidates)}")
 
 
-def _xyz_triple(lay, candidates: list[int]) -> list[int] | None:
-    groups: dict[str, dict[str, int]] = {}
-    for k in candidates:
-        base = text.split_name(lay.names[k])[0]
-        m = _AXIS_NAME.match(base) or _AXIS_FIRST.match(base)
-        if m:
-            groups.setdefault(m.group("prefix").strip().lower(), {})[m.group("axis").lower()] = k
-    full = {prefix: g for prefix, g in groups.items() if len(g) == 3}
-    if len(full) > 1:  # an IMU's accelerometer beside its gyroscope and magnetometer: the acceleration's
-        full = {prefix: g for prefix, g in full.items() if _ACCEL_PREFIX.search(prefix)}
-    if len(full) == 1:
-        return [next(iter(full.values()))[a] for a in AXES]
-    return None
 
 
-def stated_scale(spec: Spec, units: list[str | None], where: str, notes: list[str],
-                 app: tuple[str, str] | None = None) -> float | None:
-    """The factor to m/s^2 by ``--accel-unit``, the units the file states for the chosen channels, or the app's
-    (``app``: its name and unit); None where none says (:func:`gravity_scale` then tells)."""
-    if spec.accel_unit != "auto":
-        notes.append(f"acceleration unit: {spec.accel_unit} (as given)")
-        return ACCEL_SCALE[spec.accel_unit]
-    declared = {u for u in units if u in ACCEL_SCALE}
-    if len(declared) > 1:
-        raise RecordError(f"{where}: the chosen channels are in different units ({', '.join(sorted(declared))}): "
-                          "give --accel-unit")
-    if declared:
-        unit = declared.pop()
-        notes.append(f"acceleration unit: {unit} (from the header)")
-        return ACCEL_SCALE[unit]
-    if app is not None:
-        notes.append(f"acceleration unit: {app[1]} ({app[0]}'s)")
-        return ACCEL_SCALE[app[1]]
-    return None
 
 
-def gravity_scale(values: np.ndarray, where: str, notes: list[str], warnings: list[str]) -> float:
-    """The factor to m/s^2 told by the size of gravity in ``values`` (N, k), where no unit is stated."""
-    some = values[::max(values.shape[0] // 10_000, 1)]  # the size of gravity needs a sample of the rows only
-    level = float(np.median(np.linalg.norm(some, axis=1))) if values.shape[1] == 3 else abs(float(np.mean(some)))
-    if 0.7 <= level <= 1.3:
-        notes.append(f"acceleration unit: g (no unit in the header; gravity reads {level:.3g} in it)")
-        return ACCEL_SCALE["g"]
-    if 7.0 <= level <= 13.0:
-        notes.append(f"acceleration unit: m/s2 (no unit in the header; gravity reads {level:.3g} in it)")
-        return 1.0
-    notes.append("acceleration unit: m/s2 (assumed: no unit in the header and no gravity to tell by; "
-                 "--accel-unit to say)")
-    warnings.append(f"{where}: the acceleration unit is assumed m/s^2 (the header names none and the values "
-                    "carry no gravity to tell g from m/s^2): give --accel-unit")
-    return 1.0
 
 
 def _accel_scale(spec: Spec, lay, cols: list[int], values: np.ndarray, plan: apps.Plan | None,
@@ -301,16 +156,6 @@ def _ticks_ns(raw: np.ndarray, tick_s: float, wrap: int) -> np.ndarray:
     return np.round(out * (tick_s * 1e9)).astype(np.int64)
 
 
-@dataclass
-class Companion:
-    """What an export holds beside linear acceleration: the gravity vector [m/s^2] (``gravity``, (M, 3)) or
-    the orientation quaternions (``orientation``, (M, 4) as x, y, z, w), on its own clock ``stamps_ns`` (M,),
-    and the file it came from."""
-
-    stamps_ns: np.ndarray
-    gravity: np.ndarray | None = None
-    orientation: np.ndarray | None = None
-    source: str = ""
 
 
 def _on_stamps(companion: Companion, stamps_ns: np.ndarray) -> np.ndarray:
@@ -435,7 +280,7 @@ def from_table(spec: Spec, lay, companion: Companion | None = None, label: str |
                 means = {}
         warnings.extend(checks.single_channel_gravity(float(np.mean(readings[:, 0])), means, names[0], where))
     vertical = plan.vertical if plan is not None and plan.vertical is not None else spec.vertical
-    record = _finish(spec, source, stamps, readings, names, Counter(), [], orientation, notes, warnings, kind="text",
+    record = finish(spec, source, stamps, readings, names, Counter(), [], orientation, notes, warnings, kind="text",
                      gravity=gravity, scale=scale if len(cols) == 3 else 1.0, intervals=d, vertical=vertical)
     return record
 
@@ -472,111 +317,12 @@ def _from_readings(spec: Spec, r: Readings) -> Record:
     else:
         names = ["point.z"]
         notes.append("PointStamped: a displacement [m]")
-    record = _finish(spec, f"{spec.path} {spec.topic}", r.stamps_ns, r.values, names, r.rejected, r.markers,
+    record = finish(spec, f"{spec.path} {spec.topic}", r.stamps_ns, r.values, names, r.rejected, r.markers,
                      r.orientation, notes, [], gravity=r.input_type == "imu", kind=r.input_type)
     record.frame_id = r.frame_id
     return record
 
 
 # -- common ----------------------------------------------------------------------------------------------
-def _trim(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, orientation: np.ndarray | None,
-          markers: list, notes: list[str]):
-    """The samples between ``spec.start_s`` and ``spec.end_s`` after the first (RecordError where none is left)."""
-    span = (int(stamps[-1]) - int(stamps[0])) / 1e9
-    lo, hi = spec.start_s or 0.0, span if spec.end_s is None else spec.end_s
-    if hi <= lo:
-        raise RecordError(f"{source}: --end {hi:g} s must come after --start {lo:g} s")
-    t = (stamps - stamps[0]) / 1e9
-    keep = (t >= lo - 1e-9) & (t <= hi + 1e-9)
-    if np.count_nonzero(keep) < 4:
-        raise RecordError(f"{source}: --start {lo:g} s / --end {hi:g} s leave {np.count_nonzero(keep)} samples of its "
-                          f"{span:.3f} s; a record needs at least 4")
-    kept = stamps[keep]
-    notes.append(f"trimmed to {lo:g}-{min(hi, span):g} s of its {span:.3f} s (--start / --end)")
-    return (kept, readings[keep], None if orientation is None else orientation[keep],
-            [(t_ns, name) for t_ns, name in markers if kept[0] <= t_ns <= kept[-1]])
 
 
-def _finish(spec: Spec, source: str, stamps: np.ndarray, readings: np.ndarray, names: list[str], rejected: Counter,
-            markers: list, orientation: np.ndarray | None, notes: list[str], warnings: list[str],
-            gravity: bool | None = None, kind: str = "accel", scale: float = 1.0,
-            intervals: np.ndarray | None = None, vertical: str = "z") -> Record:
-    """Clock, resampling, gravity and checks: the steps every source shares (``intervals``: ``np.diff(stamps)``
-    when the source has computed it; ``gravity``: whether tri-axial readings carry it, None: they tell;
-    ``vertical``: the sensor axis taken as up for readings without gravity)."""
-    if spec.start_s is not None or spec.end_s is not None:
-        stamps, readings, orientation, markers = _trim(spec, source, stamps, readings, orientation, markers, notes)
-        intervals = None
-    if stamps.size < 4:
-        raise RecordError(f"{source}: {stamps.size} samples; a record needs at least 4")
-    intervals = np.diff(stamps) if intervals is None else intervals
-    c = clocks.clock(stamps, intervals)
-    notes.append(f"clock: {c.describe()}")
-    if kind != "displacement":
-        warnings.extend(checks.rate_changes(stamps, c.rate_hz, source, intervals))
-    target = None
-    if spec.resample == "auto" and clocks.needs_resampling(c):
-        target = c.rate_hz
-    elif spec.resample not in RESAMPLE_CHOICES:
-        target = float(spec.resample)
-    if target is not None:
-        columns = readings if orientation is None else np.column_stack([readings, orientation])
-        stamps, columns = clocks.resample(stamps, columns, target)
-        readings, orientation = (columns, None) if orientation is None else (columns[:, :-4], columns[:, -4:])
-        notes.append(f"resampled to {1e9 / round(1e9 / target):.6g} Hz (piecewise cubic; each piece between gaps "
-                     "on its own grid)")
-    rate_hz = c.rate_hz if target is None else 1e9 / float(np.median(np.diff(stamps)))
-    warnings.extend(checks.rate(rate_hz, source))
-    if c.gaps:
-        warnings.append(f"{source}: {len(c.gaps)} gap(s) in the clock (first at sample {c.gaps[0][0]}, "
-                        f"{c.gaps[0][1]:.3g} s): the record is in pieces there; nothing is interpolated across")
-    axes = None
-    tilt = None
-    tri = readings.shape[1] == 3
-    if gravity is None and tri:  # the readings tell: a sensor's carry g along up; linear acceleration none
-        some = readings[::max(readings.shape[0] // 10_000, 1)]
-        level = scale * float(np.linalg.norm(np.mean(some, axis=0)))
-        gravity = level > 0.5 * checks.G
-        if not gravity and orientation is None:
-            notes.append(f"the readings carry no gravity (their mean is {level:.3g} m/s^2): linear acceleration")
-    elif gravity is None:  # one channel may carry gravity
-        gravity = abs(float(np.mean(readings[:, 0]))) > 0.5 * checks.G
-    if tri and not gravity and scale != 1.0:
-        readings = readings * scale
-    if tri:
-        if gravity:  # a sensor's readings: a dead axis is worth a word (an AccelStamped often carries z alone)
-            warnings.extend(checks.constant(readings, names, source, [False, False, False]))
-            up = None if orientation is None else grav.up_from_quaternions(orientation)
-            forward, chosen = spec.forward, ""
-            if forward == "auto":
-                forward, chosen = grav.auto_forward(np.mean(readings[::max(readings.shape[0] // 10_000, 1)], axis=0)
-                                                    if up is None else np.mean(up, axis=0))
-            axes, up = grav.align(readings, rate_hz, forward, up, scale,
-                                  overwrite=kind == "text")  # a text file's readings are this record's own
-            tilt = grav.tilt_deg(up)
-            warnings.extend(turned(up, up.shape[0] * rate_hz / readings.shape[0], source))  # up: blocks or samples
-            u = np.mean(up, axis=0)
-            u /= np.linalg.norm(u)
-            how = "from the IMU's orientation" if orientation is not None else "estimated from the readings"
-            notes.append(f"gravity {how}: up = ({u[0]:+.3f}, {u[1]:+.3f}, {u[2]:+.3f}) in the sensor's axes, "
-                         f"z tilted {tilt:.1f} deg; forward = sensor {forward}"
-                         f"{f' ({chosen}; --forward to name it)' if chosen else ''}; gravity removed")
-        elif kind == "text":  # a file's linear acceleration: the sensor's axes, up as named
-            forward = None if spec.forward == "auto" else spec.forward
-            axes, forward = grav.sensor_axes(readings, vertical, forward)
-            notes.append(f"linear acceleration in the sensor's axes taken as the body's: vertical = sensor {vertical} "
-                         f"(--vertical), forward = sensor {forward}; no gravity to find the tilt by, so a sensor that "
-                         "was not level mixes its horizontal axes into the vertical")
-        else:
-            axes = readings.astype(float, copy=True)
-        checks.constant(axes[:, 2:], ["the vertical axis"], source, [True])
-        values = np.ascontiguousarray(axes[:, 2])
-    else:
-        values = readings[:, 0].astype(float, copy=True)
-        if gravity and kind != "displacement":
-            level = float(np.mean(values))
-            values = values - grav.low_pass(values[:, None], rate_hz)[:, 0]
-            notes.append(f"gravity removed from {names[0]} (mean {level:.4g} m/s^2)")
-        checks.constant(values[:, None], [names[0]], source, [True])
-    return Record(stamps, values, +rejected, list(markers), axes, source, notes, warnings, tilt,
-                  "accel" if kind in ("accel", "text") else kind, str(spec.path))
