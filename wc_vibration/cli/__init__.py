@@ -92,16 +92,26 @@ def _unraisable(unraisable) -> None:
     if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
         import os
         import threading
+        import time
 
         _COMMAND["swallowed"] = True  # main ends the command as interrupted even if it finishes first
+        main_id = threading.main_thread().ident
 
-        def again() -> None:  # not from the hook itself: Python would run the handler in it and ignore it again
+        def in_hook() -> bool:  # whether the main thread is still in this hook (starting this thread included)
+            frame = sys._current_frames().get(main_id)
+            while frame is not None:
+                if frame.f_code is _unraisable.__code__:
+                    return True
+                frame = frame.f_back
+            return False
+
+        def again() -> None:  # not while the hook runs: Python would run the handler in it and ignore it again
+            while _COMMAND["running"] and in_hook():
+                time.sleep(0.001)
             if _COMMAND["running"]:
                 os.kill(os.getpid(), signal.SIGINT)
 
-        timer = threading.Timer(0.001, again)
-        timer.daemon = True
-        timer.start()
+        threading.Thread(target=again, daemon=True).start()
         return
     sys.__unraisablehook__(unraisable)
 
