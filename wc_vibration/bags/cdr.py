@@ -21,6 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..core.errors import WcVibrationError
+
 ENCAPSULATION = 4  # bytes before the CDR body
 _FORMAT = {0: ">", 1: "<"}  # CDR_BE, CDR_LE (PL_CDR variants are not used by ROS 2 topics)
 
@@ -38,7 +40,7 @@ FIELDS: dict[str, dict[str, int]] = {
 SIZES = {"geometry_msgs/msg/AccelStamped": 48, "geometry_msgs/msg/PointStamped": 24, "sensor_msgs/msg/Imu": 296}
 
 
-class CdrError(ValueError):
+class CdrError(WcVibrationError, ValueError):
     """A buffer that is not a complete CDR message of the expected layout."""
 
 

@@ -25,7 +25,7 @@ from ..core.errors import WcVibrationError
 JAZZY = "ROS2_JAZZY"
 
 
-class BagError(WcVibrationError):
+class BagError(WcVibrationError, ValueError):
     """A bag that is missing, unreadable, truncated, lacks a topic or cannot be written."""
 
 

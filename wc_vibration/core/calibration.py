@@ -25,7 +25,7 @@ import numpy as np
 import scipy.optimize
 import scipy.stats
 
-from .errors import WcVibrationError
+from .errors import CalibrationError  # noqa: F401 - calibration's error, under this name too
 from .frequency import find_peak, seat_transmissibility
 from .model import DAMPING_SYMBOLS, MASS_SYMBOLS, STIFFNESS_SYMBOLS, ModelParameters
 from .spectral import welch_spectra
@@ -45,10 +45,6 @@ BOUND_MARGIN = 1.01
 PLAUSIBLE_FACTOR = 3.0
 #: Relative mismatch of f_res and T_peak below which a peak target counts as reached.
 PEAK_TOLERANCE = 1e-3
-
-
-class CalibrationError(WcVibrationError, ValueError):
-    """Measurements or targets that cannot be calibrated against (too short, incoherent, unreachable)."""
 
 
 def symbol(name: str) -> str:

@@ -28,3 +28,7 @@ class UnknownCushionError(ConfigError, KeyError):
 
 class InputError(WcVibrationError, ValueError):
     """An input sample or block that cannot be integrated (NaN, stamp order, shape)."""
+
+
+class CalibrationError(WcVibrationError, ValueError):
+    """Measurements or targets that cannot be calibrated against (too short, incoherent, unreachable)."""

@@ -24,7 +24,7 @@ from ..recordings import clocks
 from ..recordings.record import Record
 
 
-class ReportError(WcVibrationError):
+class ReportError(WcVibrationError, ValueError):
     """A page that cannot be made or written: the reason, in one line."""
 
 

@@ -1,0 +1,42 @@
+"""Every exception the package defines is a WcVibrationError and a ValueError (core/errors.py promises both:
+callers that know only ValueError still catch it), found by importing each module that defines one."""
+
+from __future__ import annotations
+
+import ast
+import importlib
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "wc_vibration"
+#: Modules that need ROS to import are read but not imported here (none defines an exception today).
+ROS = ("wc_vibration.nodes",)
+
+
+def _defined() -> list[tuple[str, str]]:
+    out = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in tree.body:
+            if isinstance(node, ast.ClassDef) and node.name.endswith("Error"):
+                out.append((module, node.name))
+    return out
+
+
+def test_every_error_is_under_the_root_and_a_value_error():
+    from wc_vibration.core.errors import WcVibrationError
+
+    found = _defined()
+    assert len(found) >= 14
+    for module, name in found:
+        if name == "WcVibrationError":  # the root itself
+            continue
+        assert not module.startswith(ROS), (module, name)
+        cls = getattr(importlib.import_module(module), name)
+        assert issubclass(cls, WcVibrationError) and issubclass(cls, ValueError), (module, name, cls.__mro__)
+
+
+def test_calibration_error_has_its_home_in_core_errors():
+    from wc_vibration.core import calibration, errors
+
+    assert calibration.CalibrationError is errors.CalibrationError
