@@ -9,7 +9,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: run test bench soak venv clean
+.PHONY: run test bench soak venv clean browser
 
 venv: $(STAMP)
 
@@ -27,8 +27,23 @@ run: $(STAMP)
 # The tests run on one pytest worker per core (pytest-xdist); each worker claims its own ROS_DOMAIN_ID.
 TEST_WORKERS ?= auto
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
+
+# The report's print test drives Debian's Chromium and poppler-utils (pdfinfo, pdftoppm, pdfimages): installed
+# here where they are missing and apt-get can (as root); elsewhere make says so and that test reports a skip.
+BROWSER_PACKAGES := chromium poppler-utils
+browser:
+	@if ! command -v chromium >/dev/null 2>&1 || ! command -v pdfimages >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "make: installing $(BROWSER_PACKAGES) (Debian) for the report's browser test"; \
+	    apt-get install -y -q $(BROWSER_PACKAGES) >/dev/null 2>&1 || \
+	      { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q $(BROWSER_PACKAGES) >/dev/null 2>&1; } || \
+	      echo "make: $(BROWSER_PACKAGES) could not be installed: the report's browser test will skip"; \
+	  else \
+	    echo "make: $(BROWSER_PACKAGES) missing (install them as root): the report's browser test will skip"; \
+	  fi; \
+	fi
 
 # Benchmarks print tables of ratios and figures measured side by side in one run (about 17 minutes).
 bench: $(STAMP)
