@@ -227,19 +227,17 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print("\n".join(sources.notes(recorded)))
     print("\n".join(f"  {line}" for line in result["notes"]))
     print_predictions(result)
+    from ..core.daily import said_hours
+
     for r in rows:
         verdict = (f"; health guidance ({day_label(args.hours)}): {r['health_zone']}" if r["health_zone"] else
-                   f"; the VDV action value after {_hours(r['time_to_vdv_eav_h'])} a day at this level")
+                   f"; the VDV action value after {said_hours(r['time_to_vdv_eav_h'])} a day at this level")
         print(f"  {r['cushion']}: " + (r["assessment_note"] or r["comfort"] + verdict))
     _print_measured(measured, "seat" if args.placement == "seat" else
                     result["point"] if result["recorded_on"] is None else "frame")
     if args.plot:
         print(f"wrote plot: {args.plot}")
     return 0
-
-
-def _hours(h: float) -> str:
-    return "never" if h == float("inf") else (f"{60 * h:.0f} min" if h < 1 else f"{h:.1f} h")
 
 
 def _compare_rows(args: argparse.Namespace, path: str, names) -> list[dict]:

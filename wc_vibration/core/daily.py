@@ -56,6 +56,16 @@ def times_to_values(k_a_w: float, k_vdv: float, duration_s: float) -> dict[str, 
 POINTS_AT_ACTION = 100.0
 
 
+def said_hours(hours: float, precise: bool = False) -> str:
+    """A time to a value as said: minutes under an hour, hours above (``precise``: one more digit), ``never`` for a
+    level of 0 (an infinite time)."""
+    if hours == float("inf"):
+        return "never"
+    if hours < 1:
+        return f"{60 * hours:.{1 if precise else 0}f} min"
+    return f"{hours:.{2 if precise else 1}f} h"
+
+
 def exposure_points(a8: float) -> float:
     """Exposure points of a daily A(8) [m/s²]: ``100 (A(8) / 0.5)^2``."""
     return POINTS_AT_ACTION * (a8 / A8_ACTION) ** 2
@@ -122,7 +132,9 @@ def describe(day_figures: dict) -> list[str]:
     """Lines for a terminal or a page: the daily figures against the values, or, without a daily time, the
     times at this level to each value."""
     d = day_figures
-    fmt = lambda h: "never" if h == float("inf") else (f"{60 * h:.1f} min" if h < 1 else f"{h:.2f} h")  # noqa: E731
+    def fmt(hours: float) -> str:
+        return said_hours(hours, precise=True)
+
     out = []
     if d["a8"] is None:
         out.append(f"no daily exposure time given ({d['hours_source'] or '--hours'}): no daily verdict; the "

@@ -9,7 +9,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from std_msgs.msg import Float64
 
-from ..core.daily import times_to_values
+from ..core.daily import said_hours, times_to_values
 from ..core.exposure import ExposureTracker
 from ..core.model import UNITS
 from ..core.stepper import NS_PER_S
@@ -397,8 +397,8 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
         status.message = f"a_w {_fmt(figures['a_w'])} m/s^2 ({tracker.weighting.upper()}); {figures['note']}"
     else:  # assessed, with no daily time: the times at this level instead of a verdict
         status.message = (f"{figures['comfort']}; no daily time given (exposure.daily_hours): at this level the VDV "
-                          f"action value is reached in {_duration(numbers['time_to_vdv_eav_h'])}, the A(8) action "
-                          f"value in {_duration(numbers['time_to_eav_h'])}")
+                          f"action value is reached in {said_hours(numbers['time_to_vdv_eav_h'])}, the A(8) action "
+                          f"value in {said_hours(numbers['time_to_eav_h'])}")
     none = "none"
     values.update({
         "weighting": tracker.weighting, "cushion": cushion, "comfort": figures["comfort"] or none,
@@ -416,13 +416,6 @@ def exposure_status(name: str, segment: str, figures: dict, tracker: ExposureTra
         values[f"duration_s {other}"] = f"{fig['duration_s']:.6f}"
     status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
     return status
-
-
-def _duration(hours: float) -> str:
-    """A time to a value as said: minutes under an hour, hours above, never for a level of 0."""
-    if not np.isfinite(hours):
-        return "never"
-    return f"{60 * hours:.0f} min" if hours < 1 else f"{hours:.1f} h"
 
 
 def triaxial_status(node: str, name: str, live, daily_hours: float, hardware: str) -> DiagnosticStatus:
