@@ -138,7 +138,8 @@ def test_launch_file_is_installed_and_names_installed_things(workspace):
     # the arguments it passes on as parameters name parameters the node declares
     mapping = next(n.value for n in ast.walk(tree) if isinstance(n, ast.Assign)
                    and getattr(n.targets[0], "id", "") == "PARAMETERS")
-    from wc_vibration.nodes import cushion_params, node_parameters
+    from wc_vibration.nodes.vibration import cushion_params
+    from wc_vibration.nodes.vibration import parameters as node_parameters
     declared = {p.name for p in node_parameters.PARAMETERS} | cushion_params.OWNED
     assert {v.value for v in mapping.values} <= declared
 

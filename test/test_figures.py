@@ -60,7 +60,7 @@ def test_the_input_point_follows_the_source_and_says_why(rides):
         row, = _json("compare", rides / "ride", "--topic", topic, "--cushions", RECORDED_ON)
         assert row["point"] == point
     phone = _run("compare", rides / "ride_phone.csv", "--cushions", RECORDED_ON)
-    assert "input at the frame (by the source: a recorded acceleration" in phone.stdout, phone.stdout
+    assert "input at the frame (by the source: an acceleration" in phone.stdout, phone.stdout
     assert "--recorded-on CUSHION" in phone.stdout  # the error every other cushion carries is said
     given = _run("compare", rides / "ride", "--topic", "/wrc/frame_imu", "--point", "ground", "--cushions",
                  RECORDED_ON)

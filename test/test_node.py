@@ -173,8 +173,8 @@ def test_sine_ratio_matches_t_seat(rclpy_context, kind, point):
 
 
 @pytest.mark.parametrize("kind, point, why", [
-    ("imu", "frame", "a sensor on the chair measures its frame"),
-    ("accel", "frame", "a sensor on the chair measures its frame"),
+    ("imu", "frame", "an acceleration: a sensor on the chair measures its frame"),
+    ("accel", "frame", "an acceleration: a sensor on the chair measures its frame"),
     ("displacement", "ground", "a displacement is the road under the tires")])
 def test_input_point_auto_follows_the_input_and_says_why(rclpy_context, kind, point, why):
     """input.point auto (the default): a sensor's acceleration drives the frame (no tire topics, the frame

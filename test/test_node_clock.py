@@ -31,7 +31,7 @@ from instruments import motion, receipt_jitter, usb_bursts
 from ros_harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.statespace import model_statespace
-from wc_vibration.nodes.node_exposure import FIGURE_UNITS, figure_key
+from wc_vibration.nodes.vibration.statuses import FIGURE_UNITS, figure_key
 
 G = 9.80665
 REPO = Path(__file__).resolve().parents[1]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from wc_vibration.nodes import node_parameters
+from wc_vibration.nodes.vibration import parameters as node_parameters
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "node.md"
 
@@ -15,7 +15,7 @@ def test_the_parameter_table_in_docs_is_the_one_the_node_declares():
     found = re.search(r"<!-- parameters -->\n(.*?)\n<!-- /parameters -->", text, re.S)
     assert found, "docs/node.md lost its <!-- parameters --> table"
     assert found.group(1) == node_parameters.markdown_table(), \
-        "docs/node.md's table differs from wc_vibration/nodes/node_parameters.py: paste markdown_table() there"
+        "docs/node.md's table differs from wc_vibration/nodes/vibration/parameters.py: paste markdown_table() there"
 
 
 def test_every_parameter_has_a_description_a_unit_where_it_has_a_range_and_a_type():

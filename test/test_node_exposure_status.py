@@ -9,7 +9,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 
 from wc_vibration.core import exposure as ex
 from wc_vibration.core.daily import times_to_values
-from wc_vibration.nodes.node_exposure import exposure_status, figure_numbers
+from wc_vibration.nodes.vibration.statuses import exposure_status, figure_numbers
 
 
 def _tracker(seconds: float = 70.0, fs: float = 100.0) -> ex.ExposureTracker:

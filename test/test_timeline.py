@@ -131,19 +131,17 @@ def test_a_stamp_a_little_behind_the_last_is_taken_with_a_jitter_tolerance_but_a
 
 def test_the_reason_a_held_stamp_was_refused_says_what_the_stream_did():
     """After a driver pause the refusal names the pause, the rule, and what the next sample did instead."""
-    from types import SimpleNamespace
+    from wc_vibration.core.timeline import refusal
 
-    from wc_vibration.nodes.node_inputs import InputMixin
-
-    node = SimpleNamespace(gate=StampGate(MAX_GAP, 10, 250_000_000))
+    gate = StampGate(MAX_GAP, 10, 250_000_000)
     last, held = 100 * DT, 100 * DT + 14_500_000_000  # 14.5 s of pause
-    glitch = InputMixin._off_line(node, held, last, last + DT)
+    glitch = refusal(gate, held, last, last + DT)
     assert "14.500 s after the stream's last" in glitch and "went on from the stream's old timeline" in glitch
-    apart = InputMixin._off_line(node, held, last, held + 300_000_000)
+    apart = refusal(gate, held, last, held + 300_000_000)
     assert "is +0.300 s from it, so the stream did not go on from it" in apart and "10 samples in a row" in apart
-    quiet = InputMixin._off_line(node, held, last, None)
+    quiet = refusal(gate, held, last, None)
     assert "the input went quiet before that" in quiet
-    assert "is not after the last one" in InputMixin._off_line(node, last - DT, last, last + DT)
+    assert "is not after the last one" in refusal(gate, last - DT, last, last + DT)
 
 
 def test_a_run_after_a_silence_that_falls_silent_again_is_a_gap_not_a_glitch():

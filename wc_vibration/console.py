@@ -51,7 +51,7 @@ def wc_vibration() -> NoReturn:
 def vibration_node() -> None:
     """``vibration_node`` (``ros2 run wc_vibration vibration_node``)."""
     _starting("vibration_node")
-    from .nodes.vibration_node import main
+    from .nodes.vibration.node import main
 
     _started()
     sys.exit(main())

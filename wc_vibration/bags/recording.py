@@ -34,7 +34,7 @@ from ..core.profiles import Profile
 from ..core.statespace import model_statespace
 from ..core.stepper import StreamingIntegrator
 
-G = 9.80665
+from ..core.units import G
 IMU_NOISE_STD = 0.026  # m/s^2
 IMU_BIAS = 0.049  # m/s^2 (5 mg)
 SEAT_IMU_BIAS = -0.029  # m/s^2 (-3 mg): another sensor, another offset

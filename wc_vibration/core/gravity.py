@@ -26,6 +26,7 @@ import numpy as np
 import scipy.signal
 
 from .errors import InputError
+from .units import G
 
 #: Cut-off of the tracking estimate [Hz]: 2nd order zero-phase passes 0.16 % of the motion at 0.5 Hz (the
 #: lowest frequency ISO 2631-1 weights) into the gravity estimate, and follows tilts that take over ~5 s.
@@ -242,7 +243,7 @@ def align(readings: np.ndarray, rate_hz: float, forward: str = "x", up: np.ndarr
         coarse, block = (a if up is None else up).mean(axis=0, keepdims=True), n
     else:
         coarse, block = smooth
-    if up is None and np.any(scale * np.linalg.norm(coarse, axis=1) < 0.1 * 9.80665):
+    if up is None and np.any(scale * np.linalg.norm(coarse, axis=1) < 0.1 * G):
         raise InputError("the readings carry no gravity (a low-passed magnitude under 0.1 g): they are "
                          "linear acceleration already; read them without gravity alignment")
     f, lat, u = basis(coarse, forward)

@@ -25,7 +25,7 @@ BODY_SYMBOLS: tuple[str, ...] = (tuple(f"m{i + 1}" for i in range(BODY_START, 8)
                                          if max(a, b) >= BODY_START))
 PAPER = "paper"
 #: Standard gravity [m/s^2] (ISO 80000-3).
-G = 9.80665
+from .units import G
 
 
 def _rule() -> tuple[float, tuple[float, float]]:

@@ -30,6 +30,7 @@ import numpy as np
 
 from .config import config_dir, read_yaml
 from .errors import ConfigError
+from .units import G
 
 N0 = 0.1  # cycle/m, ISO 8608 reference spatial frequency
 # ISO 8608 geometric-mean displacement PSD Gd(n0) per class [m^3] (A 16e-6 ... H 16384e-6); field notes.
@@ -197,7 +198,7 @@ def _step(x: np.ndarray, x0: float, length: float, height: float, out: tuple[np.
 
 
 def _drop(x: np.ndarray, x0: float, depth: float, speed: float, landing: float, out: tuple[np.ndarray, ...],
-          g: float = 9.80665) -> None:
+          g: float = G) -> None:
     """Add a drop of ``depth`` at ``x0`` as the wheel rides it: ballistic, then landing (in place).
 
     A wheel cannot follow the ground down faster than gravity: past the edge it falls at -g (a 5-in caster
@@ -227,7 +228,7 @@ def _drop(x: np.ndarray, x0: float, depth: float, speed: float, landing: float, 
     z[hi:] -= depth
 
 
-def _is_drop(length: float, height: float, speed: float, g: float = 9.80665) -> bool:
+def _is_drop(length: float, height: float, speed: float, g: float = G) -> bool:
     """Whether a cycloidal step down would need more than g of downward acceleration (peak 2 pi h v^2 / L^2)."""
     return height < 0 and (length <= 0 or 2 * np.pi * -height * speed ** 2 / length ** 2 > g)
 

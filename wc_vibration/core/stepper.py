@@ -31,7 +31,7 @@ import scipy.signal
 from .errors import InputError
 from .statespace import StateSpace
 
-NS_PER_S = 1_000_000_000
+from .units import NS_PER_S
 
 
 @dataclass(frozen=True)

@@ -16,13 +16,21 @@ held samples behind it are refused.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
+
+from .units import NS_PER_S
 
 #: Samples in a row, in line with each other, that make a stamp out of line a new timeline.
 CONFIRM_SAMPLES = 10
 #: ... and for how long they must have kept coming [s] (the node passes arrival times).
 CONFIRM_S = 0.25
+#: The longest interval between two samples of one record [s] (``input.max_gap_s``, every command's default):
+#: a longer one restarts the model from rest.
+MAX_GAP_S = 0.1
 
 TAKE, HOLD, JUMP, GAP = "take", "hold", "jump", "gap"
 
@@ -143,3 +151,87 @@ class StampGate:
             last, self.last_ns = self.last_ns, samples[-1][0]
             return Verdict(JUMP if samples[0][0] < last else GAP, samples)
         return Verdict(HOLD, refused=samples, reason="stamp_out_of_line")
+
+
+def refusal(gate: StampGate, t_ns: int, last_ns: int | None, offered: int | None = None) -> str:
+    """Why ``gate`` refused a sample stamped ``t_ns`` after the stream's ``last_ns``, with the numbers and what the
+    stream did instead (``offered``: the stamp of the sample that decided it, None when the input went quiet)."""
+    if last_ns is None:
+        return f"stamp {t_ns / NS_PER_S:.6f} s"
+    step = (t_ns - last_ns) / NS_PER_S
+    if step <= 0 and t_ns >= last_ns - gate.max_gap_ns:
+        return f"stamp {t_ns / NS_PER_S:.6f} s is not after the last one, {last_ns / NS_PER_S:.6f} s ({step:+.6f} s)"
+    what = "after" if step > 0 else "before"
+    held = (f"stamp {t_ns / NS_PER_S:.6f} s, {abs(step):.3f} s {what} the stream's last {last_ns / NS_PER_S:.6f} "
+            f"s (beyond input.max_gap_s {gate.max_gap_ns / NS_PER_S:g} s: a pause, a jump or another "
+            f"clock), was held and refused: ")
+    rule = (f"{gate.confirm} samples in a row, each within input.max_gap_s of the one before and arriving "
+            f"over {gate.confirm_ns / NS_PER_S:g} s, make a new timeline")
+    if offered is None:
+        return held + f"the input went quiet before that ({rule})"
+    if last_ns < offered <= last_ns + gate.max_gap_ns:
+        return held + (f"the next sample, {offered / NS_PER_S:.6f} s, went on from the stream's old timeline "
+                       "(a lone glitch)")
+    return held + (f"the next sample, {offered / NS_PER_S:.6f} s, is {(offered - t_ns) / NS_PER_S:+.3f} s from it, "
+                   f"so the stream did not go on from it ({rule}); the samples from {offered / NS_PER_S:.6f} s "
+                   "on are held in their turn")
+
+
+@dataclass
+class Gated:
+    """What the gate made of a whole record's stamps (:func:`gate_record`).
+
+    Attributes
+    ----------
+    keep : numpy.ndarray
+        Indices (M,) of the samples of the record's last timeline, in stamp order.
+    refused : collections.Counter
+        Samples refused, by the gate's reason (``stamp_not_increasing``, ``stamp_out_of_line``).
+    earlier : int
+        Samples of the timelines that ended at a jump back (the live node's ``~/exposure/previous`` records).
+    jumps : list of int
+        The stamps [ns] each jump back went to.
+    """
+
+    keep: np.ndarray
+    refused: Counter
+    earlier: int
+    jumps: list
+
+
+def gate_record(stamps_ns: np.ndarray, max_gap_ns: int, confirm: int = CONFIRM_SAMPLES) -> Gated:
+    """A record's samples offered to a :class:`StampGate` in their order, as the live node offers a stream's, and
+    settled at the end (the input goes quiet): the samples the node integrates, for offline readers.
+
+    ``stamps_ns`` (N,) int64 [ns]. A lone stamp out of line is refused and the stream goes on; a pause ahead is a
+    gap (kept); a jump back that goes on ends the record, and only the last timeline is kept, as the node's
+    figures are then of it. Arrival times are not known offline, so ``confirm`` samples in a row confirm a jump
+    (the node also waits CONFIRM_S of arrivals: the same samples, later). The node's recovered clock lets the
+    gate take jitter up to half a period behind the last stamp; offline, a stamp not after the last is refused.
+    """
+    stamps = np.asarray(stamps_ns, dtype=np.int64)
+    d = np.diff(stamps)
+    if np.all((d > 0) & (d <= max_gap_ns)):  # nearly every record: nothing to decide
+        return Gated(np.arange(stamps.size), Counter(), 0, [])
+    gate = StampGate(max_gap_ns, confirm)
+    kept: list[int] = []
+    refused: Counter = Counter()
+    starts: list[int] = []  # where in ``kept`` each timeline after a jump begins
+    jumps: list[int] = []
+
+    def apply(verdict: Verdict) -> None:
+        if verdict.refused:
+            refused[verdict.reason] += len(verdict.refused)
+        if verdict.action == JUMP:
+            starts.append(len(kept))
+            jumps.append(verdict.samples[0][0])
+        kept.extend(i for _, i in verdict.samples)
+
+    for i, t in enumerate(stamps.tolist()):
+        if gate.take_in_line(t):
+            kept.append(i)
+        else:
+            apply(gate.offer(t, i))
+    apply(gate.settle())
+    begin = starts[-1] if starts else 0
+    return Gated(np.asarray(kept[begin:], dtype=np.int64), +refused, begin, jumps)

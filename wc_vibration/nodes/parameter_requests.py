@@ -3,7 +3,7 @@
 rclpy's ``set_parameters`` service (what ``ros2 param load`` and ``ros2 param set`` call) applies a request's
 parameters one at a time. A params file dumped from the node and edited to another ``cushion.preset`` then
 applies its old cushion values after the new preset, one by one, and the node ends with a mix of both.
-Here the request's cushion parameters (:data:`~.cushion_params.CUSHION_GROUP`) are set in one atomic step
+Here the request's cushion parameters (the vibration node's :data:`~.vibration.cushion_params.CUSHION_GROUP`) are set in one atomic step
 at the place of the first of them, so the request is judged by the same rule as a params file at start-up
 (:func:`~.cushion_params.resolve`: the preset wins); the other parameters are set one at a time, as rclpy
 does. Every parameter of the group gets the group's result; a value the preset overrode gets the reason.
@@ -18,21 +18,24 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_service import ParameterService
 from rcl_interfaces.msg import SetParametersResult
 
-from .cushion_params import CUSHION_GROUP
 
 
 class GroupingParameterService(ParameterService):
     """:class:`rclpy.parameter_service.ParameterService` with the cushion set as one step (module docstring).
 
     The node passes ``start_parameter_services=False`` to :class:`rclpy.node.Node` and creates this instead;
-    after a group is set, the node's ``take_note()`` returns ``{parameter name: reason}`` for the values the
-    rule overrode.
+    after a group is set, ``take_note()`` returns ``{parameter name: reason}`` for the values the rule overrode
+    (:meth:`.switching.Switching.take_note`).
     """
+
+    def __init__(self, node, group: tuple[str, ...], take_note) -> None:
+        self._group, self._take_note = frozenset(group), take_note
+        super().__init__(node)
 
     def _set_parameters_callback(self, request, response):
         node = self._get_node()
         parameters = [Parameter.from_parameter_msg(p) for p in request.parameters]
-        group = [i for i, p in enumerate(parameters) if p.name in CUSHION_GROUP]
+        group = [i for i, p in enumerate(parameters) if p.name in self._group]
         if len(group) < 2:
             group = []
         results: list[SetParametersResult | None] = [None] * len(parameters)
@@ -41,7 +44,7 @@ class GroupingParameterService(ParameterService):
                 continue
             if group and i == group[0]:
                 result = self._set(node, [parameters[k] for k in group])
-                notes = node.take_note() if result.successful else {}
+                notes = self._take_note() if result.successful else {}
                 for k in group:
                     results[k] = SetParametersResult(successful=result.successful,
                                                      reason=notes.get(parameters[k].name, result.reason))

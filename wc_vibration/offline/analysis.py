@@ -21,41 +21,30 @@ from ..core import cushions
 from ..core.errors import WcVibrationError
 from ..core.frequency import find_peak
 from ..core.spectral import estimated_peak, h1_transmissibility
-from ..core import statespace
+from ..core import inputs
 from ..core.statespace import model_statespace
 from ..core.stepper import StreamingIntegrator
 from ..recordings import Record
 from ..recordings.bag import INPUTS
 
 SEGMENT_TOPIC = "/wrc/segment"
-#: Where the model may be driven: the tire contacts (``ground``), the frame (``frame``: z3 prescribed), or by
-#: the source (``auto``: :func:`default_point`).
-POINTS = ("auto", *statespace.POINTS)
-#: The frame_id that marks an excitation of the ground itself (the course bags' ground topics).
-GROUND_FRAME_ID = "ground"
+#: Where the model may be driven (core/inputs.py, the rule the node follows too).
+POINTS = inputs.POINTS
+GROUND_FRAME_ID = inputs.GROUND_FRAME_ID
 
 
 def default_point(exc: Record) -> tuple[str, str]:
-    """Where ``exc`` acts when the user names no point, and why: (``ground`` | ``frame``, reason).
-
-    A sensor on a chair measures its frame (or its seat); only a road profile, a course or a stream stamped in
-    the ground's frame acts at the tire contacts. So a displacement and a record whose frame_id is ``ground``
-    drive the ground; every other acceleration (text files, Imu and AccelStamped topics) drives the frame.
-    """
-    if exc.input_type == "displacement":
-        return "ground", "a displacement profile is the road under the tires"
-    if exc.frame_id == GROUND_FRAME_ID:
-        return "ground", f"its samples are in frame {GROUND_FRAME_ID!r} (a course's ground excitation)"
-    return "frame", "a recorded acceleration: a sensor on the chair measures its frame (the seat base)"
+    """Where ``exc`` acts when the user names no point, and why (:func:`wc_vibration.core.inputs.auto_point` on
+    its input type and frame_id)."""
+    return inputs.auto_point(exc.input_type, exc.frame_id)
 
 
 def resolve_point(exc: Record, point: str | None) -> tuple[str, str]:
     """``point`` as given (reason: "as given"), or :func:`default_point` for ``auto`` / None."""
-    if point in (None, "auto"):
-        return default_point(exc)
-    if point not in POINTS:
-        raise WcVibrationError(f"point {point!r} unknown; valid: {', '.join(POINTS)}")
-    return point, "as given"
+    try:
+        return inputs.resolve_point(point, exc.input_type, exc.frame_id)
+    except ValueError as err:
+        raise WcVibrationError(str(err)) from None
 
 
 def integrate(exc: Record, cushion: str | cushions.Cushion, point: str, input_type: str, max_gap_s: float = 0.1,

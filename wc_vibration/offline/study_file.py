@@ -21,7 +21,7 @@ import yaml
 from ..core import cushions, occupants, profiles
 from ..core.errors import ConfigError, UnknownCushionError
 from ..core.occupants import Occupant
-from ..core.statespace import POINTS as MODEL_POINTS
+from ..core.inputs import POINTS
 from ..recordings.bag import INPUTS
 
 #: Figures a study can report per case (``metrics``); the model's peak needs no excitation.
@@ -290,7 +290,6 @@ def _matches(raw: Mapping, key: str, place: str, base: Path, where: _Where, what
     return out
 
 
-POINTS = ("auto", *MODEL_POINTS)
 
 
 def _point(raw: Mapping, place: str, where: _Where) -> str:

@@ -2,8 +2,8 @@
 
 The fields are decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.bags.cdr`; MCAP chunks at the
 storage's speed through :mod:`wc_vibration.bags.columns`) and cleaned exactly as the live node cleans its
-input: non-finite samples, Imu messages that mark their linear acceleration absent (covariance[0] = -1) and
-stamps not after the previous accepted one are dropped and counted.
+input: non-finite samples and Imu messages that mark their linear acceleration absent (covariance[0] = -1) are
+dropped and counted, and the stamps go through the node's stamp gate (core/timeline.py :func:`gate_record`).
 """
 
 from __future__ import annotations
@@ -17,16 +17,13 @@ import numpy as np
 from .. import bags
 from ..bags import cdr
 from ..bags.columns import read_columns, read_raw
+from ..core import inputs
+from ..core.timeline import MAX_GAP_S, gate_record
+from ..core.units import NS_PER_S
 from .record import RecordError
 
 #: input type -> (message types it may come in, fields read: the three axes, integrator input kind)
-INPUTS = {
-    "imu": (("sensor_msgs/msg/Imu",), ("linear_acceleration.x", "linear_acceleration.y", "linear_acceleration.z"),
-            "acceleration"),
-    "accel": (("geometry_msgs/msg/AccelStamped",), ("accel.linear.x", "accel.linear.y", "accel.linear.z"),
-              "acceleration"),
-    "displacement": (("geometry_msgs/msg/PointStamped",), ("point.z",), "displacement"),
-}
+INPUTS = inputs.TOPIC_INPUTS
 #: the input type each message type is read as when none is given
 TYPE_OF = {types[0]: name for name, (types, _, _) in INPUTS.items()}
 ORIENTATION = ("orientation.x", "orientation.y", "orientation.z", "orientation.w", "orientation_covariance[0]")
@@ -109,7 +106,7 @@ def first_frame_ids(path: str | Path, topics: list[str]) -> dict[str, str]:
 
 
 def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray, input_type: str,
-           markers: list[tuple[int, str]], frame_id: str = "") -> Readings:
+           markers: list[tuple[int, str]], frame_id: str = "", max_gap_s: float = MAX_GAP_S) -> Readings:
     k = len(INPUTS[input_type][1])
     u = values[:, :k]
     if input_type == "accel" and stamps.size and (np.all(np.isnan(u[:, :2])) or not np.any(u[:, :2])):
@@ -121,27 +118,23 @@ def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray,
     keep = finite.copy()
     orientation = None
     if input_type == "imu":
-        absent = values[:, k] == -1.0
+        absent = values[:, k] == inputs.NOT_GIVEN
         rejected["no_linear_acceleration"] = int(np.count_nonzero(absent))
         keep &= ~absent
         q = values[:, k + 1:k + 5]
-        oriented = (values[:, k + 5] != -1.0) & (np.abs(np.linalg.norm(q, axis=1) - 1.0) < 0.1)  # a unit quaternion
+        oriented = inputs.oriented(values[:, k + 5], q)
         if np.any(oriented & keep) and np.all(oriented[keep]):
             orientation = values[:, k + 1:k + 5]
     rejected["non_finite"] = int(np.count_nonzero(~finite))
-    # a stamp not after the last accepted one is dropped (as the node does): running maximum
-    order_ok = np.ones(stamps.size, dtype=bool)
-    if np.any(np.diff(stamps) <= 0):  # rare: walk the stamps (only then)
-        last = None
-        for i, t in enumerate(stamps.tolist()):
-            if not keep[i]:
-                continue
-            if last is not None and t <= last:
-                order_ok[i] = False
-            else:
-                last = t
-    rejected["stamp_not_increasing"] = int(np.count_nonzero(keep & ~order_ok))
-    keep &= order_ok
+    # the stamps through the stamp gate the live node uses (core/timeline.py): a lone stamp out of line is
+    # refused, a jump back that goes on ends the record (the last timeline is kept, as the node's figures are of it)
+    kept = np.flatnonzero(keep)
+    gated = gate_record(stamps[kept], int(round(max_gap_s * NS_PER_S)))
+    rejected.update(gated.refused)
+    if gated.earlier:
+        rejected["earlier_timeline"] = gated.earlier
+    keep = np.zeros(stamps.size, dtype=bool)
+    keep[kept[gated.keep]] = True
     if not np.any(keep):
         raise RecordError(f"{path}: topic {topic!r} has no usable samples ({dict(+rejected)})")
     return Readings(stamps[keep], u[keep], input_type, None if orientation is None else orientation[keep],

@@ -19,7 +19,7 @@ MIN_RATE_HZ = 16.0
 BAND_HZ = (0.5, 80.0)
 #: A channel whose range is below this [m/s^2] holds no vibration (a constant or zero axis).
 CONSTANT_STD = 1e-9
-G = 9.80665
+from ..core.units import G
 
 
 def band_lost(rate_hz: float, weighting: str = "wk") -> tuple[float, float]:

@@ -6,13 +6,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import checks
+from ..core.units import ACCEL_SCALE
 from .record import RecordError
 
 if TYPE_CHECKING:
     from .spec import Spec
 
-ACCEL_SCALE = {"m/s2": 1.0, "g": checks.G, "mg": 1e-3 * checks.G}
 
 
 def stated_scale(spec: Spec, units: list[str | None], where: str, notes: list[str],

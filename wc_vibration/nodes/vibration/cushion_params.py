@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core import cushions
-from ..core.errors import ConfigError, ModelError
-from ..core.frequency import Peak, find_peak, seat_transmissibility
-from ..core.model import CUSHION_SYMBOLS, DAMPING_SYMBOLS, MASS_SYMBOLS, STIFFNESS_SYMBOLS, ModelParameters
-from ..core.statespace import StateSpace, checked_statespace
+from ...core import cushions
+from ...core.errors import ConfigError, ModelError
+from ...core.frequency import Peak, find_peak, seat_transmissibility
+from ...core.model import CUSHION_SYMBOLS, DAMPING_SYMBOLS, MASS_SYMBOLS, STIFFNESS_SYMBOLS, ModelParameters
+from ...core.statespace import StateSpace, checked_statespace
 
 CUSTOM = "custom"
 PRESET = "cushion.preset"

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..core import calibration as cal
-from ..core import cushions
-from ..core.model import ModelParameters
+from ...core import calibration as cal
+from ...core import cushions
+from ...core.model import ModelParameters
 
 #: Node parameter of each fit name (``damping`` -> ``cushion.damping``, ``c5`` -> ``model.c5``).
 CUSHION_PARAMETERS = {"damping": "cushion.damping", "stiffness": "cushion.stiffness", "mass": "cushion.mass"}
@@ -82,7 +82,7 @@ def fit(snapshot: Snapshot, settings: Settings, params: ModelParameters, names: 
     """Fit ``names`` to the snapshot's records (every DFT bin of the frame-driven model against the seat, as
     ``wc-vibration calibrate`` fits records: no Welch resolution bias), from the current model and from every
     cushion of ``table`` (with the current Table 1 values); Deviation against the snapshot's measured curve."""
-    from ..core.transfer_fit import fit_records
+    from ...core.transfer_fit import fit_records
 
     measured, _ = measure(snapshot, settings, params)
     others = [params.replace(c4=c.damping, k4=c.stiffness, m4=c.mass) for c in table.values()]

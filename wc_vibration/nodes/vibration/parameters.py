@@ -12,12 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from ..core import calibration as cal
-from ..core import weighting as wt
+from ...core import calibration as cal
+from ...core import weighting as wt
+from ...core.inputs import AUTO, INPUT_TYPES, POINTS, auto_point
+from ...core.units import G
 
-G_STANDARD = 9.80665
-#: ``input.type`` values and the message each is read from.
-INPUT_TYPES = ("imu", "accel", "displacement", "accel_array")
 #: ``input.axis`` values: a sensor axis, or the vertical along gravity (core/gravity.py).
 GRAVITY = "gravity"
 AXES = ("x", "y", "z", GRAVITY)
@@ -28,18 +27,16 @@ STAMP_SOURCES = ("header", "receipt")
 #: ``input.clock`` values: the sensor's sample clock recovered from the stamps (core/clock.py), or the stamps.
 CLOCKS = ("recovered", "stamps")
 RELIABILITIES = ("best_effort", "reliable")
-POINTS = ("auto", "ground", "frame")
 
 
 def input_point(point: str, input_type: str) -> tuple[str, str]:
-    """Where the excitation acts, and why: ``input.point`` as given, or for ``auto`` by the input: an IMU or an
-    acceleration topic is a sensor on the chair, which measures its frame; a displacement is the road."""
-    if point != "auto":
+    """Where the excitation acts, and why: ``input.point`` as given, or for ``auto`` by the rule every command
+    follows (:func:`wc_vibration.core.inputs.auto_point`), before any sample, so with no frame_id known."""
+    if point != AUTO:
         return point, f"input.point {point}"
-    if input_type == "displacement":
-        return "ground", "input.point auto: a displacement is the road under the tires"
-    return "frame", "input.point auto: a sensor on the chair measures its frame; input.point ground for a " \
-                    "ground excitation"
+    where, why = auto_point(input_type)
+    hint = "; input.point ground for a ground excitation" if where == "frame" else ""
+    return where, f"input.point auto: {why}{hint}"
 FORWARD_AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
@@ -74,7 +71,7 @@ PARAMETERS: tuple[Param, ...] = (
           "direction (the fore-aft axis of the tri-axial exposure)", choices=FORWARD_AXES, read_only=True),
     Param("input.remove_gravity", True, "imu with a sensor axis: subtract input.gravity from the vertical reading "
           "(an IMU at rest reads +g)", read_only=True),
-    Param("input.gravity", G_STANDARD, "gravity", "m/s^2", 0.0, 20.0, read_only=True),
+    Param("input.gravity", G, "gravity", "m/s^2", 0.0, 20.0, read_only=True),
     Param("input.sample_rate_hz", 1000.0, "accel_array: sample rate of the blocks", "Hz", 1.0, 1e6, read_only=True),
     Param("input.stamp_source", "header", "sample time: the message's header.stamp, or the node's clock on "
           "arrival (for sources that do not stamp)", choices=STAMP_SOURCES, read_only=True),
