@@ -136,7 +136,7 @@ def replay_run(bag: Path, qos_file: Path, rate: float, duration: float | None, t
 def main() -> int:
     os.environ["ROS_DOMAIN_ID"] = str(claim_domain())
     from wc_vibration import bags
-    from wc_vibration.bags import recording
+    from wc_vibration.offline import course_bag as recording
     from wc_vibration.core import profiles
 
     parts = set(sys.argv[1:]) or {"offline", "replay"}

@@ -58,7 +58,7 @@ def coverage(seeds: int) -> dict:
     to their Welch curve (4 s segments)."""
     import numpy as np
 
-    from wc_vibration.bags.recording import imu_readings
+    from wc_vibration.offline.course_bag import imu_readings
     from wc_vibration.core import calibration as cal
     from wc_vibration.core import cushions, profiles
     from wc_vibration.core.transfer_fit import fit_records
@@ -94,7 +94,7 @@ def ride_imus(seconds: float):
     repeated to ``seconds``."""
     import numpy as np
 
-    from wc_vibration.bags.recording import imu_readings
+    from wc_vibration.offline.course_bag import imu_readings
     from wc_vibration.core import cushions, profiles
 
     profile = profiles.generate(profiles.load_course(profiles.default_course_path()))

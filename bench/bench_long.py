@@ -67,7 +67,8 @@ def writing(folder: Path, minutes: float) -> list[tuple[str, str, str]]:
     from rosbags.rosbag2 import Writer
 
     from wc_vibration import bags
-    from wc_vibration.bags import cdr, recording
+    from wc_vibration.bags import cdr
+    from wc_vibration.offline import course_bag as recording
     from wc_vibration.core import profiles
 
     course = profiles.load_course()

@@ -28,7 +28,7 @@ EPOCH_MS = 1_765_800_000_000
 
 
 def logger_file(path: Path, seconds: float) -> None:
-    from wc_vibration.recordings.export import rotation
+    from wc_vibration.offline.course_files import rotation
     from wc_vibration.recordings.text import write_table
 
     n = int(seconds * 1000)
@@ -85,7 +85,7 @@ def lab_formats(tmp: Path) -> list[tuple[str, str, str]]:
     from nptdms import ChannelObject, TdmsFile, TdmsWriter
 
     from wc_vibration import recordings
-    from wc_vibration.recordings.export import rotation
+    from wc_vibration.offline.course_files import rotation
 
     n = 3_600_000
     rng = np.random.default_rng(3)
@@ -112,14 +112,14 @@ def lab_formats(tmp: Path) -> list[tuple[str, str, str]]:
 
     spec_t = recordings.Spec(str(tdms))
     spec_w = recordings.Spec(str(wav), scale="0.001", accel_unit="g")
-    from wc_vibration.recordings import lab
+    from wc_vibration.recordings.formats import tdms, wav
 
     spec_l = recordings.Spec(str(looped))
     alone_l, read_l = best_of_three(lambda: tdms_alone(looped), lambda: recordings.read(spec_l))
 
     alone_t, readings_t, read_t, alone_w, readings_w, read_w = best_of_three(
-        tdms_alone, lambda: lab.tdms_readings(spec_t), lambda: recordings.read(spec_t),
-        lambda: scipy.io.wavfile.read(wav), lambda: lab.wav_readings(spec_w), lambda: recordings.read(spec_w))
+        tdms_alone, lambda: tdms.readings(spec_t), lambda: recordings.read(spec_t),
+        lambda: scipy.io.wavfile.read(wav), lambda: wav.readings(spec_w), lambda: recordings.read(spec_w))
     return [(f"an hour of 1 kHz tri-axial TDMS ({n:,} samples x 3): npTDMS alone / the reader's readings",
              f"{alone_t:.2f} / {readings_t:.2f} s = {readings_t / alone_t:.2f}x", "<= 1.3x"),
             ("  ... / the record (+ clock, checks, gravity alignment)",

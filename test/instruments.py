@@ -18,7 +18,7 @@ import numpy as np
 import scipy.signal
 from scipy.spatial.transform import Rotation
 
-from wc_vibration.recordings.export import rotation
+from wc_vibration.offline.course_files import rotation
 
 G = 9.80665
 EPOCH_NS = 1_765_000_000_000_000_000  # December 2025, ns since the epoch

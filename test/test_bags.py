@@ -12,7 +12,8 @@ import yaml
 from cli_runner import run_cli
 from wc_vibration import recordings
 from wc_vibration import bags
-from wc_vibration.bags import cdr, recording
+from wc_vibration.bags import cdr
+from wc_vibration.offline import course_bag as recording
 from wc_vibration.offline import analysis
 from wc_vibration.core import cushions, profiles
 from wc_vibration.core.statespace import model_statespace

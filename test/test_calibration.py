@@ -335,7 +335,7 @@ def test_record_fit_intervals_hold_the_truth_at_about_their_rate():
     """The 95 % intervals of the record fit over 14 seeded default rides, two on each preset (each ride's frame
     and seat IMUs as a course bag records them, its own noise): each interval holds the true c4 and k4 in at
     least 12 of the 14 fits (bench_calibration.py measures the rate over 70 rides: 97.1 % and 94.3 %)."""
-    from wc_vibration.bags.recording import imu_readings
+    from wc_vibration.offline.course_bag import imu_readings
     from wc_vibration.core import profiles
     from wc_vibration.core.transfer_fit import fit_records
 

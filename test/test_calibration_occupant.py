@@ -14,7 +14,7 @@ from cli_runner import run_cli
 from wc_vibration.core import cushions, occupants, profiles
 from wc_vibration.core.config import load_yaml
 from wc_vibration.core.fit_checks import local_noise
-from wc_vibration.recordings import export
+from wc_vibration.offline import course_files as export
 
 COLUMNS = ("--frame-columns", "Frame X,Frame Y,Frame Z", "--seat-columns", "Seat X,Seat Y,Seat Z")
 ROHO = cushions.get("roho_high_profile")

@@ -12,7 +12,7 @@ import yaml
 
 from cli_runner import run_cli
 from wc_vibration import recordings
-from wc_vibration.bags import recording
+from wc_vibration.offline import course_bag as recording
 from wc_vibration.core import cushions, profiles
 from wc_vibration.core import weighting as wt
 from wc_vibration.core.frequency import find_peak

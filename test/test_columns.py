@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from wc_vibration import recordings
-from wc_vibration.recordings.bag import read_topics
+from wc_vibration.recordings.formats.bag import read_topics
 from wc_vibration import bags
-from wc_vibration.bags import cdr, recording
+from wc_vibration.bags import cdr
+from wc_vibration.offline import course_bag as recording
 from wc_vibration.bags.cdr import StampedEncoder
 from wc_vibration.bags.columns import read_columns
 from wc_vibration.core import profiles

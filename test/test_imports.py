@@ -1,5 +1,5 @@
 """The package's import graph, read from the source (ast), function-level imports included: no module imports
-one that imports it back, however far round (docs/design.md)."""
+one that imports it back, however far round, and no folder imports one above it (docs/design.md's table)."""
 
 from __future__ import annotations
 
@@ -37,11 +37,15 @@ def graph() -> dict[str, set[str]]:
             targets = []
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
+                UNRESOLVED.extend(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}: import {t}" for t in targets
+                                  if t.startswith("wc_vibration") and t not in files)
             elif isinstance(node, ast.ImportFrom):
                 base = node.module or ""
                 if node.level:
                     anchor = package.split(".")[:len(package.split(".")) - (node.level - 1)]
                     base = ".".join(anchor + ([base] if base else []))
+                if base.startswith("wc_vibration") and base not in files:
+                    UNRESOLVED.append(f"{path.relative_to(PACKAGE.parent)}:{node.lineno}: from {base}")
                 # `from . import x` imports the submodule x (its package is loaded already, being its parent)
                 targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in files else base for a in node.names]
             for target in targets:
@@ -50,6 +54,11 @@ def graph() -> dict[str, set[str]]:
                 if target and target != name and target.startswith("wc_vibration"):
                     edges[name].add(target)
     return edges
+
+
+#: Imports of the package's own modules that name none (a relative import gone stale when a module moved):
+#: filled by :func:`graph`.
+UNRESOLVED: list[str] = []
 
 
 def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
@@ -82,6 +91,55 @@ def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
         if v not in index:
             visit(v)
     return out
+
+
+#: Each folder's layer (the first name under wc_vibration/; a top-level module by its name): a module imports its
+#: own layer and lower ones only. Data flows down: faces -> nodes -> report, plots -> offline -> recordings ->
+#: bags -> core. The package root (its version) and exits.py (exit codes, the one-line parser) are leaves.
+LAYERS = {"wc_vibration": 0, "exits": 0, "core": 0, "bags": 1, "recordings": 2, "offline": 3, "plots": 4,
+          "report": 4, "nodes": 5, "cli": 6, "console": 6, "demo": 6}
+#: Inside recordings: the formats above what they share (spec, probe, table, text, units, pipeline ...), the
+#: reader (read(): source, and the package's face) above the formats.
+RECORDINGS = {"formats": 1, "source": 2}
+
+
+def layer(module: str) -> tuple[int, int]:
+    """(folder layer, layer inside recordings) of a module of the package."""
+    parts = module.split(".")
+    if len(parts) == 1:
+        return LAYERS["wc_vibration"], 0
+    inner = 0
+    if parts[1] == "recordings":
+        inner = RECORDINGS.get(parts[2], 0) if len(parts) > 2 else RECORDINGS["source"]
+    return LAYERS[parts[1]], inner
+
+
+def upward(edges: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """The imports of a module from a higher layer than its own."""
+    return sorted((a, b) for a, targets in edges.items() for b in targets if layer(b) > layer(a))
+
+
+def test_every_import_of_the_package_names_one_of_its_modules():
+    UNRESOLVED.clear()
+    graph()
+    assert not UNRESOLVED, UNRESOLVED
+
+
+def test_every_folder_has_a_layer():
+    assert {m.split(".")[1] for m in graph() if "." in m} <= set(LAYERS)
+
+
+def test_no_module_imports_one_above_it():
+    found = upward(graph())
+    assert not found, found
+
+
+def test_the_layer_check_finds_an_upward_import():
+    assert upward({"wc_vibration.core.model": {"wc_vibration.nodes.vibration.node"},
+                   "wc_vibration.recordings.spec": {"wc_vibration.recordings.formats.bag"},
+                   "wc_vibration.cli.model": {"wc_vibration.core.model"}}) == [
+        ("wc_vibration.core.model", "wc_vibration.nodes.vibration.node"),
+        ("wc_vibration.recordings.spec", "wc_vibration.recordings.formats.bag")]
 
 
 def test_no_import_cycles():

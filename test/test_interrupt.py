@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from wc_vibration.bags import recording
+from wc_vibration.offline import course_bag as recording
 from wc_vibration.core import profiles
 
 EXE = Path(sys.executable).with_name("wc-vibration")

@@ -198,7 +198,7 @@ def test_a_tilted_imu_with_input_axis_gravity_gives_the_vertical(rclpy_context, 
     """An IMU rolled 20 deg (gravity rotated into its y and z, the same 1 m/s^2 vertical motion at 3.7 Hz):
     input.axis gravity takes the reading along the orientation (or the tracked gravity) and the seat sees
     neither an offset nor a loss; the sensor's z axis would give a -0.59 m/s^2 offset and a 6 % loss."""
-    from wc_vibration.recordings.export import rotation
+    from wc_vibration.offline.course_files import rotation
 
     cushion, f = "jay_j2_deep_contour", 3.7
     r = rotation((20.0, 0.0, 0.0))
@@ -603,7 +603,7 @@ def test_a_tri_axial_imu_stream_gets_per_axis_figures_equal_to_offline(rclpy_con
     from scipy.spatial.transform import Rotation
 
     from wc_vibration.core import gravity, triaxial
-    from wc_vibration.recordings.export import rotation
+    from wc_vibration.offline.course_files import rotation
 
     r = rotation((15.0, -10.0, 30.0))
     qx, qy, qz, qw = Rotation.from_matrix(r).as_quat()  # sensor -> chair

@@ -8,7 +8,7 @@ from matplotlib.colors import to_rgba
 
 from wc_vibration.offline import comparison
 from wc_vibration.core import profiles
-from wc_vibration.plots import comparison_figure
+from wc_vibration.plots.comparison import comparison_figure
 
 
 def test_comparison_figure_has_one_quantity_per_axis_and_one_colour_per_cushion(tmp_path):

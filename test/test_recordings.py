@@ -12,7 +12,7 @@ from wc_vibration.core import exposure as ex
 from wc_vibration.core import gravity as grav
 from wc_vibration.core import weighting as wt
 from wc_vibration.recordings import RecordError, Spec, checks, clocks, text
-from wc_vibration.recordings.export import rotation
+from wc_vibration.offline.course_files import rotation
 
 G = 9.80665
 EPOCH_NS = 1_765_800_000 * 1_000_000_000  # 2025-12-15

@@ -23,7 +23,8 @@ from std_srvs.srv import Trigger
 from cli_runner import run_cli
 from ros_harness import VENV_BIN, analyzer_paths, node_process, spin_until, stop
 from wc_vibration import bags
-from wc_vibration.bags import cdr, recording, replay
+from wc_vibration.bags import cdr, replay
+from wc_vibration.offline import course_bag as recording
 from wc_vibration.core import profiles
 
 RATE_HZ = 500.0

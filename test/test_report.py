@@ -270,7 +270,7 @@ def test_the_cushion_curves_are_the_occupants(ride, tmp_path):
     from wc_vibration.core import cushions, occupants
     from wc_vibration.core.frequency import seat_transmissibility
     from wc_vibration.offline import report
-    from wc_vibration.plots import comparison_figure
+    from wc_vibration.plots.comparison import comparison_figure
     from wc_vibration.recordings import Spec, read
 
     person = occupants.occupant(body_mass_kg=110.0)
@@ -297,7 +297,7 @@ def test_the_live_page_of_a_constant_input_is_refused_with_the_reason(tmp_path):
     import numpy as np
 
     from wc_vibration.core import cushions
-    from wc_vibration.offline import report_live
+    from wc_vibration.report import live as report_live
 
     stamps = 1_000_000_000 + np.arange(int(70 * 200)) * 5_000_000
     job = report_live.LivePage(stamps_ns=stamps, values=np.ones(stamps.size), axes=None, input_type="accel",
@@ -321,7 +321,7 @@ def test_a_live_page_with_three_axes_is_made_again_from_its_input_bag(tmp_path):
     from cli_runner import run_cli
     from pages import PageNumbers
     from wc_vibration.core import cushions
-    from wc_vibration.offline import report_live
+    from wc_vibration.report import live as report_live
 
     n = int(70 * 200)
     b, a = scipy.signal.butter(4, 20.0, fs=200.0)

@@ -19,7 +19,7 @@ import yaml
 
 from cli_runner import run_cli
 from wc_vibration import recordings
-from wc_vibration.bags import recording
+from wc_vibration.offline import course_bag as recording
 from wc_vibration.core import cushions, occupants, profiles
 from wc_vibration.core.config import load_yaml
 from wc_vibration.offline import comparison, results, study, study_file

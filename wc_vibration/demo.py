@@ -45,7 +45,7 @@ def ensure_bag(path: Path) -> None:
         print(f"using {path} (delete it to generate the course again)")
         return
     from .core import profiles
-    from .bags.recording import write_profile_bag
+    from .offline.course_bag import write_profile_bag
 
     course_file = profiles.default_course_path()
     course = profiles.load_course(course_file)
@@ -68,7 +68,8 @@ def run(bag: Path, first: str, second: str, out: Path) -> int:
     from . import recordings
     from .offline import analysis
     from .core import cushions
-    from .plots import plot_comparison, plot_replay
+    from .plots.comparison import plot_comparison
+    from .plots.model import plot_replay
 
     for name in (first, second):
         cushions.get(name)

@@ -1,9 +1,9 @@
 """Bags through rosbags and raw CDR, no rclpy: reading and writing (:mod:`.io`, re-exported here), the
-fixed-offset CDR codec (:mod:`.cdr`), course recording (:mod:`.recording`) and the replay source and clock
-(:mod:`.replay`)."""
+fixed-offset CDR codec (:mod:`.cdr`), the MCAP chunk fast path (:mod:`.columns`, :mod:`.blocks`) and the replay
+source and clock (:mod:`.replay`)."""
 
-from .io import (BagError, BagWriter, TopicData, atomic_file, atomic_path, check_topics, opened, qos_profile, read_topics, storage_plugin,
+from .io import (BagError, BagWriter, TopicData, check_topics, opened, qos_profile, read_topics, storage_plugin,
                  storage_span, topics, typestore)
 
-__all__ = ["BagError", "BagWriter", "TopicData", "atomic_file", "atomic_path", "check_topics", "opened", "qos_profile", "read_topics",
+__all__ = ["BagError", "BagWriter", "TopicData", "check_topics", "opened", "qos_profile", "read_topics",
            "storage_plugin", "storage_span", "topics", "typestore"]

@@ -11,8 +11,6 @@ metadata and, when short, reads the storage files themselves.
 
 from __future__ import annotations
 
-import os
-import shutil
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -21,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import WcVibrationError
+from ..core.files import atomic_path
 
 JAZZY = "ROS2_JAZZY"
 
@@ -177,52 +176,6 @@ def _read(reader, path: Path, wanted: Sequence[str]) -> dict[str, TopicData]:
         raise BagError(f"{path}: cannot read messages ({_reason(err)}); the file may be truncated or corrupt") \
             from None
     return out
-
-
-@contextmanager
-def atomic_path(target: str | Path) -> Iterator[Path]:
-    """A hidden sibling path to write to; moved onto ``target`` only if the block completes.
-
-    Raises
-    ------
-    BagError
-        If ``target`` exists already (nothing is overwritten) or its folder does not exist.
-    """
-    target = Path(target)
-    if target.exists():
-        raise BagError(f"{target}: exists already; remove it or choose another output path")
-    if not target.parent.is_dir():
-        raise BagError(f"{target.parent}: no such directory for the output")
-    # A hidden folder beside the target holds the partial output under the target's own name, so the
-    # storage file inside a bag directory is named as rosbag2 names it (<bag>/<bag>_0.mcap or similar).
-    scratch = target.parent / f".{target.name}.partial-{os.getpid()}"
-    shutil.rmtree(scratch, ignore_errors=True)
-    scratch.mkdir()
-    try:
-        yield scratch / target.name
-        os.replace(scratch / target.name, target)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
-
-
-@contextmanager
-def atomic_file(target: str | Path) -> Iterator[Path]:
-    """The path to write ``target`` through: a hidden sibling renamed onto it when the block completes (an
-    existing file is replaced; an interrupted or failed write leaves the old file or nothing).
-
-    A target that is a link or not a regular file (``/dev/stdout``, a pipe) is written directly: renaming onto
-    it would replace the link, not write through it.
-    """
-    target = Path(target)
-    if target.is_symlink() or (target.exists() and not target.is_file()):
-        yield target
-        return
-    partial = target.parent / f".{target.name}.partial-{os.getpid()}{target.suffix}"
-    try:
-        yield partial
-        os.replace(partial, target)
-    finally:
-        partial.unlink(missing_ok=True)
 
 
 def storage_plugin(name: str):

@@ -35,7 +35,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code.
 
     Ctrl-C raises KeyboardInterrupt from here on, so that what a command writes under a temporary name is
-    removed on the way out (``bags.atomic_path``) before the one line is printed.
+    removed on the way out (``core.files.atomic_path``) before the one line is printed.
     """
     signal.signal(signal.SIGINT, signal.default_int_handler)
     previous_hook, sys.unraisablehook = sys.unraisablehook, _unraisable

@@ -207,7 +207,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                                                              "scale": person.scale})
     if args.plot:
         from ..core.frequency import seat_transmissibility
-        from ..plots import plot_calibration
+        from ..plots.calibration import plot_calibration
 
         model_f = np.linspace(0.0, args.fmax, int(args.fmax / 0.05) + 1)
         plot_calibration(args.plot, measured.frequency_hz, measured.magnitude, measured.coherence, model_f,

@@ -179,7 +179,7 @@ def cmd_exposure(args: argparse.Namespace) -> int:
     if args.plot:
         if three is None:
             raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
-        from ..plots import plot_triaxial
+        from ..plots.triaxial import plot_triaxial
 
         plot_triaxial(args.plot, out["_weighted"], fs, three, args.hours, f"{args.position}", provenance=record)
     seat = args.position == "seat"

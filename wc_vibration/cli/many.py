@@ -19,7 +19,8 @@ _GLOB = set("*?[")
 def expand(arguments: list[str]) -> tuple[list[str], list[tuple[str, str]]]:
     """(sources, failures): each argument a source, a glob's matches, or a folder that is no bag and no export
     taken entry by entry (its hidden files left out); a glob matching nothing or a missing path a failure."""
-    from ..recordings import detect, exports
+    from ..recordings import formats
+    from ..recordings.formats import export
 
     paths: list[str] = []
     bad: list[tuple[str, str]] = []
@@ -29,7 +30,7 @@ def expand(arguments: list[str]) -> tuple[list[str], list[tuple[str, str]]]:
             if not matches:
                 bad.append((arg, "no file matches the pattern"))
             paths.extend(matches)
-        elif Path(arg).is_dir() and detect.kind(arg) == "export" and not exports.is_export(Path(arg)):
+        elif Path(arg).is_dir() and formats.kind(arg) == "export" and not export.is_export(Path(arg)):
             entries = sorted(str(p) for p in Path(arg).iterdir() if not p.name.startswith("."))
             if not entries:
                 bad.append((arg, "an empty folder"))
@@ -61,7 +62,7 @@ def _failure(path: str, err: Exception) -> tuple[str, str]:
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
-    from ..bags.io import atomic_file
+    from ..core.files import atomic_file
 
     with atomic_file(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(rows[0]) if rows else ["source", "error"])
@@ -70,15 +71,9 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def _read_what(record) -> str:
-    """What was read, in a few words: the export's file, the app's layout, the sheet, or the columns."""
-    for note in record.notes:
-        for lead in ("export: ", "layout: ", "workbook: ", "TDMS: ", "WAV: "):
-            if note.startswith(lead):
-                text = note[len(lead):].split(";")[0].split(" (")[0]
-                if lead == "export: ":
-                    text = note[len(lead):].split(";")[0] + ": " + note.split("read ", 1)[1].split(" (")[0].split(";")[0]
-                return text if len(text) <= 40 else text[:37] + "..."
-    return "columns " + record.source.rsplit("[", 1)[-1].rstrip("]") if "[" in record.source else "topic"
+    """What was read, in a few words (:attr:`~wc_vibration.recordings.Record.read_as`), at most 40 characters."""
+    text = record.read_as or record.reader or "-"
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def row_of(out: dict) -> dict:

@@ -41,7 +41,7 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
                             and abs(peak.t_peak - target["t_peak"]) <= TOLERANCE_T))
         curves.append((label, freqs, seat_transmissibility(params, freqs)))
     if args.csv:
-        from ..bags.io import atomic_file
+        from ..core.files import atomic_file
 
         with atomic_file(args.csv) as target, open(target, "w", newline="", encoding="utf-8") as stream:
             writer = csv.writer(stream)
@@ -49,7 +49,7 @@ def cmd_transmissibility(args: argparse.Namespace) -> int:
             for i, f in enumerate(freqs):
                 writer.writerow([f"{f:.6g}"] + [f"{curve[2][i]:.6g}" for curve in curves])
     if args.plot:
-        from ..plots import plot_transmissibility
+        from ..plots.model import plot_transmissibility
 
         plot_transmissibility(curves, args.plot)
     if args.json:

@@ -54,7 +54,7 @@ def _one(args: argparse.Namespace, path: str, settings) -> dict:
 
 
 def _write(path: Path, text: str) -> None:
-    from ..bags.io import atomic_file
+    from ..core.files import atomic_file
 
     try:
         with atomic_file(path) as tmp, open(tmp, "w", encoding="utf-8") as stream:
@@ -65,6 +65,7 @@ def _write(path: Path, text: str) -> None:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from ..offline import report
+    from ..report import page as pages
     from .many import _failure, expand
 
     paths, bad = expand(args.sources)
@@ -84,7 +85,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps(report.public(data), indent=2))
         if out is not None:
-            _write(out, report.render(data, report.figures(data)))
+            _write(out, pages.render(data, pages.figures(data)))
             print(f"wrote {out}", file=sys.stderr if args.json else sys.stdout)
         sources.flush()
         return 0
@@ -114,8 +115,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         for page, data, _ in results:
             if data is not None:
-                _write(out / page, report.render(data, report.figures(data)))
-        _write(out / "index.html", report.render_index(results, settings.command))
+                _write(out / page, pages.render(data, pages.figures(data)))
+        _write(out / "index.html", pages.render_index(results, settings.command))
         print(f"wrote {out}/index.html and {len(done)} page(s)" + (f"; {len(failures)} failed:" if failures else ""),
               file=sys.stderr if args.json else sys.stdout)
     for source, reason in failures:

@@ -16,7 +16,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..core import profiles
-    from ..bags.recording import write_profile_bag
+    from ..offline.course_bag import write_profile_bag
 
     for kind, _ in args.export or []:
         if kind not in ("logger", "phone"):
@@ -45,7 +45,7 @@ def cmd_profile(args: argparse.Namespace) -> int:
         for topic, n in counts.items():
             print(f"  {topic}: {n} messages")
     for kind, file in args.export or []:
-        from ..recordings import export
+        from ..offline import course_files as export
 
         rows = export.write(kind, profile, file, cushion, _body(args))
         print(f"wrote {file} ({kind} export, {rows} rows): {ride}")
@@ -63,7 +63,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     exc, kind, point = how.excitation, how.input_type, how.point
     from contextlib import nullcontext
 
-    from ..bags import atomic_path
+    from ..core.files import atomic_path
 
     out = Path(args.out) if args.out else None
     rows, predicted = [], None
@@ -84,7 +84,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
                 bar = analysis.Progress(exc.stamps_ns.size, f"{name}: writing", force=args.progress)
                 analysis.write_outputs_bag(target / f"{name}_outputs", segments, exc.stamps_ns, accel, args.storage,
                                            bar)
-                from ..plots import plot_analysis
+                from ..plots.model import plot_analysis
 
                 plot_analysis(target / f"{name}.png", cushion, segments, exc, accel, summary)
             rows.append(summary)
@@ -206,7 +206,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     result = _predict(args, recorded, names)
     rows = result["rows"]
     if args.plot:
-        from ..plots import plot_comparison
+        from ..plots.comparison import plot_comparison
 
         by_name = {c.name: c for c in names}
         driven = (f"ground from the frame, recorded on {result['recorded_on']}" if result["recorded_on"]

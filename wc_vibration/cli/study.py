@@ -88,7 +88,7 @@ def cmd_study(args: argparse.Namespace) -> int:
 
 
 def _plot_study(table, out_dir: str) -> None:
-    from ..study_plots import plot_study
+    from ..plots.study import plot_study
 
     for path in plot_study(table, out_dir):
         print(f"wrote plot: {path}")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +23,7 @@ from typing import Any
 import yaml
 
 from .config import load_yaml, read_mapping
-from .files import follow_umask
+from .files import atomic_file
 from .errors import ConfigError, UnknownCushionError
 from .model import ModelParameters, bounds_from_config, check_value
 
@@ -163,15 +162,8 @@ def save_to_library(path: str | os.PathLike[str], cushion: Cushion, force: bool 
     text = ("# wc_vibration cushion library (the form of config/cushions.yaml); written by wc-vibration calibrate\n"
             + yaml.safe_dump({"presets": entries}, sort_keys=False))
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        follow_umask(fd)  # mkstemp makes 0600; a shared library follows the umask like any file
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path) as partial, open(partial, "w", encoding="utf-8") as stream:
+        stream.write(text)
     return replaced
 
 

@@ -32,3 +32,7 @@ class InputError(WcVibrationError, ValueError):
 
 class CalibrationError(WcVibrationError, ValueError):
     """Measurements or targets that cannot be calibrated against (too short, incoherent, unreachable)."""
+
+
+class OutputError(WcVibrationError, ValueError):
+    """An output that cannot be written where asked (it exists and must not be replaced, its folder is missing)."""

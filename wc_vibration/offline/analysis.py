@@ -25,7 +25,7 @@ from ..core import inputs
 from ..core.statespace import model_statespace
 from ..core.stepper import StreamingIntegrator
 from ..recordings import Record
-from ..recordings.bag import INPUTS
+from ..core.inputs import TOPIC_INPUTS as INPUTS
 
 SEGMENT_TOPIC = "/wrc/segment"
 #: Where the model may be driven (core/inputs.py, the rule the node follows too).

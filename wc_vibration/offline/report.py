@@ -6,15 +6,12 @@ figures as JSON).
 assessment of the recording, the predicted seat exposure of every cushion for the occupant, driven as
 ``compare`` drives them (through the cushion the ride was recorded on, where it is named), and, with a seat
 pad recorded beside the frame sensor, the measured transmissibility and the cushion calibrated to it.
-:func:`render` writes the page from ``templates/report.html.j2`` (Jinja2): figures embedded as PNG data, one
-inline style sheet with a print style, nothing fetched when it is opened.
+The page itself is drawn by :mod:`wc_vibration.report.page` over these figures.
 """
 
 from __future__ import annotations
 
-import base64
 import datetime as dt
-import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -26,9 +23,6 @@ from ..core import cushions, occupants
 from ..core import triaxial
 from ..recordings.record import Record
 
-#: Resolution of the embedded figures [dpi]: they are drawn at the printed page's width (plots.PAGE_WIDTH_IN),
-#: 1,095 px across at this resolution, sharp on a laptop and on A4.
-FIGURE_DPI = 150
 
 
 @dataclass
@@ -257,7 +251,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
             current=calibrated if settings.current is not None else None,
             alternatives={**settings.alternatives, name: corners})
     data = {
-        "title": f"Ride report: {_name(frame)}",
+        "title": f"Ride report: {record_name(frame)}",
         "generated": dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "package": {"name": "wc_vibration", "version": __version__},
         "command": settings.command,
@@ -288,7 +282,7 @@ def ride(frame: Record, seat: Record | None, settings: Settings) -> dict:
     return data
 
 
-def _name(record: Record) -> str:
+def record_name(record: Record) -> str:
     """A record's name for the title: its file's name, or the whole source where it is no file (a topic)."""
     return Path(record.path).name if record.path and Path(record.path).exists() else record.source
 
@@ -310,91 +304,3 @@ def public(data: dict) -> dict:
         return value
 
     return _finite(strip(data))
-
-
-def _png(fig) -> str:
-    """The figure as base64 PNG, carrying its smallest text size [pt] at its own size (``min_font_pt``) and its
-    width [in] in the PNG's text chunks: a printed page shows what its fonts become."""
-    from matplotlib import pyplot as plt
-
-    from ..plots import smallest_font
-
-    buffer = io.BytesIO()
-    try:
-        metadata = {"min_font_pt": f"{smallest_font(fig):g}", "width_in": f"{fig.get_figwidth():g}"}
-        fig.savefig(buffer, format="png", dpi=FIGURE_DPI, metadata=metadata)
-    finally:
-        plt.close(fig)
-    return base64.b64encode(buffer.getvalue()).decode("ascii")
-
-
-def figures(data: dict) -> dict[str, str]:
-    """The page's figures as base64 PNG: the measured tri-axial figure, the cushions' ranking and T_seat curves,
-    and the seat pad's measured and calibrated transmissibility."""
-    from ..core.frequency import seat_transmissibility
-    from ..plots import calibration_figure, comparison_figure, triaxial_figure
-
-    frame, seat = data["_records"]
-    shown = seat if seat is not None else frame
-    out = {}
-    three = data["measured"]["three"]
-    if three is not None:
-        axes = triaxial.weighted_axes(shown.axes, shown.rate_hz, "seat", shown.pieces())
-        where = "seat pad" if seat is not None else "frame (seat base)"
-        out["measured"] = _png(triaxial_figure(axes, shown.rate_hz, three, data["settings"]["hours"], where,
-                                               provenance=shown, page=True, mtvv_method=data["settings"]["mtvv"]))
-    rows = data["predicted"]["rows"]
-    by_name = data["_cushions"]
-    occupant = data["_occupant"]
-    body = occupant.overrides() if occupant is not None else None
-    objects = [{**r, "cushion_object": by_name[r["cushion"]], "model_overrides": body or None} for r in rows]
-    driven = (f"ground from the frame, recorded on {data['predicted']['recorded_on']}"
-              if data["predicted"]["recorded_on"] else f"acceleration at the {data['predicted']['point']}")
-    hours = data["settings"]["hours"]
-    out["cushions"] = _png(comparison_figure(objects, f"{_name(frame)}, input {driven}; ISO 2631-1 Wk; "
-                                             + ("no daily time given" if hours is None else f"{hours:g} h/day"),
-                                             page=True))
-    pad = data["seat_pad"]
-    if pad is not None:
-        curve, result, start = pad["_curve"], pad["_result"], pad["_start"]
-        model_f = np.linspace(0.0, 20.0, 401)
-        out["seat_pad"] = _png(calibration_figure(
-            curve.frequency_hz, curve.magnitude, curve.coherence, model_f,
-            (start.label, seat_transmissibility(start.parameters(pad["_body"] or None), model_f)),
-            ("calibrated: " + ", ".join(f"{k} {v:.4g}" for k, v in result.fitted.items()),
-             seat_transmissibility(result.params, model_f)),
-            f"seat pad / frame: Deviation {result.deviation_percent_before:.1f} % -> "
-            f"{result.deviation_percent_after:.1f} %", page=True))
-    return out
-
-
-def render(data: dict, images: Mapping[str, str]) -> str:
-    """The page (HTML text) of one report from the template."""
-    return _environment().get_template("report.html.j2").render(r=public(data), images=images)
-
-
-def render_index(pages: Sequence[tuple[str, dict | None, str | None]], command: str) -> str:
-    """The index page of several reports: (page file, figures or None, the failure's reason or None) each."""
-    from .. import __version__
-
-    rows = [{"page": page, "r": None if data is None else public(data), "error": error} for page, data, error in pages]
-    return _environment().get_template("index.html.j2").render(rows=rows, command=command, version=__version__)
-
-
-def _environment():
-    """The templates' Jinja2 environment: the package's ``templates/`` (installed as package data), HTML
-    escaped, an undefined name an error, and the ``num`` filter."""
-    import jinja2
-
-    env = jinja2.Environment(loader=jinja2.PackageLoader("wc_vibration", "templates"),
-                             autoescape=jinja2.select_autoescape(["html", "j2"]), undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True)
-    env.filters["num"] = _num
-    return env
-
-
-def _num(value, fmt: str = ".3f", missing: str = "–") -> str:
-    """A number for the page (``missing`` for None)."""
-    if value is None:
-        return missing
-    return format(value, fmt)

@@ -8,13 +8,13 @@ study file.
 
 from __future__ import annotations
 
-import os
 import time
 import uuid
 from pathlib import Path
 from typing import Any
 
 from ..core.errors import WcVibrationError
+from ..core.files import atomic_file
 from .study_file import TEXT_METRICS, Study
 
 #: Column types of every row; the metrics a study asks for follow (text for zones and bands, else float64).
@@ -89,7 +89,7 @@ class ResultStore:
             raise ResultsError(f"{self.path}: holds results already; add --resume to go on, --force to replace them, "
                                "or choose another --out")
         self.path.mkdir(parents=True, exist_ok=True)
-        for stale in self.path.glob(".part-*.tmp"):
+        for stale in self.path.glob(".part-*.partial-*"):
             stale.unlink()  # a part an interrupted run had not finished writing
         if parts:
             self._check_and_drop_failures(parts)
@@ -142,9 +142,8 @@ class ResultStore:
         metadata = {b"wc_vibration.study": self.study.text.encode(), b"wc_vibration.study_file":
                     str(self.study.path).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
-        tmp = self.path / f".{name}.tmp"
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.path / name)
+        with atomic_file(self.path / name) as partial:
+            pq.write_table(table, partial)
 
 
 def new_part_name() -> str:

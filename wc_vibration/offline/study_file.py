@@ -22,7 +22,7 @@ from ..core import cushions, occupants, profiles
 from ..core.errors import ConfigError, UnknownCushionError
 from ..core.occupants import Occupant
 from ..core.inputs import POINTS
-from ..recordings.bag import INPUTS
+from ..core.inputs import TOPIC_INPUTS as INPUTS
 
 #: Figures a study can report per case (``metrics``); the model's peak needs no excitation.
 METRICS: tuple[str, ...] = ("seat_a_w", "seat_vdv", "seat_mtvv", "seat_crest_factor", "head_a_w", "head_vdv",

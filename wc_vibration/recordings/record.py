@@ -67,6 +67,12 @@ class Record:
     frame_id : str
         The ``header.frame_id`` of a bag topic's first message (REP 103: the frame the samples are in;
         ``ground`` for a course's ground excitation), empty for text files.
+    read_as : str
+        What of the source was read, in a few words: the topic, the columns or channels, the app's layout, the
+        export's file, the workbook's sheet (a table's "read" column).
+    reader : str
+        Which format read it (:mod:`.formats`): ``bag``, ``text``, ``sensor_logger``, ``phyphox``, ``export``,
+        ``tdms``, ``wav``, ``excel`` or a registered format's NAME; empty for a record made in code.
     """
 
     stamps_ns: np.ndarray
@@ -81,6 +87,8 @@ class Record:
     input_type: str = "accel"
     path: str = ""
     frame_id: str = ""
+    reader: str = ""
+    read_as: str = ""
     #: the values weighted, by weighting name (filled by :func:`wc_vibration.offline.comparison.weighted`)
     weighted: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .bag import INPUTS
+from ..core.inputs import TOPIC_INPUTS as INPUTS
 from .record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES, RecordError
 
 RESAMPLE_CHOICES = ("auto", "off")
@@ -64,9 +64,9 @@ class Spec:
 
 def is_bag_path(path: str | Path) -> bool:
     """Whether ``path`` names a bag (a rosbag2 directory, an MCAP or SQLite file) rather than a recording."""
-    from .detect import kind
+    from .probe import is_bag
 
-    return kind(path) == "bag"
+    return is_bag(path)
 
 
 def parse_columns(text_value: str | None) -> tuple[str, ...] | None:

@@ -13,7 +13,7 @@ from std_srvs.srv import Trigger
 
 from ...core import cushions
 from ...core.calibration import SampleWindow
-from ...offline import report_live
+from ...report import live as report_live
 from ..workers import Workers, result_of
 from . import cushion_params as cp
 from .declaration import Settings

@@ -24,8 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import apps, text
-from .record import Record, RecordError
+from .. import apps, text
+from ..probe import head, is_bag_dir, is_workbook_zip
+from ..record import Record, RecordError
+from ..table import from_table
+
+NAME = "export"
 
 _TABLE_SUFFIXES = (".csv", ".txt", ".tsv", ".dat")
 
@@ -57,9 +61,16 @@ def _by_name(members: dict[str, Path]) -> dict[str, str]:
     return {Path(k).name.lower(): k for k in members}
 
 
-def read(spec, finish) -> Record:
-    """The record of the export at ``spec.path``; ``finish(spec, layout, companion, label)`` reads one table
-    (:func:`wc_vibration.recordings.source.from_table`)."""
+def is_format(path: Path) -> bool:
+    """A folder that is no bag, or a zip that is no workbook (a damaged zip too: :func:`read` says so)."""
+    if path.is_dir():
+        return not is_bag_dir(path)
+    return head(path, 4).startswith(b"PK\x03\x04") and not is_workbook_zip(path)
+
+
+def read(spec) -> Record:
+    """The record of the export at ``spec.path``; :attr:`Record.reader` names the app (``sensor_logger``,
+    ``phyphox``) or ``export`` (a folder or zip of one table)."""
     path = Path(spec.path)
     with tempfile.TemporaryDirectory(prefix="wc_vibration_export_") as tmp:
         members = _members(path, Path(tmp))
@@ -68,13 +79,14 @@ def read(spec, finish) -> Record:
         sep = "!" if path.is_file() else "/"
         label = (lambda member: f"{path}{sep}{member}")
         if "totalacceleration.csv" in names or "accelerometer.csv" in names and _is_sensor_logger(tables[names["accelerometer.csv"]]):
-            return _sensor_logger(spec, tables, names, label, finish)
+            return _sensor_logger(spec, tables, names, label)
         if any(k.lower().startswith("meta/") for k in members) or "raw data.csv" in names:
-            return _phyphox(spec, tables, names, label, finish, members)
+            return _phyphox(spec, tables, names, label, members)
         data = [k for k in tables if not k.lower().startswith("meta/")]
         if len(data) == 1:
-            record = finish(spec, text.layout(tables[data[0]]), None, label(data[0]))
+            record = from_table(spec, text.layout(tables[data[0]]), None, label(data[0]))
             record.path = str(path)
+            record.reader = NAME
             return record
         listed = ", ".join(sorted(data)[:8]) + (" ..." if len(data) > 8 else "")
         raise RecordError(f"{path}: {'a folder' if path.is_dir() else 'a zip'} of {len(data)} tables and no known "
@@ -101,8 +113,8 @@ def _is_sensor_logger(path: Path) -> bool:
     return names[:2] == ["time", "seconds_elapsed"]
 
 
-def _sensor_logger(spec, tables, names, label, finish) -> Record:
-    from .pipeline import Companion
+def _sensor_logger(spec, tables, names, label) -> Record:
+    from ..pipeline import Companion
 
     used = None
     companion = None
@@ -121,8 +133,10 @@ def _sensor_logger(spec, tables, names, label, finish) -> Record:
     else:
         used = names["accelerometer.csv"]
         why = "Accelerometer.csv (linear acceleration; the export has no TotalAcceleration, Gravity or Orientation)"
-    record = finish(spec, text.layout(tables[used]), companion, label(used))
+    record = from_table(spec, text.layout(tables[used]), companion, label(used))
+    record.reader = "sensor_logger"
     others = sorted(Path(k).name for k in tables if k != used and (companion is None or label(k) != companion.source))
+    record.read_as = f"Sensor Logger: {why.split(' (')[0]}"
     record.notes.insert(0, f"export: Sensor Logger; read {why}" + (f"; also in it: {', '.join(others)}" if others else ""))
     record.path = str(Path(spec.path))
     return record
@@ -130,7 +144,7 @@ def _sensor_logger(spec, tables, names, label, finish) -> Record:
 
 def _vectors(path: Path, columns: tuple[str, ...], source: str, what: str):
     """A Sensor Logger file's ``columns`` on its own clock, as a :class:`~.source.Companion`."""
-    from .pipeline import Companion
+    from ..pipeline import Companion
 
     lay = text.layout(path)
     lower = [n.lower() for n in lay.names]
@@ -142,7 +156,7 @@ def _vectors(path: Path, columns: tuple[str, ...], source: str, what: str):
     t, v = t[keep], v[keep]
     if t.size < 2:
         raise RecordError(f"{source}: fewer than 2 rows of {what}")
-    from .clocks import time_unit, to_ns
+    from ..clocks import time_unit, to_ns
 
     unit, _ = time_unit(t, None, source)
     stamps = to_ns(t, unit)
@@ -151,7 +165,7 @@ def _vectors(path: Path, columns: tuple[str, ...], source: str, what: str):
     return Companion(stamps, orientation=v, source=source)
 
 
-def _phyphox(spec, tables, names, label, finish, members) -> Record:
+def _phyphox(spec, tables, names, label, members) -> Record:
     candidates = []
     for key, file in tables.items():
         if key.lower().startswith("meta/"):
@@ -168,7 +182,8 @@ def _phyphox(spec, tables, names, label, finish, members) -> Record:
                           f"with x, y, z in m/s^2); tables: {', '.join(sorted(tables))}")
     candidates.sort(key=lambda c: c[:3])
     linear, _, used, lay = candidates[0]
-    record = finish(spec, lay, None, label(used))
+    record = from_table(spec, lay, None, label(used))
+    record.reader, record.read_as = "phyphox", f"phyphox: {Path(used).name}"
     start = _phyphox_start(tables, names)
     note = f"export: phyphox; read {Path(used).name} ({'linear acceleration' if linear else 'acceleration with g'})"
     if start is not None:

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import BagWriter, qos_profile
-from .cdr import StampedEncoder
+from ..bags.cdr import StampedEncoder
+from ..bags.io import BagWriter, qos_profile
 from ..core import cushions
 from ..core.profiles import Profile
 from ..core.statespace import model_statespace

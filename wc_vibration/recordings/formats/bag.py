@@ -1,4 +1,5 @@
-"""Bag topics as raw readings: stamps and float64 fields of Imu, AccelStamped and PointStamped topics.
+"""rosbag2 bags (a directory, an MCAP or SQLite 3 file): Imu, AccelStamped and PointStamped topics, read through
+rosbags; the topics of one bag are read in one pass (:func:`read_all`).
 
 The fields are decoded in bulk at fixed CDR offsets (:mod:`wc_vibration.bags.cdr`; MCAP chunks at the
 storage's speed through :mod:`wc_vibration.bags.columns`) and cleaned exactly as the live node cleans its
@@ -14,15 +15,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import bags
-from ..bags import cdr
-from ..bags.columns import read_columns, read_raw
-from ..core import inputs
-from ..core.timeline import MAX_GAP_S, gate_record
-from ..core.units import NS_PER_S
-from .record import RecordError
+from ... import bags
+from ...bags import cdr
+from ...bags.columns import read_columns, read_raw
+from ...core import inputs
+from ...core.timeline import MAX_GAP_S, gate_record
+from ...core.units import NS_PER_S
+from ..pipeline import finish
+from ..probe import is_bag
+from ..record import AXES, Record, RecordError
+from ..spec import Spec
 
-#: input type -> (message types it may come in, fields read: the three axes, integrator input kind)
+NAME = "bag"
+
 INPUTS = inputs.TOPIC_INPUTS
 #: the input type each message type is read as when none is given
 TYPE_OF = {types[0]: name for name, (types, _, _) in INPUTS.items()}
@@ -42,6 +47,7 @@ class Readings:
     rejected: Counter = field(default_factory=Counter)
     markers: list[tuple[int, str]] = field(default_factory=list)
     frame_id: str = ""
+    jumps: list[int] = field(default_factory=list)  # the stamps [ns] each jump back went to
 
 
 def input_type_of(path: str | Path, topic: str, available: dict | None = None) -> str:
@@ -138,4 +144,50 @@ def _clean(path: str | Path, topic: str, stamps: np.ndarray, values: np.ndarray,
     if not np.any(keep):
         raise RecordError(f"{path}: topic {topic!r} has no usable samples ({dict(+rejected)})")
     return Readings(stamps[keep], u[keep], input_type, None if orientation is None else orientation[keep],
-                    +rejected, markers, frame_id)
+                    +rejected, markers, frame_id, list(gated.jumps))
+
+
+def is_format(path: Path) -> bool:
+    """A rosbag2 directory, an MCAP or SQLite 3 file (or a missing path named like one)."""
+    return is_bag(path)
+
+
+def read(spec: Spec) -> Record:
+    """The record of one topic of a bag."""
+    return read_all([spec])[0]
+
+
+def read_all(specs: list[Spec]) -> list[Record]:
+    """The records of several topics of one bag (``specs`` of one path), each input type's topics read in one
+    pass."""
+    out: dict[int, Record] = {}
+    by_type: dict[str | None, list[int]] = {}
+    for i, spec in enumerate(specs):
+        by_type.setdefault(spec.input_type, []).append(i)
+    for input_type, idx in by_type.items():
+        readings = read_topics(specs[idx[0]].path, [specs[i].topic for i in idx], input_type)
+        for i in idx:
+            out[i] = _from_readings(specs[i], readings[specs[i].topic])
+    return [out[i] for i in range(len(specs))]
+
+
+def _from_readings(spec: Spec, r: Readings) -> Record:
+    notes = [f"topic {spec.topic} read as {r.input_type}"]
+    if r.input_type == "imu":
+        names = [f"linear_acceleration.{a}" for a in AXES]
+    elif r.input_type == "accel":
+        names = [f"accel.linear.{a}" for a in AXES][-r.values.shape[1]:]
+        notes.append("AccelStamped: taken as gravity-free, in the chair's axes"
+                     + ("; x and y are NaN (unknown) in every message: the vertical alone"
+                        if r.values.shape[1] == 1 else ""))
+    else:
+        names = ["point.z"]
+        notes.append("PointStamped: a displacement [m]")
+    if r.rejected.get("earlier_timeline"):
+        notes.append(f"the stamps jumped back {len(r.jumps)} time(s) and went on: the last timeline is read "
+                     f"({r.rejected['earlier_timeline']} samples before it left out, as the node ends a record at a "
+                     "jump back)")
+    record = finish(spec, f"{spec.path} {spec.topic}", r.stamps_ns, r.values, names, r.rejected, r.markers,
+                    r.orientation, notes, [], gravity=r.input_type == "imu", kind=r.input_type)
+    record.frame_id, record.read_as = r.frame_id, f"topic {spec.topic}"
+    return record

@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, StrMethodFormatter  # noqa: E402
 
-from .offline.design_map import column, deflection_limit, surface  # noqa: E402
-from .plots import save_figure  # noqa: E402
+from ..offline.design_map import column, deflection_limit, surface  # noqa: E402
+from .common import save_figure  # noqa: E402
 
 UNITS = {"seat_vdv": "seat VDV [m/s^1.75]", "seat_a_w": "seat a_w [m/s^2]", "t_peak": "T_peak [-]",
          "f_res_hz": "f_res [Hz]", "head_a_w": "head a_w [m/s^2]", "seat_mtvv": "seat MTVV [m/s^2]"}

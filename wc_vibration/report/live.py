@@ -17,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import cushions
 from ..core.errors import WcVibrationError
 from ..core.files import follow_umask
 from ..recordings import clocks
@@ -121,7 +120,8 @@ def write_page(job: LivePage) -> str:
     """Render the page of ``job`` and write it as ``<directory>/<name>.html`` (``_2``, ``_3`` ... where that
     exists: no file is ever replaced), its input bag beside it (``<name>_input``); the page's path.
     ReportError with the reason where it cannot be."""
-    from . import report
+    from ..offline import report
+    from .page import figures, render
 
     directory = Path(job.directory)
     try:  # the folder first: a request that cannot be written says so at once
@@ -141,7 +141,7 @@ def write_page(job: LivePage) -> str:
             settings = report.Settings(hours=job.hours, cushions=job.cushions, current=job.current,
                                        point=job.point, command=command, cushion_set=job.cushion_set)
             data = report.ride(record, None, settings)
-            text = report.render(data, report.figures(data))
+            text = render(data, figures(data))
         except WcVibrationError as err:
             raise ReportError(str(err)) from None
         with partial:

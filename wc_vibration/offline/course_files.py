@@ -1,6 +1,6 @@
 """A generated ride written as instruments write it (``wc-vibration profile --export logger|phone FILE``).
 
-Both files hold the ride of the course bag (:mod:`wc_vibration.bags.recording`) with the same seed: the
+Both files hold the ride of the course bag (:mod:`.course_bag`) with the same seed: the
 frame (seat-base) and seat-pad readings, gravity included, seen by sensors mounted at an angle.
 
 - ``logger``: a data logger's CSV with a frame and a seat-pad tri-axial accelerometer on one clock:
@@ -25,11 +25,11 @@ import numpy as np
 import scipy.interpolate
 import scipy.signal
 
-from ..bags.recording import G, START_NS, horizontal_noise, imu_readings
-from ..bags.io import atomic_path
+from ..core.files import atomic_path
 from ..core import cushions
 from ..core.profiles import Profile
-from .text import write_table
+from ..recordings.text import write_table
+from .course_bag import G, START_NS, horizontal_noise, imu_readings
 
 #: (roll about x, pitch about y, yaw about z) [deg] of each sensor's axes against the chair's.
 FRAME_TILT_DEG = (-4.0, 12.0, 0.0)
