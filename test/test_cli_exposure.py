@@ -189,4 +189,4 @@ def test_compare_weights_the_excitation_once_and_equals_weighting_the_outputs():
             assert got[key] == pytest.approx(ref, rel=1e-7), key
         for key, ref in (("seat_vdv", seat.vdv), ("seat_mtvv", seat.mtvv), ("head_vdv", head.vdv)):
             assert got[key] == pytest.approx(ref, rel=1e-9), key
-    assert set(exc.weighted) == {"wk"}  # weighted once for both cushions
+    assert set(comparison.weighings(exc)) == {"wk"}  # weighted once for both cushions

@@ -1,5 +1,6 @@
 """Every exception the package defines is a WcVibrationError and a ValueError (core/errors.py promises both:
-callers that know only ValueError still catch it), found by importing each module that defines one."""
+callers that know only ValueError still catch it), and each lives in its package's errors.py (as rosbags keeps
+them): found by reading every module and importing each errors.py."""
 
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ def test_every_error_is_under_the_root_and_a_value_error():
         if name == "WcVibrationError":  # the root itself
             continue
         assert not module.startswith(ROS), (module, name)
+        assert module.endswith(".errors"), f"{name} is defined in {module}, not in its package's errors.py"
         cls = getattr(importlib.import_module(module), name)
         assert issubclass(cls, WcVibrationError) and issubclass(cls, ValueError), (module, name, cls.__mro__)
 
@@ -40,3 +42,9 @@ def test_calibration_error_has_its_home_in_core_errors():
     from wc_vibration.core import calibration, errors
 
     assert calibration.CalibrationError is errors.CalibrationError
+
+
+def test_each_package_with_errors_has_them_in_one_errors_module():
+    homes = {module for module, _ in _defined()}
+    assert homes == {"wc_vibration.core.errors", "wc_vibration.bags.errors", "wc_vibration.recordings.errors",
+                     "wc_vibration.offline.errors", "wc_vibration.report.errors", "wc_vibration.cli.errors"}

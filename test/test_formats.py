@@ -14,7 +14,7 @@ import pytest
 from cli_runner import run_cli
 from wc_vibration import recordings
 from wc_vibration.recordings import formats
-from wc_vibration.recordings.record import RecordError
+from wc_vibration.recordings.errors import RecordError
 
 FS = 200.0
 MAGIC = b"VIBR"

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..core.errors import WcVibrationError
+from .errors import CdrError
 
 ENCAPSULATION = 4  # bytes before the CDR body
 _FORMAT = {0: ">", 1: "<"}  # CDR_BE, CDR_LE (PL_CDR variants are not used by ROS 2 topics)
@@ -38,10 +38,6 @@ FIELDS: dict[str, dict[str, int]] = {
                             "linear_acceleration_covariance[4]": 256, "linear_acceleration_covariance[8]": 288},
 }
 SIZES = {"geometry_msgs/msg/AccelStamped": 48, "geometry_msgs/msg/PointStamped": 24, "sensor_msgs/msg/Imu": 296}
-
-
-class CdrError(WcVibrationError, ValueError):
-    """A buffer that is not a complete CDR message of the expected layout."""
 
 
 def _aligned(offset: int, size: int) -> int:

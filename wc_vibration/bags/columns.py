@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .cdr import ENCAPSULATION, FIELDS, SIZES
-from .io import _storage_files
+from .io import storage_files
 
 _OP_CHUNK, _OP_MESSAGE_INDEX, _OP_MESSAGE = 0x06, 0x07, 0x05
 _MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log time, publish time
@@ -144,7 +144,7 @@ def _file_columns(path: Path, topic: str, msgtype: str, fields: Sequence[str]):
 
 
 def _mcap_files(path: Path) -> list[Path] | None:
-    files = _storage_files(path)
+    files = storage_files(path)
     return files if files and all(f.suffix == ".mcap" for f in files) else None
 
 

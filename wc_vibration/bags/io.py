@@ -18,14 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import WcVibrationError
 from ..core.files import atomic_path
+from .errors import BagError
 
 JAZZY = "ROS2_JAZZY"
-
-
-class BagError(WcVibrationError, ValueError):
-    """A bag that is missing, unreadable, truncated, lacks a topic or cannot be written."""
 
 
 def typestore():
@@ -46,17 +42,20 @@ class TopicData:
     qos: list
 
 
-def _storage_files(path: Path) -> list[Path]:
+def storage_files(path: Path) -> list[Path]:
+    """A bag's storage files (its .mcap / .db3 files, in name order), or the one file a path names."""
     return sorted([p for p in path.iterdir() if p.suffix in (".mcap", ".db3")]) if path.is_dir() else [path]
 
 
-def _open(path: Path):
+def open_reader(path: Path):
+    """An opened rosbags Reader for ``path`` (a bag directory with or without metadata.yaml, or one storage file);
+    the caller closes it. BagError naming why it cannot be."""
     from rosbags.rosbag2 import Reader
 
     if not path.exists():
         raise BagError(f"{path}: no such file or directory")
     if path.is_dir() and not (path / "metadata.yaml").exists():
-        files = _storage_files(path)
+        files = storage_files(path)
         if len(files) != 1:
             raise BagError(f"{path}: not a rosbag2 bag (no metadata.yaml and {len(files)} .mcap/.db3 files)")
         path = files[0]
@@ -66,7 +65,7 @@ def _open(path: Path):
         reader = Reader(path)
         reader.open()
     except Exception as err:  # rosbags, sqlite3, mcap and struct errors alike: one line for the user
-        raise BagError(f"{path}: cannot be read as a bag ({_reason(err)})") from None
+        raise BagError(f"{path}: cannot be read as a bag ({reason(err)})") from None
     return reader
 
 
@@ -77,7 +76,7 @@ def storage_span(path: str | Path) -> tuple[int, int] | None:
     if not path.is_dir():
         return None
     spans = []
-    for file in _storage_files(path):
+    for file in storage_files(path):
         with opened(file) as reader:
             if reader.message_count:
                 spans.append((int(reader.start_time), int(reader.end_time)))
@@ -86,7 +85,8 @@ def storage_span(path: str | Path) -> tuple[int, int] | None:
     return min(s for s, _ in spans), max(e for _, e in spans)
 
 
-def _reason(err: Exception) -> str:
+def reason(err: Exception) -> str:
+    """An exception as ``Type: its first line`` (for a one-line error naming what the library said)."""
     text = str(err).strip().splitlines()[0] if str(err).strip() else ""
     return f"{type(err).__name__}: {text}" if text else type(err).__name__
 
@@ -94,7 +94,7 @@ def _reason(err: Exception) -> str:
 @contextmanager
 def opened(path: str | Path) -> Iterator:
     """An open rosbags Reader for ``path``; BagError if it is not a readable bag."""
-    reader = _open(Path(path))
+    reader = open_reader(Path(path))
     try:
         yield reader
     finally:
@@ -145,7 +145,7 @@ def read_topics(path: str | Path, wanted: Sequence[str], *, supported: dict[str,
     if short and path.is_dir():
         # the metadata/storage QoS mismatch trap: read the storage files' own tables
         merged = {t: TopicData(t, out[t].msgtype, [], [], out[t].qos) for t in wanted}
-        for file in _storage_files(path):
+        for file in storage_files(path):
             with opened(file) as reader:
                 part = _read(reader, file, [t for t in wanted if t in reader.topics])
             for t, data in part.items():
@@ -173,7 +173,7 @@ def _read(reader, path: Path, wanted: Sequence[str]) -> dict[str, TopicData]:
             entry.raw.append(bytes(data))
             entry.times_ns.append(stamp)
     except Exception as err:
-        raise BagError(f"{path}: cannot read messages ({_reason(err)}); the file may be truncated or corrupt") \
+        raise BagError(f"{path}: cannot read messages ({reason(err)}); the file may be truncated or corrupt") \
             from None
     return out
 
@@ -224,7 +224,7 @@ class BagWriter:
             raise
         except Exception as err:
             self.abort()
-            raise BagError(f"{target}: cannot write a bag ({_reason(err)})") from None
+            raise BagError(f"{target}: cannot write a bag ({reason(err)})") from None
         self.connections: dict[str, object] = {}
 
     def add(self, topic: str, msgtype: str, qos=None) -> None:

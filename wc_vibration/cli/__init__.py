@@ -14,10 +14,10 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from ..exits import EXIT_INTERRUPTED, interrupted_line
 from ..core.errors import WcVibrationError
+from ..exits import EXIT_INTERRUPTED, EXIT_USAGE, Parser, interrupted_line
 from . import calibrate, exposure, model, replay, report, rides, sources, study
-from .common import EXIT_USAGE, PROG, Parser
+from .common import PROG
 
 FAMILIES = (model, rides, exposure, calibrate, report, study, replay)
 

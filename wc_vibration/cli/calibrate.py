@@ -8,8 +8,9 @@ import json
 import numpy as np
 
 from . import sources
-from .common import (CliError, catalog, fraction, library_option, nonnegative_float, occupant_of, positive_float,
+from .common import (catalog, fraction, library_option, nonnegative_float, occupant_of, positive_float,
                      unit_interval)
+from .errors import CliError
 
 
 def _fit_names(text: str) -> list[str]:

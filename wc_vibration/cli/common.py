@@ -8,18 +8,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..core.errors import WcVibrationError
-from ..exits import EXIT_USAGE, Parser  # noqa: F401 - the command families take them from here
+from .errors import CliError
 
 if TYPE_CHECKING:  # the cushion tables and the model (PyYAML, the config files) load when a command runs
     from ..core import cushions
     from ..core.model import ModelParameters
 
 PROG = "wc-vibration"
-
-
-class CliError(WcVibrationError, ValueError):
-    """A bad combination of command-line arguments."""
 
 
 def parsed(text: str, kind: type = float):

@@ -6,16 +6,15 @@ import argparse
 import json
 
 from . import sources
-from .common import CliError, positive_float, print_table
+from .common import positive_float, print_table
+from .errors import CliError
 
 
-def _exposure(args: argparse.Namespace, path: str) -> dict:
-    """The ISO 2631-1 figures of one source (the ``--json`` dict; ``_record``, ``_e`` and ``_three`` kept for the
-    printed report); InputError or CliError where it cannot be read or assessed."""
-    from ..core import daily, ends
+def _exposure(args: argparse.Namespace, path: str):
+    """The ISO 2631-1 figures of one source: (the ``--json`` dict, the :class:`~wc_vibration.offline.assessment.
+    Assessment` it is made of); InputError or CliError where it cannot be read or assessed."""
     from ..core import exposure as ex
-    from ..core import triaxial
-    from ..offline.comparison import weighted
+    from ..offline.assessment import assess
 
     record, = sources.records(args, path)
     fs = record.rate_hz
@@ -24,44 +23,28 @@ def _exposure(args: argparse.Namespace, path: str) -> dict:
     if duration < ex.MIN_RECORD_S:
         raise CliError(f"{path}: a record of {duration:.3g} s ({values.size} samples at {fs:g} Hz) is shorter than "
                        f"the {ex.MIN_RECORD_S:g} s running r.m.s. window every ISO 2631-1 figure here needs")
-    # the vertical channel as the position weights it: Wk at the seat and the feet, Wd at the backrest, each
-    # with its comfort k; health guidance (Annex B) is defined for the seat surface only
-    z = triaxial.factors(args.position)["z"]
-    weighting = args.weighting or z.weighting
-    k = z.k_comfort if args.weighting is None else 1.0
-    seat = args.position == "seat"
-    vertical = weighted(record, weighting).values
-    e = ex.metrics(vertical, fs, weighting, args.hours if seat else None, mtvv_method=args.mtvv)
-    note = ex.assessment(duration, fs)
-    comfort = note or ex.comfort_band(k * e.a_w)
-    three = axes_weighted = None
-    if record.axes is not None:
-        axes_weighted = triaxial.weighted_axes(record.axes, fs, args.position, record.pieces())
-        three = triaxial.assess(axes_weighted, fs, args.position, args.hours, mtvv_method=args.mtvv)
-    checks = ends.handling(vertical if three is None else axes_weighted * _health_k(args.position), fs,
-                           record.source)
-    no_health = f"none: ISO 2631-1 gives health guidance for the seat surface only, not the {args.position}"
+    a = assess(record, args.position, args.hours, args.weighting, mtvv=args.mtvv)
+    e, k, note, three, seat = a.metrics, a.k, a.note, a.three, args.position == "seat"
     out = {"source": str(path), "signal": record.source, "rate_hz": fs, **e.to_dict(), "position": args.position,
-           "k": k, "k_a_w": k * e.a_w, "comfort": None if note else comfort,
+           "k": k, "k_a_w": k * e.a_w, "comfort": None if note else ex.comfort_band(k * e.a_w),
            "record": {"notes": record.notes, "warnings": record.warnings, "tilt_deg": record.tilt_deg}}
     if note or not seat:
-        out.update(health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note if seat else no_health})
+        out.update(health_zone=None, daily_vdv=None, notes={"comfort": note, "health_zone": note if seat else
+                                                            no_health(args.position)})
     if three is not None:
         out.update({k_: three[k_] for k_ in ("position", "axes", "vector_sum")},
                    health=three.get("health"), vector_sum_health=three.get("vector_sum_health"))
-    out["record"]["checks"] = checks
-    out["daily"] = None
-    if seat and weighting == "wk":  # the Directive's daily figures: the seat, its health axes
-        axes = ({a: (v["k_health"] * v["a_w"], v["k_health"] * v["vdv"]) for a, v in three["axes"].items()}
-                if three is not None else {"z": (e.a_w, e.vdv)})
-        day = daily.day([{"axes": axes, "duration_s": e.duration_s, "hours": args.hours}],
-                        "--hours" if args.hours is not None else "--hours H states the day")
-        out["daily"] = day
-        out["_health_axes"] = axes
-        out.update({key: day[key] for key in ("a8", "vdv_day", "exposure_points", "health_axis", "time_to_eav_h",
-                                               "time_to_elv_h", "time_to_vdv_eav_h", "time_to_vdv_elv_h")})
-    out.update(_record=record, _e=e, _three=three, _weighted=axes_weighted, _note=note, _k=k, _no_health=no_health)
-    return out
+    out["record"]["checks"] = a.checks
+    out["daily"] = a.day
+    if a.day is not None:
+        out.update({key: a.day[key] for key in ("a8", "vdv_day", "exposure_points", "health_axis", "time_to_eav_h",
+                                                 "time_to_elv_h", "time_to_vdv_eav_h", "time_to_vdv_elv_h")})
+    return out, a
+
+
+def no_health(position: str) -> str:
+    """Why a position other than the seat has no health guidance."""
+    return f"none: ISO 2631-1 gives health guidance for the seat surface only, not the {position}"
 
 
 #: What a part of a day file may hold beside ``source`` and ``hours``: the source options, by their names.
@@ -73,7 +56,7 @@ def _day(args: argparse.Namespace) -> int:
     """``exposure --day FILE.yaml``: each part's figures, and the day they make (core/daily.py)."""
     day, outs, parts = day_of(args, args.day)
     if args.json:
-        print(json.dumps({"day": day, "parts": [_public(o) for o in outs]}, indent=2))
+        print(json.dumps({"day": day, "parts": outs}, indent=2))
         return 0
     print(f"a day of {len(parts)} part(s) ({args.day}): A(8) by energy, VDV by the fourth power, per axis, then the "
           "highest axis (Directive 2002/44/EC, as the HSE calculator combines them)")
@@ -133,30 +116,16 @@ def day_of(args: argparse.Namespace, file: str) -> tuple[dict, list[dict], list[
         source = Path(str(part["source"])).expanduser()
         source = source if source.is_absolute() else where.resolve().parent / source
         try:
-            out = _exposure(one, str(source))
+            out, assessed = _exposure(one, str(source))
         except CliError as err:
             raise CliError(f"{place}: {err}") from None
         if out["daily"] is None:
             raise CliError(f"{place}: a day is assessed at the seat (--position seat, Wk)")
         outs.append(out)
-        parts.append({"axes": out["_health_axes"], "duration_s": out["_e"].duration_s, "hours": hours})
+        parts.append({"axes": assessed.health_axes, "duration_s": assessed.metrics.duration_s, "hours": hours})
     if len({tuple(p["axes"]) for p in parts}) > 1:
         raise CliError(f"{where}: every part must be tri-axial, or every part vertical only, to be combined per axis")
     return daily.day(parts, f"the parts' hours in {where.name}"), outs, parts
-
-
-def _health_k(position: str):
-    """The health factors k of x, y, z at ``position`` (1 where it has none), shape (3,)."""
-    import numpy as np
-
-    from ..core import triaxial
-
-    f = triaxial.factors(position)
-    return np.array([f[a].k_health or 1.0 for a in "xyz"])
-
-
-def _public(out: dict) -> dict:
-    return {k: v for k, v in out.items() if not k.startswith("_")}
 
 
 def cmd_exposure(args: argparse.Namespace) -> int:
@@ -172,22 +141,21 @@ def cmd_exposure(args: argparse.Namespace) -> int:
     if bad or len(paths) != 1 or args.csv:
         if args.plot:
             raise CliError("--plot draws one record: give one source")
-        return exposure_table(args, paths, bad, _exposure, _public)
-    out = _exposure(args, paths[0])
-    record, e, three, note, k = out["_record"], out["_e"], out["_three"], out["_note"], out["_k"]
+        return exposure_table(args, paths, bad, _exposure)
+    out, assessed = _exposure(args, paths[0])
+    record, e, three, note, k = assessed.record, assessed.metrics, assessed.three, assessed.note, assessed.k
     fs, values, name = record.rate_hz, record.values, record.source
     if args.plot:
         if three is None:
             raise CliError("--plot draws the three axes of a tri-axial record; this one has one channel")
         from ..plots.triaxial import plot_triaxial
 
-        plot_triaxial(args.plot, out["_weighted"], fs, three, args.hours, f"{args.position}", provenance=record)
+        plot_triaxial(args.plot, assessed.weighted_axes, fs, three, args.hours, f"{args.position}", provenance=record)
     seat = args.position == "seat"
     if args.json:
-        print(json.dumps(_public(out), indent=2))
+        print(json.dumps(out, indent=2))
         return 0
     comfort = note or out["comfort"]
-    no_health = out["_no_health"]
     zone = e.health_zone
     print(f"{name}: {values.size} samples at {fs:g} Hz ({e.duration_s:.1f} s), weighting {e.weighting.upper()}"
           + (f", k {k:g} ({args.position})" if k != 1.0 else ""))
@@ -202,7 +170,7 @@ def cmd_exposure(args: argparse.Namespace) -> int:
         lines.append((f"k a_w (k {k:g} at the {args.position})", f"{k * e.a_w:.3f} m/s^2"))
     lines.append((f"comfort (Annex C{', on k a_w' if k != 1.0 else ''})", comfort))
     if not seat:
-        lines.append(("health guidance (Annex B)", no_health))
+        lines.append(("health guidance (Annex B)", no_health(args.position)))
     elif args.hours is None:
         lines.append(("health guidance zone (Annex B)", "none: no daily exposure time given (--hours H)"))
     else:

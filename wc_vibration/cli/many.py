@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import Callable
 
 from ..core.errors import InputError
-from .common import CliError, day_label, print_table
+from .common import day_label, print_table
+from .errors import CliError
 
 _GLOB = set("*?[")
 
@@ -55,7 +56,7 @@ def _done(failures: list[tuple[str, str]]) -> int:
     return 1 if failures else 0
 
 
-def _failure(path: str, err: Exception) -> tuple[str, str]:
+def failure(path: str, err: Exception) -> tuple[str, str]:
     """(source, its one-line reason without the path it starts with)."""
     reason = str(err).split("\n")[0]
     return path, reason[len(path) + 2:] if reason.startswith(f"{path}: ") else reason
@@ -76,21 +77,22 @@ def _read_what(record) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def row_of(out: dict) -> dict:
-    """The table row of one source's exposure figures (:func:`wc_vibration.cli.rides._exposure`)."""
-    record, e, three = out["_record"], out["_e"], out["_three"]
+def row_of(out: dict, assessed) -> dict:
+    """The table row of one source's exposure figures (``out``, and the
+    :class:`~wc_vibration.offline.assessment.Assessment` they are made of)."""
+    record, e, three, note = assessed.record, assessed.metrics, assessed.three, assessed.note
     health = three.get("health") if three is not None else None
     zone = (health["zone"] if health else e.health_zone["zone"] if e.health_zone else
-            "n/a" if out["_note"] or out["position"] != "seat" else "-")
+            "n/a" if note or out["position"] != "seat" else "-")
     return {"source": out["source"], "read": _read_what(record), "duration_s": e.duration_s, "rate_hz": record.rate_hz,
             "tilt_deg": record.tilt_deg, "a_w_z": e.a_w, "vdv_z": e.vdv, "mtvv_z": e.mtvv,
             "a_v": three["vector_sum"]["a_v"] if three else None,
             "vdv_total": three["vector_sum"]["vdv"] if three else None, "health": zone,
-            "warnings": len(record.warnings), "error": "", "note": out["_note"] or ""}
+            "warnings": len(record.warnings), "error": "", "note": note or ""}
 
 
 def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[str, str]],
-                   figures: Callable[[argparse.Namespace, str], dict], public: Callable[[dict], dict]) -> int:
+                   figures: Callable[[argparse.Namespace, str], tuple]) -> int:
     """One row per source (its figures or its failure); exit 1 when any failed."""
     from . import sources
 
@@ -98,13 +100,13 @@ def exposure_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[s
     failures = list(bad)
     for path in paths:
         try:
-            out = figures(args, path)
+            out, assessed = figures(args, path)
         except (InputError, CliError, OSError) as err:
-            failures.append(_failure(path, err))
+            failures.append(failure(path, err))
             sources.PENDING.clear()
             continue
-        rows.append(row_of(out))
-        outs.append(public(out))
+        rows.append(row_of(out, assessed))
+        outs.append(out)
     order = {p: k for k, p in enumerate(paths)}
     for source, reason in failures:
         rows.append({"source": source, "read": "-", "duration_s": None, "rate_hz": None, "tilt_deg": None,
@@ -163,7 +165,7 @@ def compare_table(args: argparse.Namespace, paths: list[str], bad: list[tuple[st
         try:
             ranking = ranked(path)
         except (InputError, CliError, OSError) as err:
-            failures.append(_failure(path, err))
+            failures.append(failure(path, err))
             sources.PENDING.clear()
             continue
         listed.append({"source": path, "cushions": [{k: v for k, v in r.items() if k not in ("seat", "head")}

@@ -8,8 +8,9 @@ import json
 
 import numpy as np
 
-from .common import (CliError, catalog, check_band, cushion_set_option, library_option, nonnegative_float,
+from .common import (catalog, check_band, cushion_set_option, library_option, nonnegative_float,
                      positive_float, print_table, selected_models)
+from .errors import CliError
 
 
 def cmd_transmissibility(args: argparse.Namespace) -> int:

@@ -7,14 +7,14 @@ import argparse
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from ..nodes.bag_replay import run
-    from ..bags.replay import options_from
+    from ..nodes.replay_options import options_from
 
     return run(options_from(args))
 
 
 def add_parsers(sub) -> None:
     """Register ``replay``."""
-    from ..bags.replay import add_arguments
+    from ..nodes.replay_options import add_arguments
 
     rp = sub.add_parser("replay", help="replay a bag onto live ROS 2 topics (as the bag_replay node)")
     add_arguments(rp)

@@ -9,7 +9,8 @@ import sys
 from pathlib import Path
 
 from . import sources
-from .common import CliError, catalog, chosen, cushion_set_option, library_option, occupant_of, positive_float
+from .common import catalog, chosen, cushion_set_option, library_option, occupant_of, positive_float
+from .errors import CliError
 
 
 def _settings(args: argparse.Namespace):
@@ -66,7 +67,7 @@ def _write(path: Path, text: str) -> None:
 def cmd_report(args: argparse.Namespace) -> int:
     from ..offline import report
     from ..report import page as pages
-    from .many import _failure, expand
+    from .many import failure, expand
 
     paths, bad = expand(args.sources)
     out = Path(args.out) if args.out else None
@@ -100,7 +101,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
             if not isinstance(err, (InputError, WcVibrationError, CliError, OSError)):
                 raise
-            failures.append(_failure(path, err))
+            failures.append(failure(path, err))
             results.append((path, None, failures[-1][1]))
             sources.PENDING.clear()
             continue

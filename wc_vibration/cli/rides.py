@@ -6,8 +6,9 @@ import argparse
 import json
 
 from . import sources
-from .common import (CliError, catalog, chosen, cushion_set_option, day_label, library_option, occupant_of,
+from .common import (catalog, chosen, cushion_set_option, day_label, library_option, occupant_of,
                      positive_float, print_table)
+from .errors import CliError
 
 
 def cmd_profile(args: argparse.Namespace) -> int:

@@ -12,7 +12,7 @@ import sys
 from typing import TYPE_CHECKING
 
 from ..recordings.record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES
-from .common import CliError
+from .errors import CliError
 
 if TYPE_CHECKING:
     from ..recordings import Record, Spec

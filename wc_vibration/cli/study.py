@@ -6,7 +6,8 @@ import argparse
 import sys
 
 from ..exits import EXIT_INTERRUPTED
-from .common import CliError, count_type
+from .common import count_type
+from .errors import CliError
 
 
 def _study_best(table) -> list[str]:

@@ -32,8 +32,9 @@ from std_srvs.srv import Trigger
 
 from ..core.errors import WcVibrationError
 from ..exits import EXIT_USAGE, Parser
-from ..bags.replay import (CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead, ReplayError, add_arguments,
-                      options_from)
+from ..bags.replay import CLOCK_TOPIC, BagSource, Options, PlayClock, Qos, ReadAhead
+from ..bags.errors import ReplayError
+from .replay_options import add_arguments, options_from
 from .parameter_requests import as_declared_types
 
 NAME = "bag_replay"

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
+import weakref
 
 import numpy as np
 
@@ -111,19 +112,35 @@ def drive(exc: Record, point: str | None, input_type: str, recorded_on: cushions
     return Drive(ground, "ground", "accel", tuple(notes), recorded_on.name)
 
 
+#: The weighted values of the records alive, by the record's id: {id: (a weak reference to it, {weighting: values})}.
+#: Weighing an hour at 1 kHz costs about a second; a command weighs one record for every cushion and figure.
+_WEIGHTED: dict[int, tuple[weakref.ref, dict[str, np.ndarray]]] = {}
+
+
+def weighings(exc: Record) -> dict[str, np.ndarray]:
+    """The weighted values of ``exc`` computed so far, by weighting name (gone with the record)."""
+    entry = _WEIGHTED.get(id(exc))
+    if entry is None or entry[0]() is not exc:
+        key = id(exc)
+        entry = (weakref.ref(exc, lambda _ref, key=key: _WEIGHTED.pop(key, None)), {})
+        _WEIGHTED[key] = entry
+    return entry[1]
+
+
 def weighted(exc: Record, weighting: str = "wk") -> Record:
-    """``exc`` with its values weighted exactly (mean removed first), computed once per excitation.
+    """``exc`` with its values weighted exactly (mean removed first), computed once per record.
 
     A record in pieces (gaps in its clock) is weighted piece by piece: nothing is filtered across a gap.
     """
-    if weighting not in exc.weighted:
+    done = weighings(exc)
+    if weighting not in done:
         fs = sample_rate(exc.stamps_ns, exc.source or "excitation")
         out = np.empty_like(exc.values, dtype=float)
         for part in exc.pieces():
             x = exc.values[part]
             out[part] = wt.apply_exact(weighting, x - np.mean(x), fs) if x.size > 1 else 0.0
-        exc.weighted[weighting] = out
-    return Record(exc.stamps_ns, exc.weighted[weighting], exc.rejected, exc.segments, source=exc.source,
+        done[weighting] = out
+    return Record(exc.stamps_ns, done[weighting], exc.rejected, exc.segments, source=exc.source,
                   input_type=exc.input_type, frame_id=exc.frame_id)
 
 

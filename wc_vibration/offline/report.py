@@ -19,8 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core import cushions, occupants
-from ..core import triaxial
+from ..core import cushions, daily, occupants
 from ..recordings.record import Record
 
 
@@ -70,32 +69,18 @@ def _finite(value):
 
 def measured(record: Record, hours: float | None, at_support: bool, mtvv: str = "linear") -> dict:
     """The three-axis ISO 2631-1 assessment of a tri-axial record at the seat position (``at_support`` False for
-    a frame sensor: the seat base, weighted as the seat, no band or zone), or of its vertical alone."""
-    from ..core import exposure as ex
-    from .comparison import weighted
+    a frame sensor: the seat base, weighted as the seat, no band or zone), or of its vertical alone: the rule of
+    the exposure command (:func:`~wc_vibration.offline.assessment.assess`)."""
+    from .assessment import assess
 
-    fs = record.rate_hz
-    from ..core import daily, ends
-
-    vertical = weighted(record, "wk").values
-    e = ex.metrics(vertical, fs, "wk", hours if at_support else None, at_support=at_support, mtvv_method=mtvv)
-    out = {"vertical": e.to_dict(), "three": None, "daily": None, "horizontal_dominates": False}
-    axes_weighted = None
-    if record.axes is not None:
-        axes_weighted = triaxial.weighted_axes(record.axes, fs, "seat", record.pieces())
-        out["three"] = triaxial.assess(axes_weighted, fs, "seat", hours, at_support=at_support, mtvv_method=mtvv)
-    k = np.array([triaxial.factors("seat")[a].k_health for a in "xyz"])
-    out["checks"] = ends.handling(vertical if axes_weighted is None else axes_weighted * k, fs, record.source)
-    if at_support:  # the Directive's day for whoever sat on it; a frame is nobody's seat
-        three = out["three"]
-        axes = ({a: (v["k_health"] * v["a_w"], v["k_health"] * v["vdv"]) for a, v in three["axes"].items()}
-                if three is not None else {"z": (e.a_w, e.vdv)})
-        out["daily"] = daily.day([{"axes": axes, "duration_s": e.duration_s, "hours": hours}],
-                                 "--hours" if hours is not None else "--hours H states the day")
-        out["daily"]["described"] = daily.describe(out["daily"])
-    if out["three"] is not None:  # the model is vertical: a horizontal axis above it is said beside its figures
-        a = out["three"]["axes"]
-        out["horizontal_dominates"] = max(1.4 * a["x"]["a_w"], 1.4 * a["y"]["a_w"]) > a["z"]["a_w"]
+    a = assess(record, "seat", hours, "wk", at_support=at_support, mtvv=mtvv)
+    out = {"vertical": a.metrics.to_dict(), "three": a.three, "daily": a.day, "horizontal_dominates": False,
+           "checks": a.checks}
+    if a.day is not None:
+        out["daily"]["described"] = daily.describe(a.day)
+    if a.three is not None:  # the model is vertical: a horizontal axis above it is said beside its figures
+        axes = a.three["axes"]
+        out["horizontal_dominates"] = max(1.4 * axes["x"]["a_w"], 1.4 * axes["y"]["a_w"]) > axes["z"]["a_w"]
     return out
 
 

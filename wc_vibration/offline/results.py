@@ -13,9 +13,9 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from ..core.errors import WcVibrationError
 from ..core.files import atomic_file
 from .study_file import TEXT_METRICS, Study
+from .errors import ResultsError
 
 #: Column types of every row; the metrics a study asks for follow (text for zones and bands, else float64).
 BASE_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -27,10 +27,6 @@ BASE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("damping", "float64"), ("stiffness", "float64"), ("mass", "float64"), ("hours", "float64"),
     ("gap_restarts", "int64"), ("max_static_deflection_m", "float64"))
 TAIL_COLUMNS: tuple[tuple[str, str], ...] = (("package_version", "string"), ("study_sha256", "string"))
-
-
-class ResultsError(WcVibrationError, ValueError):
-    """A results folder that cannot be used (another study's, unreadable, or present without --resume)."""
 
 
 def schema(metrics: tuple[str, ...]):

@@ -24,6 +24,7 @@ from ..core import cushions
 from ..core.errors import WcVibrationError
 from ..core.occupants import Occupant
 from .study_file import TEXT_METRICS, Source, Study, grid_cushion
+from .errors import StudyError
 
 #: Measured on this 2-core machine (bench/bench_study.py, docs/benchmarks.md): one case costs about 0.18 us per
 #: sample on a 60 s course with BLAS on one thread (0.4 us before, on two); generating a course 0.2 us and
@@ -36,10 +37,6 @@ TARGET_TASK_S = 0.5
 READ_SHARE = 0.1
 OK, FAILED = "ok", "error"
 OPTIMUM_PREFIX = "optimum"
-
-
-class StudyError(WcVibrationError, ValueError):
-    """A study that cannot run as asked (results of another study, workers that cannot see a bag, ...)."""
 
 
 @dataclass(frozen=True)

@@ -250,7 +250,8 @@ def spec_options(options: Mapping[str, str]) -> dict:
 
 
 def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[tuple[str, str], ...]:
-    from ..recordings import RecordError, Spec
+    from ..recordings import Spec
+    from ..recordings.errors import RecordError
     from ..recordings.spec import check_spec, parse_columns
 
     options = {}

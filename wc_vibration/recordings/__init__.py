@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-_HOMES = {"Record": "record", "RecordError": "record", "pieces": "record", "sample_rate": "record",
+_HOMES = {"Record": "record", "RecordError": "errors", "pieces": "record", "sample_rate": "record",
           "Spec": "spec", "is_bag_path": "spec", "parse_columns": "spec", "read": "source",
           "read_many": "source", "topic": "source"}
 

@@ -33,7 +33,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from .record import RecordError
+from .errors import RecordError
 from .text import Layout, split_name
 
 #: Columns that count samples: no clock (unless a rate makes them one) and never a channel.

@@ -10,7 +10,8 @@ from types import SimpleNamespace
 
 from . import checks, pipeline, text
 from .columns import TIME_NAMES, xyz_triple
-from .record import Record, RecordError
+from .record import Record
+from .errors import RecordError
 
 
 def pick(spec, path: Path, names: list[str], aliases: list[str] | None = None) -> list[int]:

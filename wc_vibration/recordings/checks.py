@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..core import weighting as wt
-from .record import RecordError
+from .errors import RecordError
 
 #: ISO 2631-1's weightings reach 80 Hz; a digital record holds content to about 0.4 x its rate, so below
 #: this rate part of the band is lost (say how much).

@@ -26,7 +26,8 @@ import numpy as np
 import scipy.signal
 
 from .checks import MIN_RATE_HZ
-from .record import GAP_FACTOR, UNIFORM_TOLERANCE, RecordError
+from .record import GAP_FACTOR, UNIFORM_TOLERANCE
+from .errors import RecordError
 
 #: Seconds per unit of a numeric time column.
 SCALE_S = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}

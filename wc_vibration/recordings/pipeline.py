@@ -11,7 +11,8 @@ import numpy as np
 from ..core import gravity as grav
 from ..core.ends import turned
 from . import checks, clocks
-from .record import Record, RecordError
+from .record import Record
+from .errors import RecordError
 from .spec import RESAMPLE_CHOICES, Spec
 
 @dataclass

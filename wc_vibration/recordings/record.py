@@ -32,10 +32,6 @@ FORWARD_AXES = ("auto", "x", "y", "z", "-x", "-y", "-z")
 VERTICAL_AXES = ("x", "y", "z", "-x", "-y", "-z")
 
 
-class RecordError(InputError):
-    """A recording that cannot be read into a record: one line naming the file, the line and the column."""
-
-
 @dataclass
 class Record:
     """Clean samples of one source.
@@ -89,8 +85,6 @@ class Record:
     frame_id: str = ""
     reader: str = ""
     read_as: str = ""
-    #: the values weighted, by weighting name (filled by :func:`wc_vibration.offline.comparison.weighted`)
-    weighted: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def rate_hz(self) -> float:

@@ -29,7 +29,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import formats
-from .record import Record, RecordError
+from .record import Record
+from .errors import RecordError
 from .spec import Spec, check_spec
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.inputs import TOPIC_INPUTS as INPUTS
-from .record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES, RecordError
+from .record import ACCEL_UNITS, FORWARD_AXES, TIME_UNITS, VERTICAL_AXES
+from .errors import RecordError
 
 RESAMPLE_CHOICES = ("auto", "off")
 

@@ -18,7 +18,8 @@ from ..core.units import ACCEL_SCALE
 from . import apps, checks, clocks, text
 from .columns import TIME_NAMES, xyz_triple
 from .pipeline import Companion, finish
-from .record import Record, RecordError
+from .record import Record
+from .errors import RecordError
 from .spec import Spec
 from .units import gravity_scale, stated_scale
 

@@ -10,7 +10,7 @@ The data rows are parsed by ``pyarrow.csv`` where the file allows it (one delimi
 character, no comment lines among the rows): only the columns asked for, typed as they are read, gathered
 into numpy without an extra copy. Anything that path refuses — a ragged row, a cell that is no number, a
 comment among the data, whitespace delimiters — is read again line by line, which names the line and the
-column of the first bad cell in a :class:`~wc_vibration.recordings.record.RecordError`. Both paths give the
+column of the first bad cell in a :class:`~wc_vibration.recordings.errors.RecordError`. Both paths give the
 same numbers (``test_text.py``).
 """
 
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .record import RecordError
+from .errors import RecordError
 
 COMMENT_PREFIXES = ("#", "%", "//")
 DELIMITERS = ("\t", ";", ",")

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..core.units import ACCEL_SCALE
-from .record import RecordError
+from .errors import RecordError
 
 if TYPE_CHECKING:
     from .spec import Spec

@@ -21,10 +21,7 @@ from ..core.errors import WcVibrationError
 from ..core.files import follow_umask
 from ..recordings import clocks
 from ..recordings.record import Record
-
-
-class ReportError(WcVibrationError, ValueError):
-    """A page that cannot be made or written: the reason, in one line."""
+from .errors import ReportError
 
 
 @dataclass

@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from ...core.daily import said_hours, times_to_values
 from ...core.exposure import ExposureTracker
 from ...recordings import checks
-from ...recordings.record import RecordError
+from ...recordings.errors import RecordError
 
 #: Segments whose ISO 2631-1 exposure the node reports (seat surface, pelvis, head). Only the seat surface is a
 #: support of the body, where ISO 2631-1 defines the comfort bands and the health guidance: the pelvis and the

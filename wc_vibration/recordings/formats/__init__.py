@@ -58,7 +58,7 @@ def find(path: str | Path) -> ModuleType:
     for module in registry():
         if module.is_format(p):
             return module
-    from ..record import RecordError
+    from ..errors import RecordError
 
     raise RecordError(f"{path}: no format reads it")  # not reached while text is registered
 

@@ -23,7 +23,8 @@ from ...core.timeline import MAX_GAP_S, gate_record
 from ...core.units import NS_PER_S
 from ..pipeline import finish
 from ..probe import is_bag
-from ..record import AXES, Record, RecordError
+from ..record import AXES, Record
+from ..errors import RecordError
 from ..spec import Spec
 
 NAME = "bag"

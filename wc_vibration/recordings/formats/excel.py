@@ -15,7 +15,8 @@ import numpy as np
 from .. import apps, text
 from ..channels import open_with
 from ..probe import head, is_workbook_zip
-from ..record import Record, RecordError
+from ..record import Record
+from ..errors import RecordError
 from ..table import from_table
 
 NAME = "excel"

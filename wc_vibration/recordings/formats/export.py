@@ -26,7 +26,8 @@ import numpy as np
 
 from .. import apps, text
 from ..probe import head, is_bag_dir, is_workbook_zip
-from ..record import Record, RecordError
+from ..record import Record
+from ..errors import RecordError
 from ..table import from_table
 
 NAME = "export"
@@ -114,8 +115,6 @@ def _is_sensor_logger(path: Path) -> bool:
 
 
 def _sensor_logger(spec, tables, names, label) -> Record:
-    from ..pipeline import Companion
-
     used = None
     companion = None
     if "totalacceleration.csv" in names:
@@ -143,7 +142,7 @@ def _sensor_logger(spec, tables, names, label) -> Record:
 
 
 def _vectors(path: Path, columns: tuple[str, ...], source: str, what: str):
-    """A Sensor Logger file's ``columns`` on its own clock, as a :class:`~.source.Companion`."""
+    """A Sensor Logger file's ``columns`` on its own clock, as a :class:`~..pipeline.Companion`."""
     from ..pipeline import Companion
 
     lay = text.layout(path)

@@ -15,7 +15,8 @@ import numpy as np
 from .. import clocks, text
 from ..channels import finish, is_time_name, open_with, pick
 from ..probe import head
-from ..record import Record, RecordError
+from ..record import Record
+from ..errors import RecordError
 from ..units import gravity_scale, stated_scale
 
 NAME = "tdms"

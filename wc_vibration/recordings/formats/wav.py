@@ -15,7 +15,8 @@ from ...core.units import ACCEL_SCALE
 from .. import clocks
 from ..channels import finish
 from ..probe import head
-from ..record import Record, RecordError
+from ..record import Record
+from ..errors import RecordError
 
 NAME = "wav"
 
