@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from ros_harness import claim_domain
+from harness import claim_domain
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("MPLBACKEND", "Agg")

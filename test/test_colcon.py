@@ -87,7 +87,7 @@ def test_installed_node_runs_with_the_shipped_params_file(workspace, rclpy_conte
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
 
-    from ros_harness import node_process, spin_until
+    from harness import node_process, spin_until
     from wc_vibration.core import cushions
 
     shipped = workspace / "install" / "wc_vibration" / "share" / "wc_vibration" / "config" / "vibration_node.yaml"

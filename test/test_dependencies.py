@@ -22,7 +22,7 @@ import pytest
 from packaging.markers import default_environment
 from packaging.requirements import Requirement
 
-REPO = Path(__file__).resolve().parents[1]
+from harness import REPO
 PACKAGE = REPO / "wc_vibration"
 
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import ast
 import importlib
-from pathlib import Path
+from harness import REPO
 
-PACKAGE = Path(__file__).resolve().parents[1] / "wc_vibration"
+PACKAGE = REPO / "wc_vibration"
 #: Modules that need ROS to import are read but not imported here (none defines an exception today).
 ROS = ("wc_vibration.nodes",)
 

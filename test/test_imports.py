@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import ast
 from pathlib import Path
+from harness import REPO
 
-PACKAGE = Path(__file__).resolve().parents[1] / "wc_vibration"
+PACKAGE = REPO / "wc_vibration"
 
 
 def _module(path: Path) -> str:
