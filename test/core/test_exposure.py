@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from wc_vibration.core import exposure as ex
+from wc_vibration.core import exposure_live as live
 from wc_vibration.core import weighting as wt
 from wc_vibration.core.errors import InputError
 
@@ -78,7 +79,7 @@ def test_streaming_accumulator_equals_the_whole_record():
     rng = np.random.default_rng(3)
     x = rng.standard_normal(25_000) * 0.5 + sine(0.4, 6.0, 25.0)
     whole = ex.metrics(wt.apply("wk", x, FS), FS)
-    running = ex.RunningExposure(FS, "wk")
+    running = live.RunningExposure(FS, "wk")
     for lo in range(0, x.size, 333):
         running.add(x[lo:lo + 333])
     got = running.figures(daily_hours=8.0)
@@ -107,7 +108,7 @@ def test_seat_percent_and_bad_records():
 
 
 def test_tracker_splits_by_cushion_and_restarts_on_a_rate_change():
-    tracker = ex.ExposureTracker(("seat", "head_neck"))
+    tracker = live.ExposureTracker(("seat", "head_neck"))
     tracker.set_cushion("a")
     x = sine(0.5, 4.0, 4.0)
     stamps = 1_000_000_000 + np.arange(x.size) * 1_000_000
@@ -150,7 +151,7 @@ def test_tracker_keeps_its_rate_through_jittered_stamps():
     jittered = even + rng.integers(-500_000, 500_001, x.size)
     figures = []
     for stamps in (jittered, even):
-        tracker = ex.ExposureTracker(("seat",))
+        tracker = live.ExposureTracker(("seat",))
         for lo, hi in zip([0, *range(20, x.size, 200)], [*range(20, x.size, 200), x.size]):
             tracker.push_block(stamps[lo:hi], x[lo:hi, None])
             tracker.flush()
@@ -165,7 +166,7 @@ def test_tracker_weights_low_rates_exactly():
     """At 100 Hz (a typical seat IMU) the live figures equal the offline exact ones, 2 s late."""
     fs = 100.0
     x = sine(0.5, 18.0, 60.0, fs) + np.random.default_rng(1).standard_normal(6000) * 0.3
-    tracker = ex.ExposureTracker(("seat",))
+    tracker = live.ExposureTracker(("seat",))
     stamps = np.arange(x.size) * 10_000_000
     tracker.set_cushion("a")
     for lo in range(0, x.size, 100):
@@ -192,7 +193,7 @@ def test_tracker_counts_every_sample_when_the_record_ends_or_has_a_gap():
     x = sine(0.4, 5.0, 30.0, fs) + np.random.default_rng(2).standard_normal(3000) * 0.2
     y = sine(0.7, 9.0, 30.0, fs)
     stamps = np.arange(x.size, dtype=np.int64) * 10_000_000
-    tracker = ex.ExposureTracker(("seat",))
+    tracker = live.ExposureTracker(("seat",))
     for lo in range(0, x.size, 250):
         tracker.push_block(stamps[lo:lo + 250], x[lo:lo + 250, None])
         tracker.flush()
@@ -220,7 +221,7 @@ def test_samples_lost_on_the_way_are_no_change_of_rate():
     stamps = np.arange(30_000, dtype=np.int64) * 1_000_000
     kept = stamps[rng.random(stamps.size) > 0.2]
     x = np.sin(2 * np.pi * 4.0 * kept * 1e-9)
-    tracker = ex.ExposureTracker(("seat",))
+    tracker = live.ExposureTracker(("seat",))
     for lo in range(0, kept.size, 800):
         tracker.push_block(kept[lo:lo + 800], x[lo:lo + 800, None])
         tracker.flush()

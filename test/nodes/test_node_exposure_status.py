@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 
-from wc_vibration.core import exposure as ex
+from wc_vibration.core import exposure_live as live
 from wc_vibration.core.daily import times_to_values
 from wc_vibration.nodes.vibration.statuses import exposure_status, figure_numbers
 
 
-def _tracker(seconds: float = 70.0, fs: float = 100.0) -> ex.ExposureTracker:
+def _tracker(seconds: float = 70.0, fs: float = 100.0) -> live.ExposureTracker:
     t = np.arange(int(seconds * fs)) / fs
     x = 1.2 * np.sin(2 * np.pi * 4.0 * t)
-    tracker = ex.ExposureTracker(("seat",))
+    tracker = live.ExposureTracker(("seat",))
     tracker.set_cushion("roho_high_profile")
     tracker.push_block((t * 1e9).astype(np.int64), x[:, None])
     tracker.flush(end=True)

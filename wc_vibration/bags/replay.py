@@ -6,6 +6,9 @@ this module, so the reading, selection, QoS and timing rules are testable withou
 Reading: a bag directory is read storage file by storage file through each file's own topic table (the
 metadata/QoS mismatch trap of bags recorded by older rosbag2 releases, see :mod:`wc_vibration.bags`, cannot
 hide messages), a bare ``.mcap`` / ``.db3`` directly. Messages come out as raw CDR in bag-time order.
+
+One module of ~420 lines: the source, its read-ahead thread and the play clock are one pipeline whose
+hand-offs (a stop, a jump, a pause) are read together; each is a class of its own.
 """
 
 from __future__ import annotations

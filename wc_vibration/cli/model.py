@@ -126,7 +126,7 @@ def cmd_weighting(args: argparse.Namespace) -> int:
     top = min(80.0, 0.45 * args.rate)
     analog = wt.factor(w.name, wt.NOMINAL_HZ)
     inband = wt.NOMINAL_HZ <= top
-    from ..core.exposure import EXACT_BELOW_HZ
+    from ..core.exposure_live import EXACT_BELOW_HZ
 
     digital = np.full(wt.NOMINAL_HZ.size, np.nan)
     digital[inband] = np.abs(wt.digital_response(w.name, args.rate, wt.NOMINAL_HZ[inband]))

@@ -13,6 +13,9 @@ Three pieces, all numpy/scipy:
 
 Parameters are named as the node names them: ``damping``, ``stiffness``, ``mass`` (the cushion's c4, k4, m4)
 and any Table 1 symbol (``c5``, ``k5``, ``m5``, ...).
+
+One module of ~530 lines: the three pieces share the Deviation's weights and the parameters' names and bounds,
+and the fits are defined by that one sum.
 """
 
 from __future__ import annotations

@@ -38,6 +38,8 @@ has one or two distinct intervals per rate (the period rounded down and up), wha
 recovered places lag the sensor's true sampling instants by the smallest latency seen, which no host can
 know; it is constant, and the same for every output. A gap, a jump and a second timeline are the stamp
 gate's (:mod:`.timeline`) to find, before this clock sees the samples.
+
+One class of ~450 lines: settling, releasing and re-phasing are one state machine over the held samples.
 """
 
 from __future__ import annotations

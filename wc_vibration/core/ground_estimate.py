@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
+from .records import finite_record, sample_rate
 from .model import ModelParameters
 from .statespace import model_statespace
 from .stepper import discretize_foh
@@ -105,13 +106,8 @@ def ground_from_frame(frame_accel: np.ndarray, fs_hz: float, recorded_on: ModelP
     -------
     GroundEstimate
     """
-    x = np.asarray(frame_accel, dtype=float)
-    if x.ndim != 1 or x.size < 2:
-        raise InputError(f"a frame record must be 1-D with at least 2 samples, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise InputError(f"the frame record holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
-    if not (np.isfinite(fs_hz) and fs_hz > 0):
-        raise InputError(f"sampling rate {fs_hz!r} Hz must be finite and > 0")
+    x = finite_record(frame_accel, "the frame record")
+    sample_rate(fs_hz)
     if not (np.isfinite(regularisation) and regularisation > 0):
         raise InputError(f"regularisation {regularisation!r} must be finite and > 0")
     n = 2 * x.size

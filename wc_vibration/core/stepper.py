@@ -17,6 +17,9 @@ For displacement input, the accelerations of the segments joined to the base by 
 does: it is estimated by the second-order backward difference over the last three samples (the FOH's
 own slope lags half a sample, which costs ~4 % of the seat acceleration at 3.7 Hz and 1 kHz for frame
 input; the three-point estimate is O(h^2)).
+
+One module of ~440 lines: the per-sample and the block integrator share the discretisation and its cache, and
+are held equal to each other (to ~1e-12) by the tests.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import scipy.linalg
 import scipy.signal
 
 from .errors import InputError
+from .records import finite_record
 from .statespace import StateSpace
 
 from .units import NS_PER_S
@@ -293,11 +297,7 @@ class StreamingIntegrator:
         InputError
             On a non-finite sample, a bad spacing or a stamp not after the previous one (nothing changes).
         """
-        u = np.asarray(u, dtype=float)
-        if u.ndim != 1 or u.size == 0:
-            raise InputError(f"a block must be a non-empty 1-D array, got shape {u.shape}")
-        if not np.all(np.isfinite(u)):
-            raise InputError(f"block holds {int(np.count_nonzero(~np.isfinite(u)))} non-finite samples")
+        u = finite_record(u, "block", min_samples=1)
         if dt_ns <= 0:
             raise InputError(f"block spacing {dt_ns} ns must be > 0")
         rows = np.arange(self.ss.C.shape[0]) if rows is None else np.asarray(rows, dtype=int)

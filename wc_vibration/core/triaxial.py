@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import exposure as ex
+from . import exposure_live as live
 from . import weighting as wt
 from .config import load_yaml
 from .errors import ConfigError, InputError
@@ -147,7 +148,7 @@ def exposure(axes: np.ndarray, fs_hz: float, position: str = "seat", daily_hours
 
 class LiveTriaxial:
     """The live counterpart of :func:`exposure` for one tri-axial channel: one
-    :class:`~wc_vibration.core.exposure.ExposureTracker` per weighting of the position's axes (the node's
+    :class:`~wc_vibration.core.exposure_live.ExposureTracker` per weighting of the position's axes (the node's
     streaming weighting, buffered per sample and weighted in blocks), read out as :func:`assess` reports.
 
     Parameters
@@ -164,7 +165,7 @@ class LiveTriaxial:
         groups: dict[str, list[str]] = {}
         for axis in AXES:
             groups.setdefault(self.factors[axis].weighting, []).append(axis)
-        self.trackers = {w: ex.ExposureTracker(tuple(axes), w, max_gap_s) for w, axes in groups.items()}
+        self.trackers = {w: live.ExposureTracker(tuple(axes), w, max_gap_s) for w, axes in groups.items()}
         for tracker in self.trackers.values():
             tracker.set_cushion("measured")
 
@@ -184,12 +185,12 @@ class LiveTriaxial:
             tracker.reset()
 
     def end_record(self) -> None:
-        """See :meth:`~wc_vibration.core.exposure.ExposureTracker.end_record`."""
+        """See :meth:`~wc_vibration.core.exposure_live.ExposureTracker.end_record`."""
         for tracker in self.trackers.values():
             tracker.end_record()
 
     def new_record(self) -> None:
-        """See :meth:`~wc_vibration.core.exposure.ExposureTracker.new_record`."""
+        """See :meth:`~wc_vibration.core.exposure_live.ExposureTracker.new_record`."""
         for tracker in self.trackers.values():
             tracker.new_record()
 

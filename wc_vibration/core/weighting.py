@@ -27,6 +27,7 @@ import scipy.fft
 import scipy.signal
 
 from .errors import InputError
+from .records import finite_record
 
 Q_BAND = 1 / np.sqrt(2)
 
@@ -137,11 +138,7 @@ def digital_error(weighting: str, fs_hz: float, f_hz: np.ndarray | None = None) 
 
 def apply(weighting: str, signal: np.ndarray, fs_hz: float) -> np.ndarray:
     """Weighted signal by the digital sections (causal, as a logger would), shape as ``signal``."""
-    x = np.asarray(signal, dtype=float)
-    if x.ndim != 1 or x.size == 0:
-        raise InputError(f"signal must be a non-empty 1-D array, got shape {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise InputError(f"signal holds {int(np.count_nonzero(~np.isfinite(x)))} non-finite samples")
+    x = finite_record(signal, "signal", min_samples=1)
     return scipy.signal.sosfilt(sos(weighting, fs_hz), x)
 
 

@@ -48,7 +48,7 @@ _LIVE = {"automatic": LivelinessPolicy.AUTOMATIC, "manual_by_topic": LivelinessP
          "system_default": LivelinessPolicy.SYSTEM_DEFAULT}
 
 
-def qos_profile(qos: Qos) -> QoSProfile:
+def rclpy_qos(qos: Qos) -> QoSProfile:
     """rclpy QoSProfile of a :class:`wc_vibration.bags.replay.Qos`."""
     profile = QoSProfile(history=_HIST[qos.history], depth=qos.depth, reliability=_REL[qos.reliability],
                          durability=_DUR[qos.durability], liveliness=_LIVE[qos.liveliness],
@@ -92,7 +92,7 @@ class BagReplay(Node):
                 continue
             if plan.warning:
                 self.get_logger().warning(f"{topic}: {plan.warning}")
-            self.publishers_[topic] = self.create_publisher(cls, plan.out_topic, qos_profile(plan.qos))
+            self.publishers_[topic] = self.create_publisher(cls, plan.out_topic, rclpy_qos(plan.qos))
         for note in source.notes:
             self.get_logger().warning(note)
         if skipped:

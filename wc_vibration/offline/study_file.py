@@ -3,6 +3,9 @@
 A study file is YAML (``config/study.yaml`` is a commented example). Every problem is one
 :class:`~wc_vibration.core.errors.ConfigError` naming the file and the place in it, e.g.
 ``study.yaml: excitations[1].bags: no file matches 'rides/*.mcap'``.
+
+One module of ~470 lines: every key of the file is checked here, in the order the file reads, so that each
+error names its place.
 """
 
 from __future__ import annotations

@@ -11,7 +11,10 @@ character, no comment lines among the rows): only the columns asked for, typed a
 into numpy without an extra copy. Anything that path refuses — a ragged row, a cell that is no number, a
 comment among the data, whitespace delimiters — is read again line by line, which names the line and the
 column of the first bad cell in a :class:`~wc_vibration.recordings.errors.RecordError`. Both paths give the
-same numbers (``test_text.py``).
+same numbers (test/recordings/test_recordings.py).
+
+One module of ~440 lines: the layout detection, the fast path and the line-by-line path must agree cell for
+cell, and are kept side by side for that.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Float64
 
-from ...core.exposure import ExposureTracker
+from ...core.exposure_live import ExposureTracker
 from ...core.triaxial import LiveTriaxial
 from ...core.units import NS_PER_S
 from .declaration import Settings

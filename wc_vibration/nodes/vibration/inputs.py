@@ -1,7 +1,10 @@
 """The vibration node's input and its per-sample path: the excitation and the measured seat as raw CDR, read at
 fixed offsets, stamped, checked and counted (a rejected sample never touches the state), passed through the stamp
 gate and the recovered sample clock, integrated sample by sample or in blocks, and published
-(``~/accel/<segment>``, ``~/accel_array``)."""
+(``~/accel/<segment>``, ``~/accel_array``).
+
+One class of ~430 lines, kept whole: it is the node's hot path, where every sample goes from the bytes to the
+published outputs, and the stamp gate's verdicts only make sense beside the reads that offer them."""
 
 from __future__ import annotations
 

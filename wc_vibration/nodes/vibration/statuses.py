@@ -10,7 +10,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from ...core.daily import said_hours, times_to_values
-from ...core.exposure import ExposureTracker
+from ...core.exposure_live import ExposureTracker
 from ...recordings import checks
 from ...recordings.errors import RecordError
 
