@@ -33,7 +33,7 @@ for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np  # noqa: E402
 
 from bench_node import print_table  # noqa: E402
-from ros_harness import VENV_BIN, claim_domain, stop  # noqa: E402
+from harness import VENV_BIN, claim_domain, stop  # noqa: E402
 
 
 def best_of(fn, repeats: int = 3) -> tuple[float, object]:

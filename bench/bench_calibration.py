@@ -28,7 +28,7 @@ sys.path.insert(0, str(REPO / "bench"))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 from bench_node import SEGMENTS, Sink, _qos, print_table, wait_matched, wait_until  # noqa: E402
-from ros_harness import claim_domain, node_process  # noqa: E402
+from harness import claim_domain, node_process  # noqa: E402
 
 EXE = Path(sys.executable).with_name("wc-vibration")
 G = 9.80665

@@ -38,7 +38,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "test"))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
-from ros_harness import claim_domain, node_process, stop  # noqa: E402
+from harness import claim_domain, node_process, stop  # noqa: E402
 
 SEGMENTS = ("front_tire", "rear_tire", "frame", "seat", "lower_torso", "viscera", "upper_torso", "head_neck")
 G = 9.80665

@@ -31,7 +31,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 sys.path.insert(0, str(REPO / "bench"))
 
 from bench_node import wait_until  # noqa: E402
-from ros_harness import claim_domain, node_process, stop  # noqa: E402
+from harness import claim_domain, node_process, stop  # noqa: E402
 
 G = 9.80665
 CUSHIONS = ("roho_high_profile", "comfort_mate_foam", "jay_j2_deep_contour", "roho_low_profile")
