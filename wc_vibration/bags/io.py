@@ -213,10 +213,11 @@ class BagWriter:
         from .blocks import writer_class
 
         Writer = writer_class()
+        self.writer = None
         self._atomic = atomic_path(target)
         self.partial = self._atomic.__enter__()
-        self.store = typestore()
         try:
+            self.store = typestore()
             self.writer = Writer(self.partial, version=Writer.VERSION_LATEST, storage_plugin=storage_plugin(storage))
             self.writer.open()
         except BagError:
@@ -225,6 +226,9 @@ class BagWriter:
         except Exception as err:
             self.abort()
             raise BagError(f"{target}: cannot write a bag ({reason(err)})") from None
+        except BaseException:  # Ctrl-C while the bag is opened: the caller holds no writer to abort
+            self.abort()
+            raise
         self.connections: dict[str, object] = {}
 
     def add(self, topic: str, msgtype: str, qos=None) -> None:

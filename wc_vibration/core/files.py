@@ -52,8 +52,8 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     # storage file inside a bag directory is named as rosbag2 names it (<bag>/<bag>_0.mcap or similar).
     scratch = target.parent / f".{target.name}.partial-{os.getpid()}"
     shutil.rmtree(scratch, ignore_errors=True)
-    scratch.mkdir()
-    try:
+    try:  # a Ctrl-C from here on, even while the folder is being made, removes it on the way out
+        scratch.mkdir()
         yield scratch / target.name
         os.replace(scratch / target.name, target)
     finally:
