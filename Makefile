@@ -24,8 +24,10 @@ run: $(STAMP)
 	$(PY) -m wc_vibration.cli transmissibility --cushion all --plot $(OUT)/transmissibility.png
 	$(PY) -m wc_vibration.demo
 
-# The tests run on one pytest worker per core (pytest-xdist); each worker claims its own ROS_DOMAIN_ID.
-TEST_WORKERS ?= auto
+# The tests run on one pytest worker per core and one more (pytest-xdist); each worker claims its own
+# ROS_DOMAIN_ID. Most node tests wait on streams paced in real time rather than compute: on 2 cores the suite
+# took 8:15 on 2 workers and 7:03 on 3 (2026-12-22), every test passing on both.
+TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
 
 test: $(STAMP) browser
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
