@@ -338,7 +338,7 @@ def test_replay_into_the_node_equals_offline_analysis(rclpy_context, course, rel
     live = {s: {} for s in segments}
     subs = [probe.create_subscription(AccelStamped, f"/wc_vibration/accel/{s}", lambda m, s=s: live[s].__setitem__(
         m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, m.accel.linear.z), RELIABLE) for s in segments]
-    node_args = ["-p", "input.type:=accel", "-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=2000",
+    node_args = ["-p", "input.type:=accel", "-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable", "-p", "input.qos_depth:=5000",
                  "-p", "output.qos_depth:=5000", "-p", f"cushion.preset:={cushion}", "-r", "excitation:=/wrc/ground_accel"]
     try:
         with node_process(*node_args) as node_proc:
@@ -369,8 +369,10 @@ def test_a_looped_replay_in_ros2_bag_plays_spellings_is_a_record_per_pass(rclpy_
                               lambda m: previous.append({kv.key: kv.value for kv in m.status[0].values}), LATCHED)
     probe.create_subscription(DiagnosticArray, "/diagnostics", lambda m: replay_status.extend(
         {kv.key: kv.value for kv in s.values} for s in m.status if s.name.startswith("bag_replay")), 10)
+    # a queue that holds a whole pass (4001 messages): on a busy machine the node, subscribed, may still be
+    # starting up when the replay begins, and the first pass must arrive whole for its count below
     node_args = ["-p", "input.type:=accel", "-p", "input.point:=ground", "-p", "input.qos_reliability:=reliable",
-                 "-p", "input.qos_depth:=2000", "-r", "excitation:=/wrc/ground_accel"]
+                 "-p", "input.qos_depth:=5000", "-r", "excitation:=/wrc/ground_accel"]
     try:
         with node_process(*node_args) as node_proc:
             player = _run([bag, "--topics", "/wrc/ground_accel", "-r", "2", "-l", "--qos-profile-overrides-path",
