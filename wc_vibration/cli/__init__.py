@@ -39,7 +39,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     signal.signal(signal.SIGINT, signal.default_int_handler)
     previous_hook, sys.unraisablehook = sys.unraisablehook, _unraisable
-    _COMMAND.update(running=True, swallowed=False)
+    _COMMAND.update(running=True, swallowed=False, run=_COMMAND["run"] + 1)
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -81,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 #: Whether a command is running in :func:`main`, and whether a Ctrl-C was swallowed meanwhile (:func:`_unraisable`).
-_COMMAND = {"running": False, "swallowed": False}
+_COMMAND = {"running": False, "swallowed": False, "run": 0}
 
 
 def _unraisable(unraisable) -> None:
@@ -96,6 +96,7 @@ def _unraisable(unraisable) -> None:
 
         _COMMAND["swallowed"] = True  # main ends the command as interrupted even if it finishes first
         main_id = threading.main_thread().ident
+        run = _COMMAND["run"]  # this command's: a later one (main called again in this process) is not signalled
 
         def in_hook() -> bool:  # whether the main thread is still in this hook (starting this thread included)
             frame = sys._current_frames().get(main_id)
@@ -106,9 +107,9 @@ def _unraisable(unraisable) -> None:
             return False
 
         def again() -> None:  # not while the hook runs: Python would run the handler in it and ignore it again
-            while _COMMAND["running"] and in_hook():
+            while _COMMAND["running"] and _COMMAND["run"] == run and in_hook():
                 time.sleep(0.001)
-            if _COMMAND["running"]:
+            if _COMMAND["running"] and _COMMAND["run"] == run:
                 os.kill(os.getpid(), signal.SIGINT)
 
         threading.Thread(target=again, daemon=True).start()
