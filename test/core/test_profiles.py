@@ -100,7 +100,7 @@ def test_default_course_seat_vibration_is_in_the_measured_range():
 @pytest.mark.parametrize("segment, message", [
     ({"length_m": 5, "obstacle": "pothole"}, "obstacle 'pothole' unknown; valid: threshold"),
     ({"length_m": 5, "surface": "Z"}, "surface 'Z' is not an ISO 8608 class"),
-    ({"length_m": -1}, "'length_m' = -1.0 outside"),
+    ({"length_m": -1}, "'length_m': -1 must be a finite number in (0, 100000]"),
     ({"surface": "A"}, "'length_m' is required"),
     ({"length_m": 1.5, "obstacle": "slats", "count": 6}, "beyond the segment's length_m 1.5"),
 ])

@@ -83,7 +83,7 @@ def test_qos_override_files_are_validated(tmp_path):
     assert replay.load_qos_overrides(good) == {"/a": {"reliability": "best_effort", "history": "keep_all",
                                                       "deadline_ns": 1_000_000_005}}
     for text, expected in (("/a: {reliability: sometimes}", "reliability 'sometimes' unknown"),
-                           ("/a: {depht: 3}", "unknown QoS key(s) ['depht']"),
+                           ("/a: {depht: 3}", "unknown key 'depht'"),
                            ("/a: {depth: 0}", "depth 0 must be an integer >= 1"),
                            ("- /a", "expected a mapping"), ("/a: [1", "not valid YAML")):
         bad = tmp_path / "bad.yaml"

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from .io import open_reader, reason, storage_span
 from .errors import BagError
+from ..core import fields
 from ..core.config import read_mapping
 from .errors import ReplayError
 
@@ -79,15 +80,9 @@ def absolute(topic: str) -> str:
 
 
 def _duration_ns(value, where: str) -> int:
-    if isinstance(value, dict):
-        unknown = set(value) - {"sec", "nsec"}
-        if unknown:
-            raise ReplayError(f"{where}: unknown key(s) {sorted(unknown)}; expected sec, nsec")
-        sec, nsec = value.get("sec", 0), value.get("nsec", 0)
-        if not all(isinstance(v, int) and v >= 0 for v in (sec, nsec)):
-            raise ReplayError(f"{where}: sec and nsec must be integers >= 0, got {value!r}")
-        return int(sec) * 1_000_000_000 + int(nsec)
-    raise ReplayError(f"{where}: expected {{sec: S, nsec: N}}, got {value!r}")
+    fields.mapping(value, where, ("sec", "nsec"), ReplayError, expected="{sec: S, nsec: N}")
+    sec, nsec = (fields.integer(value.get(k, 0), where, label=k, error=ReplayError) for k in ("sec", "nsec"))
+    return sec * 1_000_000_000 + nsec
 
 
 def load_qos_overrides(path: str | Path) -> dict[str, dict]:
@@ -101,21 +96,13 @@ def load_qos_overrides(path: str | Path) -> dict[str, dict]:
     out = {}
     for topic, settings in data.items():
         where = f"--qos-overrides {path}: {topic}"
-        if not isinstance(settings, dict):
-            raise ReplayError(f"{where}: expected a mapping of QoS settings, got {settings!r}")
-        unknown = set(settings) - QOS_KEYS
-        if unknown:
-            raise ReplayError(f"{where}: unknown QoS key(s) {sorted(unknown)}; valid: {', '.join(sorted(QOS_KEYS))}")
+        fields.mapping(settings, where, sorted(QOS_KEYS), ReplayError, expected="a mapping of QoS settings")
         values = {}
         for key, value in settings.items():
             if key in QOS_CHOICES:
-                if str(value).lower() not in QOS_CHOICES[key]:
-                    raise ReplayError(f"{where}: {key} {value!r} unknown; valid: {', '.join(QOS_CHOICES[key])}")
-                values[key] = str(value).lower()
+                values[key] = fields.choice(value, QOS_CHOICES[key], where, label=key, error=ReplayError)
             elif key == "depth":
-                if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                    raise ReplayError(f"{where}: depth {value!r} must be an integer >= 1")
-                values[key] = value
+                values[key] = fields.integer(value, where, minimum=1, label="depth", error=ReplayError)
             elif key == "avoid_ros_namespace_conventions":
                 values[key] = bool(value)
             else:

@@ -85,7 +85,7 @@ def day_of(args: argparse.Namespace, file: str) -> tuple[dict, list[dict], list[
     import copy
     from pathlib import Path
 
-    from ..core import daily
+    from ..core import daily, fields
     from ..core.config import read_mapping
     from ..core.errors import ConfigError
 
@@ -100,13 +100,8 @@ def day_of(args: argparse.Namespace, file: str) -> tuple[dict, list[dict], list[
         place = f"{where}: parts[{i}]"
         if not isinstance(part, dict) or "source" not in part or "hours" not in part:
             raise CliError(f"{place}: needs source and hours")
-        extra = sorted(set(part) - {"source", "hours", *PART_OPTIONS})
-        if extra:
-            raise CliError(f"{place}: unknown key {extra[0]!r} (valid: source, hours, {', '.join(PART_OPTIONS)})")
-        try:
-            hours = positive_float(str(part["hours"]))
-        except argparse.ArgumentTypeError as err:
-            raise CliError(f"{place}: hours {err}") from None
+        fields.known_keys(part, ("source", "hours", *PART_OPTIONS), place, CliError)
+        hours = fields.number(part["hours"], f"{place}: hours", low=0.0, error=CliError)
         one = copy.copy(args)
         one.hours = hours
         for key in PART_OPTIONS:

@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from . import fields
 from .config import load_yaml, read_mapping
 from .files import atomic_file
 from .errors import ConfigError, UnknownCushionError
@@ -113,9 +114,7 @@ def load_library(path: str | os.PathLike[str]) -> dict[str, Cushion]:
         entries = {}
     if not isinstance(entries, dict):
         raise ConfigError(f"{label}: 'presets' must be a mapping of cushion names")
-    unknown = sorted(set(data) - {"presets"})
-    if unknown:
-        raise ConfigError(f"{label}: unknown key {unknown[0]!r} (a library holds 'presets')")
+    fields.known_keys(data, ("presets",), label)
     out = _entries(entries, str(path))
     clash = sorted(set(out) & set(presets()))
     if clash:

@@ -13,6 +13,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from . import fields
 from .config import load_yaml
 from .errors import ConfigError
 from .model import LINKS
@@ -122,13 +123,9 @@ def from_mapping(raw: str | Mapping, where: str) -> Occupant:
         return paper()
     if not isinstance(raw, Mapping):
         raise ConfigError(f"{where}: expected 'paper' or a mapping with body_mass_kg or seated_mass_kg, got {raw!r}")
-    unknown = sorted(set(raw) - {"name", "body_mass_kg", "seated_mass_kg"})
-    if unknown:
-        raise ConfigError(f"{where}: unknown key {unknown[0]!r} (valid: name, body_mass_kg, seated_mass_kg)")
-    try:
-        masses = {k: (None if raw.get(k) is None else float(raw[k])) for k in ("body_mass_kg", "seated_mass_kg")}
-    except (TypeError, ValueError):
-        raise ConfigError(f"{where}: a mass must be a number") from None
+    fields.known_keys(raw, ("name", "body_mass_kg", "seated_mass_kg"), where)
+    masses = {k: (None if raw.get(k) is None else fields.number(raw[k], f"{where}: {k}"))
+              for k in ("body_mass_kg", "seated_mass_kg")}
     try:
         return occupant(raw.get("name"), **masses)
     except ConfigError as err:

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from . import fields
 from .config import config_dir, read_yaml
 from .errors import ConfigError
 from .units import G
@@ -96,16 +97,12 @@ class Profile:
 
 def _number(raw: dict, key: str, where: str, default: Any = None, low: float = 0.0, high: float = np.inf,
             strict_low: bool = True) -> float:
+    """``raw[key]`` (or ``default``) checked by :func:`fields.number`; a missing key without a default is
+    refused."""
     value = raw.get(key, default)
     if value is None:
         raise ConfigError(f"{where}: '{key}' is required")
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{where}: '{key}' = {value!r} is not a number") from None
-    if not np.isfinite(value) or value > high or (value <= low if strict_low else value < low):
-        raise ConfigError(f"{where}: '{key}' = {value!r} outside ({low:g}, {high:g}]")
-    return value
+    return fields.number(value, f"{where}: '{key}'", low=low, high=high, low_open=strict_low)
 
 
 def _level(raw: dict, where: str, default: float) -> float:
@@ -131,13 +128,12 @@ def parse_course(raw: dict, source: str = "") -> Course:
     segments = []
     for i, item in enumerate(raw["segments"] or []):
         w = f"{where}: segment {i + 1}"
-        if not isinstance(item, dict):
-            raise ConfigError(f"{w}: expected a mapping, got {item!r}")
+        fields.mapping(item, w)
         name = str(item.get("name", f"segment_{i + 1}"))
         w = f"{where}: segment {i + 1} ({name})"
         obstacle = item.get("obstacle")
-        if obstacle is not None and obstacle not in OBSTACLES:
-            raise ConfigError(f"{w}: obstacle {obstacle!r} unknown; valid: {', '.join(OBSTACLES)}")
+        if obstacle is not None:
+            obstacle = fields.choice(obstacle, OBSTACLES, w, label="obstacle")
         spec = {k: v for k, v in item.items() if k not in ("name", "length_m", "surface", "gd_n0", "obstacle")}
         segments.append(Segment(name, _number(item, "length_m", w, high=1e5), _level(item, w, base), obstacle,
                                 spec))
@@ -161,9 +157,7 @@ def parse_course(raw: dict, source: str = "") -> Course:
 def _validated(course: Course) -> Course:
     where = course.source or course.name
     for key, high in (("speed_m_s", 10.0), ("rate_hz", 1e5)):
-        value = getattr(course, key)
-        if not (np.isfinite(value) and 0 < value <= high):
-            raise ConfigError(f"{where}: {key} = {value!r} outside (0, {high:g}]")
+        fields.number(getattr(course, key), f"{where}: '{key}'", low=0.0, high=high)
     lo, hi = course.band_cycles_per_m
     if not 0 < lo < hi:
         raise ConfigError(f"{where}: band_cycles_per_m {course.band_cycles_per_m} must be 0 < low < high")

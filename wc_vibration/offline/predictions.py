@@ -241,7 +241,7 @@ def describe(result: dict) -> list[str]:
              else f"figures of the {u['cushion_set']} cushion set (the c4/k4 that reproduce Table 4's measured peaks)",
              f"interval: the lowest and highest seat VDV over both cushion sets (simulation: Table 2; measured: "
              f"Table 4's measured peaks) x {who}"
-             + (f" x the calibrated cushion's 95 % interval" if u["calibrated"] else "")
+             + (" x the calibrated cushion's 95 % interval" if u["calibrated"] else "")
              + "; cushions whose intervals overlap share a group: not distinguishable on this ride"]
     share = band["outside_fraction"]
     if share is not None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import glob
 import hashlib
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..core import cushions, occupants, profiles
+from ..core import cushions, fields, occupants, profiles
 from ..core.errors import ConfigError, UnknownCushionError
 from ..core.occupants import Occupant
 from ..core.inputs import POINTS
@@ -130,44 +130,19 @@ class _Where:
     def __init__(self, path: Path) -> None:
         self.file = path.name
 
+    def at(self, place: str) -> str:
+        """How a message names ``place`` (a dotted path in the file; "" for the file itself)."""
+        return f"{self.file}: {place}" if place else self.file
+
     def error(self, place: str, message: str) -> ConfigError:
-        return ConfigError(f"{self.file}: {place}: {message}" if place else f"{self.file}: {message}")
-
-
-def _keys(raw: Any, allowed: Sequence[str], place: str, where: _Where) -> Mapping:
-    if not isinstance(raw, Mapping):
-        raise where.error(place, f"expected a mapping, got {type(raw).__name__}")
-    for key in raw:
-        if key not in allowed:
-            raise where.error(place, f"unknown key {key!r} (valid: {', '.join(allowed)})")
-    return raw
-
-
-def _list(raw: Any, place: str, where: _Where) -> list:
-    if isinstance(raw, (str, int, float)) or raw is None:
-        return [] if raw is None else [raw]
-    if not isinstance(raw, list):
-        raise where.error(place, f"expected a list, got {type(raw).__name__}")
-    return raw
-
-
-def _positive(raw: Any, place: str, where: _Where) -> float:
-    try:
-        value = float(raw)
-    except (TypeError, ValueError):
-        raise where.error(place, f"{raw!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0:
-        raise where.error(place, f"{raw!r} must be a finite number > 0")
-    return value
+        return ConfigError(f"{self.at(place)}: {message}")
 
 
 def _range(raw: Any, place: str, where: _Where) -> tuple[float, float, int]:
     if not isinstance(raw, list) or len(raw) != 3:
         raise where.error(place, f"expected [low, high, n], got {raw!r}")
-    low, high = (_positive(v, place, where) for v in raw[:2])
-    n = raw[2]
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise where.error(place, f"n = {n!r} must be an integer >= 1")
+    low, high = (fields.number(v, where.at(place), low=0.0) for v in raw[:2])
+    n = fields.integer(raw[2], where.at(place), minimum=1, label="n =")
     if high < low or (n > 1 and high == low):
         raise where.error(place, f"high {high:g} must be above low {low:g}")
     return low, high, n
@@ -175,7 +150,7 @@ def _range(raw: Any, place: str, where: _Where) -> tuple[float, float, int]:
 
 def _grid(raw: Any, where: _Where) -> Grid:
     place = "cushions.grid"
-    raw = _keys(raw, ("damping", "stiffness", "spacing", "mass"), place, where)
+    raw = fields.mapping(raw, where.at(place), ("damping", "stiffness", "spacing", "mass"))
     for key in ("damping", "stiffness"):
         if key not in raw:
             raise where.error(place, f"'{key}: [low, high, n]' is required")
@@ -186,7 +161,7 @@ def _grid(raw: Any, where: _Where) -> Grid:
     if mass == "m4":
         mass = cushions.get(cushions.default_preset()).mass
     grid = Grid(_range(raw["damping"], f"{place}.damping", where), _range(raw["stiffness"], f"{place}.stiffness",
-                where), spacing, _positive(mass, f"{place}.mass", where))
+                where), spacing, fields.number(mass, where.at(f"{place}.mass"), low=0.0))
     try:
         for c in (grid.damping[0], grid.damping[1]):
             for k in (grid.stiffness[0], grid.stiffness[1]):
@@ -197,15 +172,15 @@ def _grid(raw: Any, where: _Where) -> Grid:
 
 
 def _cushions(raw: Any, base: Path, where: _Where) -> tuple[list[cushions.Cushion], Grid | None, str]:
-    raw = _keys(raw if raw is not None else {"names": ["presets"]}, ("names", "set", "library", "grid"), "cushions",
-                where)
+    raw = fields.mapping(raw if raw is not None else {"names": ["presets"]}, where.at("cushions"),
+                         ("names", "set", "library", "grid"))
     cushion_set = str(raw.get("set") or cushions.DEFAULT_SET)
     try:
         cushions.check_set(cushion_set)
     except ConfigError as err:
         raise where.error("cushions.set", str(err)) from None
     libraries = []
-    for i, entry in enumerate(_list(raw.get("library"), "cushions.library", where)):
+    for i, entry in enumerate(fields.listing(raw.get("library"), where.at("cushions.library"))):
         path = _path(entry, base)
         if not Path(path).is_file():
             raise where.error(f"cushions.library[{i}]", f"no such file {entry!r}")
@@ -215,7 +190,7 @@ def _cushions(raw: Any, base: Path, where: _Where) -> tuple[list[cushions.Cushio
     except ConfigError as err:
         raise where.error("cushions.library", str(err)) from None
     chosen: dict[str, cushions.Cushion] = {}
-    for i, name in enumerate(_list(raw.get("names"), "cushions.names", where)):
+    for i, name in enumerate(fields.listing(raw.get("names"), where.at("cushions.names"))):
         name = str(name)
         if name == "presets":
             chosen.update(cushions.presets(cushion_set))
@@ -282,7 +257,7 @@ def _read_options(raw: Mapping, kind: str, place: str, where: _Where) -> tuple[t
 def _matches(raw: Mapping, key: str, place: str, base: Path, where: _Where, what: str) -> list[tuple[int, str, str]]:
     """(index, entry, path) of every path or glob match of ``raw[key]``."""
     out = []
-    for j, entry in enumerate(_list(raw[key], f"{place}.{key}", where)):
+    for j, entry in enumerate(fields.listing(raw[key], where.at(f"{place}.{key}"))):
         pattern = _path(entry, base)
         matches = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
         if not matches:
@@ -365,13 +340,12 @@ def _course_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) 
         course = profiles.load_course(path)
     except ConfigError as err:
         raise where.error(f"{place}.course", str(err)) from None
-    speeds = [_positive(v, f"{place}.speeds_m_s", where) for v in _list(raw.get("speeds_m_s"), f"{place}.speeds_m_s", where)] \
-        or [course.speed_m_s]
-    seeds = _list(raw.get("seeds"), f"{place}.seeds", where) or [course.seed]
+    at = where.at(f"{place}.speeds_m_s")
+    speeds = [fields.number(v, at, low=0.0) for v in fields.listing(raw.get("speeds_m_s"), at)] or [course.speed_m_s]
+    seeds = fields.listing(raw.get("seeds"), where.at(f"{place}.seeds")) or [course.seed]
     out = []
     for seed in seeds:
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise where.error(f"{place}.seeds", f"{seed!r} must be an integer >= 0")
+        fields.integer(seed, where.at(f"{place}.seeds"))
         for speed in speeds:
             try:
                 variant = course.with_options(speed_m_s=speed, seed=seed)
@@ -385,15 +359,16 @@ def _course_sources(raw: Mapping, i: int, name: str, base: Path, where: _Where) 
 
 
 def _excitations(raw: Any, base: Path, where: _Where) -> list[Source]:
-    raw = _list(raw, "excitations", where)
+    raw = fields.listing(raw, where.at("excitations"))
     if not raw:
         raise where.error("excitations", "at least one excitation (bags or course) is required")
     sources: list[Source] = []
     names: set[str] = set()
     for i, entry in enumerate(raw):
         place = f"excitations[{i}]"
-        entry = _keys(entry, ("name", "bags", "files", "topic", "input_type", "point", "recorded_on", "course",
-                              "speeds_m_s", "seeds", *READ_KEYS["file"]), place, where)
+        entry = fields.mapping(entry, where.at(place), ("name", "bags", "files", "topic", "input_type", "point",
+                                                        "recorded_on", "course", "speeds_m_s", "seeds",
+                                                        *READ_KEYS["file"]))
         if sum(k in entry for k in ("bags", "files", "course")) != 1:
             raise where.error(place, "give one of 'bags' (with topic and input_type), 'files' (text recordings, "
                               "with their columns) or 'course'")
@@ -442,27 +417,28 @@ def load(path: str | Path) -> Study:
         mark = getattr(err, "problem_mark", None)
         line = f"line {mark.line + 1}" if mark is not None else ""
         raise where.error(line, f"not valid YAML ({getattr(err, 'problem', None) or err})") from None
-    raw = _keys(raw, TOP_KEYS, "", where)
+    raw = fields.mapping(raw, where.at(""), TOP_KEYS)
     base = path.resolve().parent
     chosen, grid, cushion_set = _cushions(raw.get("cushions"), base, where)
     people = [occupants.from_mapping(e, f"{where.file}: occupants[{i}]")
-              for i, e in enumerate(_list(raw.get("occupants"), "occupants", where) or [occupants.PAPER])]
+              for i, e in enumerate(fields.listing(raw.get("occupants"), where.at("occupants")) or [occupants.PAPER])]
     if len({p.name for p in people}) < len(people):
         raise where.error("occupants", "two occupants have the same name")
-    metrics = [str(m) for m in _list(raw.get("metrics"), "metrics", where)] or list(DEFAULT_METRICS)
+    metrics = [str(m) for m in fields.listing(raw.get("metrics"), where.at("metrics"))] or list(DEFAULT_METRICS)
     for i, m in enumerate(metrics):
         if m not in METRICS:
             raise where.error(f"metrics[{i}]", f"unknown metric {m!r} (valid: {', '.join(METRICS)})")
-    hours = _positive(raw.get("hours", 8.0), "hours", where)
+    hours = fields.number(raw.get("hours", 8.0), where.at("hours"), low=0.0)
     per_task = raw.get("cushions_per_task")
-    if per_task is not None and (isinstance(per_task, bool) or not isinstance(per_task, int) or per_task < 1):
-        raise where.error("cushions_per_task", f"{per_task!r} must be an integer >= 1 (or absent: automatic)")
+    if per_task is not None:
+        fields.integer(per_task, where.at("cushions_per_task"), minimum=1)
     return Study(name=str(raw.get("name") or path.stem), path=path.resolve(),
                  sha256=hashlib.sha256(text.encode()).hexdigest(), text=text, cushions=tuple(chosen), grid=grid,
                  occupants=tuple(people), sources=tuple(_excitations(raw.get("excitations"), base, where)),
                  metrics=tuple(metrics), hours=hours, cushions_per_task=per_task,
                  max_static_deflection_m=(None if raw.get("max_static_deflection_m") is None else
-                                          _positive(raw["max_static_deflection_m"], "max_static_deflection_m", where)),
+                                          fields.number(raw["max_static_deflection_m"],
+                                                        where.at("max_static_deflection_m"), low=0.0)),
                  cushion_set=cushion_set)
 
 
