@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from harness.instruments import receipt_jitter, receipt_stalls, usb_bursts
+from harness.instruments import late_spell, receipt_jitter, receipt_stalls, usb_bursts
 from wc_vibration.core.clock import SampleClock, lower_support_line
 
 T = 5_000_000  # 200 Hz
@@ -115,6 +115,21 @@ def test_lost_samples_in_bursts_are_found_from_the_envelope_within_a_second_and_
     for lost in (500, 1500, 3000):
         settled[(np.flatnonzero(keep) >= lost) & (np.flatnonzero(keep) < lost + 300)] = False  # 1.5 s after
     assert offset_spread(t[settled], true[keep][settled]) < 50_000  # the refit starts over after each
+
+
+@pytest.mark.parametrize("extra_ms", [1.5, 2.5, 3.0, 3.5])
+def test_a_host_late_for_a_while_is_no_loss(extra_ms):
+    """USB bursts whose host gets 0.3-0.7 periods later on every read for 1.5 s (longer than the envelope), then
+    on time again: nothing counted lost, no output interval that the exposure would count as a sample missed
+    (1.5 periods or more), and the places back on the sensor's grid once the host is."""
+    true = grid(2400)
+    stamps = late_spell(usb_bursts(true), 3.0, 1.5, int(extra_ms * 1e6))
+    clock, t, _ = recover(stamps)
+    assert clock.lost == 0 and clock.rate_changes == 0
+    assert np.diff(t).max() < 1.5 * T
+    assert clock.period_ns == pytest.approx(T, rel=1e-4)
+    after = slice(7 * 200, None)  # 2.5 s after the spell
+    assert offset_spread(t[after], true[after]) < 50_000
 
 
 @pytest.mark.parametrize("stamping", [lambda t: t, usb_bursts])

@@ -460,6 +460,14 @@ def receipt_stalls(sampled_ns: np.ndarray, stalls_per_s: float = 2.0, longest_ns
     return np.maximum.accumulate(stamps) + np.arange(n)
 
 
+def late_spell(stamps_ns: np.ndarray, start_s: float, length_s: float, extra_ns: int) -> np.ndarray:
+    """Receipt stamps [ns] of a host that is ``extra_ns`` later for ``length_s`` from ``start_s`` after the first
+    stamp (a loaded machine whose driver thread gets the CPU late on every read for a while), then on time again."""
+    t = (stamps_ns - stamps_ns[0]) / 1e9
+    late = (t >= start_s) & (t < start_s + length_s)
+    return np.maximum.accumulate(stamps_ns + late * np.int64(extra_ns)) + np.arange(stamps_ns.size)
+
+
 def broadband(t: np.ndarray, seed: int = 7, n: int = 60) -> np.ndarray:
     """A band-limited broadband vertical acceleration [m/s^2] at any times t [s]: sines 0.5-60 Hz with random
     phases, Wk-relevant content dominating (amplitudes falling with frequency)."""

@@ -25,8 +25,9 @@ The index ``k`` is the sample's count since the clock settled, plus the samples 
   later than its place by more than half a period is held for one sample: if the next one is late by as much,
   samples were lost on the way and both move on by that count; if not, it was only late (a stalled callback).
 - **Every** :data:`BLOCK_S`: the smallest residual of the block is kept (the envelope). When the envelope of
-  the last :data:`ENVELOPE_S` has risen above the line by half a period or more, that many samples were lost
-  (bursty stamps cannot show a loss sooner); a smaller rise beyond the tolerance moves the phase up. The
+  the last :data:`ENVELOPE_S` has risen above the line by whole periods (within :data:`LOSS_TOLERANCE`), that
+  many samples were lost (bursty stamps cannot show a loss sooner); any other rise beyond the tolerance is a
+  host that became later, and moves the phase up, by at most :data:`PHASE_STEP_UP` of a period a block. The
   period is refitted on the envelope points of the last ``window_s``, so a sensor clock that drifts against
   ROS time is followed. Two blocks in a row in which most samples needed a correction are a change of rate:
   the clock starts over and settles on what comes next.
@@ -67,6 +68,12 @@ ENVELOPE_BLOCKS = round(ENVELOPE_S / BLOCK_S)
 WINDOW_S = 10.0
 #: A residual within this share of a period is no reason to move the line.
 PHASE_TOLERANCE = 0.05
+#: An envelope risen by whole periods within this share of one is a loss; by any other amount it is a host that
+#: became later (a loaded machine stamping on receipt), and the phase follows it.
+LOSS_TOLERANCE = 0.25
+#: The phase moves up by at most this share of a period per block, so that no output interval comes out 1.5
+#: periods long (which the exposure would count as a sample missed) for a host that was only late.
+PHASE_STEP_UP = 0.25
 #: Residuals within this share of a period over the envelope make stamps *timely* (per-sample loss check).
 TIMELY_SPREAD = 0.25
 #: ... and a stream settles early (after SETTLE_MIN_SAMPLES) only when its intervals are within this share.
@@ -410,17 +417,20 @@ class SampleClock:
         if full and len(rises) >= 3 and all(b - a > 0.5 * period for a, b in zip(rises, rises[1:])):
             self.rate_changes += 1  # later every block: the sensor is slower than the clock
             return self._settle_anew()
-        if full and floor >= 0.5 * period:  # the envelope rose by whole periods: samples were lost
+        whole = int(round(floor / period))
+        if full and whole >= 1 and abs(floor - whole * period) <= LOSS_TOLERANCE * period:
+            # the envelope rose by whole periods: samples were lost
             out = self._release_pending()
-            lost = int(round(floor / period))
+            lost = whole
             self.lost += lost
             self.losses += 1
             self._k += lost
             floor -= lost * period
             self._recent.clear()  # the points before the loss carry other indices
             self._history.clear()
-        if full and floor > PHASE_TOLERANCE * period:  # the envelope drifted up: so does the phase
-            self._anchor_k, self._anchor_t = self._k, self._place(self._k) + floor
+        if full and floor > PHASE_TOLERANCE * period:  # the envelope drifted up: so does the phase, by steps
+            # no output interval can absorb whole (a host late for a while is not a loss)
+            self._anchor_k, self._anchor_t = self._k, self._place(self._k) + min(floor, PHASE_STEP_UP * period)
             self.phase_steps += 1
         if len(self._history) >= 4 and self._history[-1][0] - self._history[0][0] >= REFIT_MIN_S * 1e9 / period:
             k = np.array([kk for kk, _ in self._history], dtype=np.int64)
