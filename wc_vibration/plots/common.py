@@ -50,10 +50,11 @@ def at_least(fig, size_pt: float = PAGE_MIN_FONT_PT) -> float:
 
 
 def smallest_font(fig) -> float:
-    """The smallest size [pt] of the texts ``fig`` draws (visible and not empty), after a draw."""
+    """The smallest size [pt] of the texts ``fig`` draws (visible and not empty), after a draw (the layout and
+    every text placed, nothing rasterised: the sizes do not depend on pixels)."""
     import matplotlib.text
 
-    fig.canvas.draw()
+    fig.draw_without_rendering()
     sizes = [t.get_fontsize() for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text().strip()]
     return float(min(sizes)) if sizes else float("nan")
 
