@@ -40,3 +40,22 @@ def test_comparison_figure_has_one_quantity_per_axis_and_one_colour_per_cushion(
     comfort = [t.get_text().strip() for t in bars[1].texts]  # the comfort band beside the a_w it comes from
     assert comfort == [r["comfort"] for r in rows] and not bars[0].texts
     assert any(t.get_text() == "course small; Wk; 4 h/day" for t in fig.texts)
+    assert curves.get_title().endswith("cushion values: simulation set (Table 2 as published); ranked by seat VDV")
+
+
+def test_the_ranking_figure_says_which_cushion_values_it_rests_on():
+    """Table 2's values and Table 4's measured peaks rank the cushions almost oppositely: the curves' title names
+    the set the rows come from (read from the cushions themselves where a row does not say) and how the cushions
+    are placed."""
+    from wc_vibration.core import cushions
+    from wc_vibration.plots.comparison import resting_on
+
+    measured = cushions.presets("measured")["roho_high_profile"]
+    assert resting_on([{"cushion": "x", "cushion_object": measured, "rank_group": 1}]) == (
+        "cushion values: measured set (the c4/k4 that reproduce Table 4's measured peaks); groups of seat VDV "
+        "(intervals over both sets that overlap share a group)")
+    assert resting_on([{"cushion": "meridian_wave", "rank": 1}]) == \
+        "cushion values: simulation set (Table 2 as published); ranked by seat VDV"
+    own = cushions.Cushion("mine", "Mine", 1500.0, 60000.0, measured.mass, source="lib.yaml")
+    assert resting_on([{"cushion": "mine", "cushion_object": own, "rank": 1}]) == \
+        "cushion values: library lib.yaml; ranked by seat VDV"

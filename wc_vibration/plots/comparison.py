@@ -104,8 +104,13 @@ def comparison_figure(rows: Sequence[dict], caption: str, page: bool = False):
         bx.plot(f, seat_transmissibility(cushion.parameters(body), f), color=colour, lw=1.4, ls=styles[n % 4],
                 marker=markers[n % 8], markevery=(n * 7, 50), markersize=4, label=label)
     bx.set_xlim(0, 20.0)
-    bx.set_title("Model seat transmissibility of each cushion (shaded: 3-4 Hz, the paper's resonance band)",
-                 fontsize=8.5)
+    basis = resting_on(rows)
+    if page:  # the page is narrower than the figure alone
+        import textwrap
+
+        basis = textwrap.fill(basis, 110)
+    bx.set_title("Model seat transmissibility of each cushion (shaded: 3-4 Hz, the paper's resonance band)\n"
+                 + basis, fontsize=8.5)
     bx.set_xlabel("frequency [Hz]", fontsize=8)
     bx.set_ylabel("model T_seat = |Z4/Z3| [-]", fontsize=8)
     bx.grid(alpha=0.3)
@@ -121,6 +126,30 @@ def comparison_figure(rows: Sequence[dict], caption: str, page: bool = False):
     bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), title=legend_title, title_fontsize=7.5)
     fig.text(0.5, 0.015, caption, ha="center", fontsize=8.5)
     return fig
+
+
+#: What each cushion parameter set is, for the line that says what a figure's ranking rests on.
+SET_WORDS = {"simulation": "Table 2 as published", "measured": "the c4/k4 that reproduce Table 4's measured peaks"}
+
+
+def resting_on(rows: Sequence[dict]) -> str:
+    """What the ranking of ``rows`` rests on: the cushion parameter set its values and curves come from, and how
+    the cushions are placed (by seat VDV; with ``rank_group``: groups of cushions whose intervals overlap)."""
+    sets = sorted({str(r.get("cushion_set") or _set_of(r)) for r in rows})
+    said = "; ".join(f"{name} set ({SET_WORDS[name]})" if name in SET_WORDS else name for name in sets)
+    placed = ("groups of seat VDV (intervals over both sets that overlap share a group)" if "rank_group" in rows[0]
+              else "ranked by seat VDV")
+    return f"cushion values: {said}; {placed}"
+
+
+def _set_of(row: dict) -> str:
+    from ..core import cushions as cu
+
+    cushion = row.get("cushion_object") or cu.get(row["cushion"])
+    for name, file in cu.SETS.items():
+        if cushion.source == f"config/{file}":
+            return name
+    return f"library {cushion.source}"
 
 
 def plot_comparison(rows: Sequence[dict], path, caption: str) -> None:
