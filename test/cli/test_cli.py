@@ -110,7 +110,7 @@ def test_cushions_listing():
         (["transmissibility", "--cushion", "all", "--mass", "2"], "not to --cushion all"),
         (["transmissibility", "--cushion", "meridian_wave", "--stiffness", "1e12"], "k4 = 1e+12 N/m exceeds the bound"),
         (["modes", "--cushion", "nope"], "unknown cushion 'nope'"),
-        (["transmissibility", "--plot", "/nonexistent-dir/x.png"], "No such file or directory"),
+        (["transmissibility", "--plot", "/dev/null/x.png"], "/dev/null: cannot make the output's folder"),
         (["frobnicate"], "invalid choice: 'frobnicate'"),
         ([], "the following arguments are required: command"),
     ],
@@ -132,3 +132,25 @@ def test_tables_show_both_the_id_and_the_label():
         assert header.split()[:2] == ["cushion", "label"]
         for preset in cushions.presets().values():
             assert any(line.startswith(preset.name) and preset.label in line for line in lines), (args, preset.name)
+
+
+def test_an_output_makes_its_folder_and_one_that_cannot_be_made_is_named(tmp_path):
+    """``profile --out out/ride`` from a folder without out/ (the README's tour run from anywhere, as
+    ``ros2 bag record -o`` does) and ``--plot a/b/x.png`` make their folders; a file in the way of the folder is
+    one line naming that folder, not the hidden partial file, and leaves nothing behind."""
+    from harness import one_line_error, run_cli
+
+    from wc_vibration.bags import topics
+
+    done = run_cli(["profile", "--out", "out/ride"], cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "/wrc/ground_accel" in topics(tmp_path / "out" / "ride")
+    done = run_cli(["transmissibility", "--cushion", "meridian_wave", "--plot", tmp_path / "a" / "b" / "x.png"])
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "a" / "b" / "x.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (tmp_path / "file").write_text("in the way")
+    for args in (["profile", "--out", tmp_path / "file" / "ride"],
+                 ["transmissibility", "--cushion", "meridian_wave", "--plot", tmp_path / "file" / "x.png"]):
+        line = one_line_error(run_cli(args), f"{tmp_path / 'file'}: cannot make the output's folder")
+        assert "partial" not in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "file", "out"]

@@ -34,20 +34,32 @@ def follow_umask(fd: int) -> None:
     os.fchmod(fd, 0o666 & ~umask())
 
 
+def output_folder(target: Path) -> None:
+    """Make the folder ``target`` goes into, with its parents, as ``ros2 bag record -o a/b`` does; OutputError
+    naming the folder if it cannot be made (a file in the way, no permission)."""
+    folder = target.parent
+    if folder.is_dir():
+        return
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise OutputError(f"{folder}: cannot make the output's folder ({err.strerror or err})") from None
+
+
 @contextmanager
 def atomic_path(target: str | Path) -> Iterator[Path]:
-    """A hidden sibling path to write to; moved onto ``target`` only if the block completes.
+    """A hidden sibling path to write to; moved onto ``target`` only if the block completes. The target's folder
+    is made if it does not exist.
 
     Raises
     ------
     OutputError
-        If ``target`` exists already (nothing is overwritten) or its folder does not exist.
+        If ``target`` exists already (nothing is overwritten) or its folder cannot be made.
     """
     target = Path(target)
     if target.exists():
         raise OutputError(f"{target}: exists already; remove it or choose another output path")
-    if not target.parent.is_dir():
-        raise OutputError(f"{target.parent}: no such directory for the output")
+    output_folder(target)
     # A hidden folder beside the target holds the partial output under the target's own name, so the
     # storage file inside a bag directory is named as rosbag2 names it (<bag>/<bag>_0.mcap or similar).
     scratch = target.parent / f".{target.name}.partial-{os.getpid()}"
@@ -66,12 +78,14 @@ def atomic_file(target: str | Path) -> Iterator[Path]:
     existing file is replaced; an interrupted or failed write leaves the old file or nothing).
 
     A target that is a link or not a regular file (``/dev/stdout``, a pipe) is written directly: renaming onto
-    it would replace the link, not write through it.
+    it would replace the link, not write through it. The target's folder is made if it does not exist
+    (OutputError if it cannot be).
     """
     target = Path(target)
     if target.is_symlink() or (target.exists() and not target.is_file()):
         yield target
         return
+    output_folder(target)
     partial = target.parent / f".{target.name}.partial-{os.getpid()}{target.suffix}"
     try:
         yield partial
