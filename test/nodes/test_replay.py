@@ -494,6 +494,22 @@ def test_a_short_replay_ends_cleanly_every_time_and_waits_only_for_topics_with_m
                 stop(proc)
             assert proc.returncode == 0 and "Traceback" not in out and "InvalidHandle" not in out, (run, out)
             assert "no subscriber" not in out, out  # it waited for /chatter alone, not for /parameter_events
+            assert "before the topic had any subscriber" not in out, out
     finally:
         node.destroy_node()
     assert len(got) >= 3
+
+
+def test_messages_sent_before_any_subscriber_are_counted_and_said(rclpy_context, talker_like):
+    """A replay with nobody listening on /chatter (as the README's tour can be, started before the node has
+    matched): exit 0, and a warning that all 10 went out before the topic had a subscriber, naming
+    --wait-for-subscribers."""
+    proc = _run([talker_like, "--topics", "/chatter"])
+    try:
+        proc.wait(timeout=120)
+        out = proc.stdout.read()
+    finally:
+        stop(proc)
+    assert proc.returncode == 0, out
+    assert ("bag_replay: warning: 10 on /chatter went out before the topic had any subscriber, so a subscriber "
+            "that matched later missed them (--wait-for-subscribers S waits for one)") in out, out

@@ -79,6 +79,8 @@ class BagReplay(Node):
         # held at the start time until playback begins (waits and --delay do not advance /clock)
         self.clock = PlayClock(source.begin_ns, options.rate, paused=True)
         self.published: Counter = Counter()
+        self.unheard: Counter = Counter()  # published before the topic had a subscriber
+        self.heard: set[str] = set()
         self.loops = 0
         self.state = "starting"
         self._pending = None
@@ -186,6 +188,7 @@ class BagReplay(Node):
         values = {"progress_percent": f"{100 * frac:.1f}", "bag_time_s": f"{played_s:.3f}",
                   "span_s": f"{(self.source.stop_ns - self.source.begin_ns) / 1e9:.3f}",
                   "published": str(sum(self.published.values())), "messages_in_bag": str(self.total),
+                  "published_before_subscriber": str(sum(self.unheard.values())),
                   "rate": f"{self.clock.rate:g}", "paused": str(self.clock.paused).lower(), "loops": str(self.loops)}
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])
@@ -203,9 +206,20 @@ class BagReplay(Node):
     # -- the player (main thread) ------------------------------------------------------------------------
     def _publish_pending(self) -> None:
         topic, _, data = self._pending
-        self.publishers_[topic].publish(data)
-        self.published[topic] += 1
+        self._publish(topic, data)
         self._pending = None
+
+    def _publish(self, topic: str, data) -> None:
+        """Publish one message, counting those that went out before the topic had any subscriber (lost to a
+        subscriber that matches later, as with ``ros2 bag play``), until it has one."""
+        publisher = self.publishers_[topic]
+        if topic not in self.heard:
+            if publisher.get_subscription_count() > 0:
+                self.heard.add(topic)
+            else:
+                self.unheard[topic] += 1
+        publisher.publish(data)
+        self.published[topic] += 1
 
     def _wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.options.wait_for_subscribers
@@ -230,8 +244,7 @@ class BagReplay(Node):
         wanted = set(self.publishers_)
         for topic, _stamp, data in self.source.latched_before(self.source.begin_ns):
             if topic in wanted:
-                self.publishers_[topic].publish(data)
-                self.published[topic] += 1
+                self._publish(topic, data)
         self.clock.set_paused(self.options.start_paused)
         self.state = "playing"
         while ok():
@@ -284,6 +297,12 @@ class BagReplay(Node):
         whole = (self.source.begin_ns == self.source.start_ns and self.source.stop_ns == self.source.end_ns)
         short = {t: (self.published[t], self.source.plans[t].count) for t in self.publishers_
                  if whole and self.published[t] < self.source.plans[t].count * (self.loops + 1)}
+        unheard = {self.source.plans[t].out_topic: n for t, n in self.unheard.items()
+                   if n and self.source.plans[t].qos.durability != "transient_local"}
+        if unheard:
+            text = ", ".join(f"{n} on {t}" for t, n in unheard.items())
+            print(f"{NAME}: warning: {text} went out before the topic had any subscriber, so a subscriber that "
+                  "matched later missed them (--wait-for-subscribers S waits for one)", file=sys.stderr)
         if short:
             text = ", ".join(f"{t} {got} of {want}" for t, (got, want) in short.items())
             print(f"{NAME}: error: {self.source.path}: fewer messages than the bag says it holds ({text}); "
