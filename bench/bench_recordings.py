@@ -112,14 +112,14 @@ def lab_formats(tmp: Path) -> list[tuple[str, str, str]]:
 
     spec_t = recordings.Spec(str(tdms))
     spec_w = recordings.Spec(str(wav), scale="0.001", accel_unit="g")
-    from wc_vibration.recordings.formats import tdms, wav
+    from wc_vibration.recordings.formats import tdms as tdms_format, wav as wav_format
 
     spec_l = recordings.Spec(str(looped))
     alone_l, read_l = best_of_three(lambda: tdms_alone(looped), lambda: recordings.read(spec_l))
 
     alone_t, readings_t, read_t, alone_w, readings_w, read_w = best_of_three(
-        tdms_alone, lambda: tdms.readings(spec_t), lambda: recordings.read(spec_t),
-        lambda: scipy.io.wavfile.read(wav), lambda: wav.readings(spec_w), lambda: recordings.read(spec_w))
+        tdms_alone, lambda: tdms_format.readings(spec_t), lambda: recordings.read(spec_t),
+        lambda: scipy.io.wavfile.read(wav), lambda: wav_format.readings(spec_w), lambda: recordings.read(spec_w))
     return [(f"an hour of 1 kHz tri-axial TDMS ({n:,} samples x 3): npTDMS alone / the reader's readings",
              f"{alone_t:.2f} / {readings_t:.2f} s = {readings_t / alone_t:.2f}x", "<= 1.3x"),
             ("  ... / the record (+ clock, checks, gravity alignment)",
