@@ -29,8 +29,11 @@ run: $(STAMP)
 # took 8:15 on 2 workers and 7:03 on 3 (2026-12-22), every test passing on both.
 TEST_WORKERS ?= $(shell echo $$(( $$(nproc) + 1 )))
 
+# Bytecode is written during the tests even where PYTHONDONTWRITEBYTECODE is set (as in this machine's shells):
+# each of the ~100 processes the suite starts would otherwise compile the package again, and each pytest worker
+# would rewrite every test module's asserts again (4 s a worker).
 test: $(STAMP) browser
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
+	PYTHONDONTWRITEBYTECODE= $(PY) -m pytest -q -n $(TEST_WORKERS) --dist worksteal test
 
 # The report's print test drives Debian's Chromium and poppler-utils (pdfinfo, pdftoppm, pdfimages): installed
 # here where they are missing and apt-get can (as root); elsewhere make says so and that test reports a skip.
