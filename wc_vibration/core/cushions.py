@@ -84,14 +84,24 @@ def _entries(raw: Mapping, source: str) -> dict[str, Cushion]:
     return out
 
 
+def _set_source(cushion_set: str) -> str:
+    """The ``source`` of the presets of ``cushion_set``: the config file they are read from."""
+    return f"config/{SETS[cushion_set]}"
+
+
+def set_of(cushion: Cushion) -> str | None:
+    """The parameter set (:data:`SETS`) a preset comes from; None for a library's (or a calibrated) cushion."""
+    return next((name for name in SETS if cushion.source == _set_source(name)), None)
+
+
 def presets(cushion_set: str = DEFAULT_SET) -> dict[str, Cushion]:
     """All presets of a parameter set (:data:`SETS`), in Table 2's order."""
-    table2 = _entries(_raw()["presets"], "config/cushions.yaml")
+    table2 = _entries(_raw()["presets"], _set_source(DEFAULT_SET))
     if check_set(cushion_set) == DEFAULT_SET:
         return table2
     name = SETS[cushion_set]
     data = load_yaml(name)
-    entries = _entries(data.get("presets") or {}, f"config/{name}")
+    entries = _entries(data.get("presets") or {}, _set_source(cushion_set))
     missing = sorted(set(table2) - set(entries))
     if missing:
         raise ConfigError(f"config/{name} lacks cushion {missing[0]!r} of config/cushions.yaml")

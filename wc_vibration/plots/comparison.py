@@ -133,23 +133,24 @@ SET_WORDS = {"simulation": "Table 2 as published", "measured": "the c4/k4 that r
 
 
 def resting_on(rows: Sequence[dict]) -> str:
-    """What the ranking of ``rows`` rests on: the cushion parameter set its values and curves come from, and how
-    the cushions are placed (by seat VDV; with ``rank_group``: groups of cushions whose intervals overlap)."""
-    sets = sorted({str(r.get("cushion_set") or _set_of(r)) for r in rows})
+    """What the ranking of ``rows`` rests on: the cushion parameter set its values and curves come from (that of
+    each row's cushion object, a library's file, else the row's ``cushion_set``), and how the cushions are placed
+    (by seat VDV; with ``rank_group``: groups of cushions whose intervals overlap)."""
+    from ..core import cushions as cu
+
+    def origin(row: dict) -> str:
+        cushion = row.get("cushion_object")
+        if cushion is None:  # a row that names a preset: its set, else the default set's
+            if row.get("cushion_set"):
+                return str(row["cushion_set"])
+            cushion = cu.get(row["cushion"])
+        return cu.set_of(cushion) or f"library {cushion.source}"
+
+    sets = sorted({origin(r) for r in rows})
     said = "; ".join(f"{name} set ({SET_WORDS[name]})" if name in SET_WORDS else name for name in sets)
     placed = ("groups of seat VDV (intervals over both sets that overlap share a group)" if "rank_group" in rows[0]
               else "ranked by seat VDV")
     return f"cushion values: {said}; {placed}"
-
-
-def _set_of(row: dict) -> str:
-    from ..core import cushions as cu
-
-    cushion = row.get("cushion_object") or cu.get(row["cushion"])
-    for name, file in cu.SETS.items():
-        if cushion.source == f"config/{file}":
-            return name
-    return f"library {cushion.source}"
 
 
 def plot_comparison(rows: Sequence[dict], path, caption: str) -> None:
