@@ -96,7 +96,11 @@ def test_calibrate_service_fits_the_measured_cushion_without_dropping_samples(rc
             assert status["damping_identifiable"] == "true"
             # the fitted model is republished and the measured curve agrees with it
             assert spin_until(node, lambda: len(models) >= 2, 10, proc)
-            assert curves, "no ~/transmissibility/measured"
+            # A measured curve comes every transmissibility.period_s, one at a time, from the worker the fit ran in,
+            # measured over the samples in at its start: one started before the stream ended may hold a part of the
+            # window (on a machine where the worker came up late). The second after the fitted model began later.
+            heard = len(curves)
+            assert spin_until(node, lambda: len(curves) >= heard + 2, 30, proc), "no ~/transmissibility/measured"
             n_f = curves[-1].layout.dim[1].size
             f, magnitude, coherence = np.asarray(curves[-1].data).reshape(3, n_f)
             fitted = cushions.get(START).parameters({"c4": damping.double_value, "k4": stiffness.double_value})
