@@ -16,6 +16,9 @@ from harness import claim_domain
 
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Every response a node drops is logged (by default Python warns once per place): harness.Call reads them.
+os.environ["PYTHONWARNINGS"] = ",".join(filter(None, [os.environ.get("PYTHONWARNINGS"),
+                                                      "always::RuntimeWarning:rclpy.service"]))
 
 REPO = Path(__file__).resolve().parents[1]
 os.environ["ROS_DOMAIN_ID"] = str(claim_domain())

@@ -87,7 +87,7 @@ def test_installed_node_runs_with_the_shipped_params_file(workspace, rclpy_conte
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
 
-    from harness import node_process, spin_until
+    from harness import answer, node_process, spin_until
     from wc_vibration.core import cushions
 
     shipped = workspace / "install" / "wc_vibration" / "share" / "wc_vibration" / "config" / "vibration_node.yaml"
@@ -101,9 +101,8 @@ def test_installed_node_runs_with_the_shipped_params_file(workspace, rclpy_conte
         try:
             client = AsyncParameterClient(node, "wc_vibration")
             assert client.wait_for_services(timeout_sec=30.0), "installed node never came up"
-            future = client.get_parameters(["cushion.preset", "cushion.stiffness", "input.type"])
-            assert spin_until(node, future.done, 10, proc)
-            values = future.result().values
+            values = answer(node, lambda: client.get_parameters(["cushion.preset", "cushion.stiffness", "input.type"]),
+                            proc).values
             assert values[0].string_value == "comfort_mate_foam"
             assert values[1].double_value == cushions.get("comfort_mate_foam").stiffness
             assert values[2].string_value == "imu"

@@ -11,7 +11,7 @@ import pytest
 import rclpy
 from rcl_interfaces.srv import GetParameters
 
-from harness import VENV_BIN, node_process, output, spin_until
+from harness import VENV_BIN, call, node_process, output
 from wc_vibration.core import cushions
 from wc_vibration.core.config import ConfigError, config_dir, load_yaml, read_yaml
 
@@ -65,9 +65,8 @@ def test_the_node_started_in_such_a_folder_runs_on_the_package_default(cluttered
         get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
         try:
             assert get.wait_for_service(timeout_sec=20.0), output(proc)
-            future = get.call_async(GetParameters.Request(names=["cushion.preset", "cushion.stiffness"]))
-            assert spin_until(node, future.done, 10, proc)
-            preset, stiffness = future.result().values
+            preset, stiffness = call(node, get, GetParameters.Request(names=["cushion.preset", "cushion.stiffness"]),
+                                     proc).values
             default = cushions.get(cushions.default_preset())
             assert preset.string_value == default.name
             assert stiffness.double_value == default.stiffness

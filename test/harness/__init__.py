@@ -2,6 +2,7 @@
 
 - **Processes over DDS** (loopback only, each run its own domain: conftest.py): :func:`claim_domain`,
   :func:`node_process` (a node in its own process group, stopped by pid), :func:`stop`, :func:`spin_until`,
+  :func:`call`, :func:`answer` and :class:`Call` (a service call, sent again where the node dropped its response),
   :func:`wait_for_subscriber`, :func:`wait_for_publisher`, :func:`first_where` (what a subscription collected,
   asked from where the test says, so none received while it spun for something else is missed),
   :func:`stamp` and :func:`make_msg`, :func:`analyzer_paths`.
@@ -119,6 +120,64 @@ def spin_until(node: Node, condition: Callable[[], bool], timeout: float, proc: 
             raise AssertionError(f"node exited with {proc.returncode}: {output(proc)}")
         rclpy.spin_once(node, timeout_sec=0.01)
     return condition()
+
+
+#: What rclpy warns (a RuntimeWarning from rclpy/service.py) when rmw_fastrtps dropped a service response (see
+#: :class:`Call`; conftest.py has Python print every one, not only the first).
+DROPPED_RESPONSE = "failed to send response (timeout)"
+
+
+class Call:
+    """A service call (``send()`` returns its future) sent again when ``proc`` logs that it dropped the response.
+
+    rmw_fastrtps sends a response only once the server's response writer has matched the client's response
+    reader, waiting at most the writer's max_blocking_time (100 ms); otherwise the response is lost and rclpy
+    logs ``failed to send response (timeout): client will not receive response`` (ros2/rmw_fastrtps#842).
+    ``wait_for_service`` sees the client's side of the match only, so on a busy machine a client's first call can
+    be taken and its answer never heard. Here the request is sent again after such a line, as a user calls again;
+    the requests the tests send twice this way (parameter values, Trigger) end in the same state. ``done`` is
+    for :func:`spin_until`.
+    """
+
+    def __init__(self, send: Callable[[], object], proc: subprocess.Popen | None, sent=None) -> None:
+        self.send, self.proc = send, proc
+        self.dropped = self._dropped()
+        self.futures = [sent if sent is not None else send()]
+        self._checked = time.monotonic()
+
+    def _dropped(self) -> int:
+        return 0 if self.proc is None or getattr(self.proc, "log", None) is None else \
+            output(self.proc).count(DROPPED_RESPONSE)
+
+    def done(self) -> bool:
+        if any(f.done() for f in self.futures):
+            return True
+        if time.monotonic() - self._checked > 0.5:  # the node's log, read twice a second
+            self._checked = time.monotonic()
+            dropped = self._dropped()
+            if dropped > self.dropped:
+                self.dropped = dropped
+                self.futures.append(self.send())
+        return False
+
+    def result(self):
+        return next(f for f in self.futures if f.done()).result()
+
+
+def answer(node: Node, send: Callable[[], object], proc: subprocess.Popen | None = None, timeout: float = 60.0,
+           sent=None, what: str = "the call"):
+    """The result of the future ``send()`` returns (or of ``sent``, sent already), spinning ``node``; sent again
+    where ``proc`` dropped the response (:class:`Call`). AssertionError with the node's last output when none came
+    in ``timeout`` s (a guard against a hang, not a bound on how long an answer may take)."""
+    pending = Call(send, proc, sent)
+    said = f"; the node said: {output(proc)[-3000:]}" if getattr(proc, "log", None) is not None else ""
+    assert spin_until(node, pending.done, timeout, proc), f"{what}: no response in {timeout:g} s{said}"
+    return pending.result()
+
+
+def call(node: Node, client, request, proc: subprocess.Popen | None = None, timeout: float = 60.0):
+    """``client``'s response to ``request`` (:func:`answer`)."""
+    return answer(node, lambda: client.call_async(request), proc, timeout, what=client.srv_name)
 
 
 def wait_for_subscriber(node: Node, publisher, proc: subprocess.Popen, timeout: float = 20.0) -> None:

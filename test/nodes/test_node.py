@@ -15,7 +15,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray
 
-from harness import make_msg, node_process, output, spin_until, stamp, wait_for_publisher, wait_for_subscriber
+from harness import (answer, call, make_msg, node_process, output, spin_until, stamp, wait_for_publisher,
+                     wait_for_subscriber)
 from wc_vibration.core import cushions
 from wc_vibration.core.frequency import seat_transmissibility
 from wc_vibration.core.statespace import model_statespace
@@ -237,12 +238,12 @@ def test_runtime_cushion_switch_keeps_state(rclpy_context):
                     timing["future"] = client.set_parameters([Parameter("cushion.preset", value=new)])
 
             probe.stream(proc, u, on_sample=switch)
-            assert spin_until(probe.node, lambda: timing["future"].done(), 10)
-            result = timing["future"].result().results[0]
+            result = answer(probe.node, lambda: client.set_parameters([Parameter("cushion.preset", value=new)]), proc,
+                            sent=timing["future"]).results[0]
             assert result.successful, result.reason
-            values = client.get_parameters(["cushion.preset", "cushion.damping", "cushion.stiffness", "cushion.mass"])
-            assert spin_until(probe.node, values.done, 10)
-            got = [p.string_value or p.double_value for p in values.result().values]
+            values = answer(probe.node, lambda: client.get_parameters(["cushion.preset", "cushion.damping",
+                                                                        "cushion.stiffness", "cushion.mass"]), proc)
+            got = [p.string_value or p.double_value for p in values.values]
             preset = cushions.get(new)
             assert got == [new, preset.damping, preset.stiffness, preset.mass]
             seat, frame = probe.series("seat"), probe.series("frame")
@@ -295,24 +296,20 @@ def test_refused_values_leave_the_model_unchanged(rclpy_context):
                  "cushion library /nonexistent/lib.yaml: not found"),
             ]
             for parameters, reason in cases:
-                future = client.set_parameters_atomically(parameters)
-                assert spin_until(node, future.done, 10, proc)
-                result = future.result().result
+                result = answer(node, lambda: client.set_parameters_atomically(parameters), proc).result
                 assert not result.successful
                 assert reason in result.reason, result.reason
-            values = client.get_parameters(["cushion.preset", "cushion.damping", "cushion.stiffness", "model.k75"])
-            assert spin_until(node, values.done, 10, proc)
-            got = [p.string_value or p.double_value for p in values.result().values]
+            values = answer(node, lambda: client.get_parameters(["cushion.preset", "cushion.damping",
+                                                                  "cushion.stiffness", "model.k75"]), proc)
+            got = [p.string_value or p.double_value for p in values.values]
             preset = cushions.get("meridian_wave")
             assert got == ["meridian_wave", preset.damping, preset.stiffness, 192000.0]
             # A numeric change is accepted and turns the preset into 'custom'; the model is republished.
-            future = client.set_parameters([Parameter("cushion.damping", value=600.0)])
-            assert spin_until(node, future.done, 10, proc)
-            assert future.result().results[0].successful
+            assert answer(node, lambda: client.set_parameters([Parameter("cushion.damping", value=600.0)]),
+                          proc).results[0].successful
             assert spin_until(node, lambda: len(models) == 2, 10, proc)
-            values = client.get_parameters(["cushion.preset"])
-            assert spin_until(node, values.done, 10, proc)
-            assert values.result().values[0].string_value == "custom"
+            assert answer(node, lambda: client.get_parameters(["cushion.preset"]),
+                          proc).values[0].string_value == "custom"
             f = np.asarray(models[1].data[: models[1].layout.dim[1].size])
             magnitude = np.asarray(models[1].data[models[1].layout.dim[1].size:])
             expected = seat_transmissibility(preset.parameters({"c4": 600.0}), f)
@@ -440,8 +437,7 @@ def test_live_exposure_matches_the_offline_figures(rclpy_context):
             assert 2.0 < d_old < 3.5  # the request left at 3 s, between samples; topics and services are not ordered
             assert (a_old ** 2 * d_old + a_new ** 2 * d_new) / (d_old + d_new) == pytest.approx(offline.a_w ** 2,
                                                                                                   rel=5e-3)
-            future = reset.call_async(Trigger.Request())
-            assert spin_until(probe.node, future.done, 10) and future.result().success
+            assert call(probe.node, reset, Trigger.Request(), proc).success
             latest.clear()
             assert spin_until(probe.node, lambda: "m" in latest, 5, proc)
             assert latest["m"].message == "no samples yet"
@@ -497,8 +493,8 @@ def test_the_live_exposure_assesses_from_a_minute_on_and_only_at_the_seat(rclpy_
                 m, v = latest[segment]
                 assert m.level == DiagnosticStatus.OK and v["health_zone"] == v["comfort"] == "none", segment
                 assert "supports" in v["assessment_note"] and float(v["a_w [m*s^-2]"]) > 0
-            done = client.set_parameters([Parameter("exposure.daily_hours", value=2.0)])
-            assert spin_until(probe.node, done.done, 10) and done.result().results[0].successful
+            assert answer(probe.node, lambda: client.set_parameters([Parameter("exposure.daily_hours", value=2.0)]),
+                          proc).results[0].successful
             latest.clear()
             assert spin_until(probe.node, lambda: "seat" in latest, 5, proc)
             assert float(latest["seat"][1]["a8 [m*s^-2]"]) == pytest.approx(a_w * 0.5, rel=1e-3)

@@ -13,7 +13,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from harness import node_process, spin_until, wait_for_publisher, wait_for_subscriber
+from harness import answer, node_process, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.frequency import seat_transmissibility
 from wc_vibration.core.statespace import model_statespace
@@ -79,13 +79,11 @@ def test_calibrate_service_fits_the_measured_cushion_without_dropping_samples(rc
                 if k == int(41 * FS):  # the fit runs while the last 4 s keep streaming
                     future = calibrate.call_async(Trigger.Request())
             assert spin_until(node, lambda: len(outputs) == frame.size, 30, proc), (len(outputs), frame.size)
-            assert spin_until(node, future.done, 30, proc)
-            response = future.result()
+            response = answer(node, lambda: calibrate.call_async(Trigger.Request()), proc, sent=future)
             assert response.success, response.message
             assert "fitted damping" in response.message and "applied" in response.message
-            values = params.get_parameters(["cushion.preset", "cushion.damping", "cushion.stiffness"])
-            assert spin_until(node, values.done, 10, proc)
-            preset, damping, stiffness = values.result().values
+            preset, damping, stiffness = answer(node, lambda: params.get_parameters(
+                ["cushion.preset", "cushion.damping", "cushion.stiffness"]), proc).values
             assert preset.string_value == "custom"
             assert damping.double_value == pytest.approx(TRUTH["c4"], rel=0.03)
             assert stiffness.double_value == pytest.approx(TRUTH["k4"], rel=0.03)

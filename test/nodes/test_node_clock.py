@@ -27,7 +27,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from harness.instruments import motion, receipt_jitter, usb_bursts
-from harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
+from harness import call, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.statespace import model_statespace
 from wc_vibration.nodes.vibration.statuses import FIGURE_UNITS, figure_key
@@ -133,8 +133,7 @@ class Driver:
     def call(self, name: str, proc) -> None:
         client = self.node.create_client(Trigger, f"wc_vibration/{name}")
         assert client.wait_for_service(timeout_sec=20.0)
-        future = client.call_async(Trigger.Request())
-        assert spin_until(self.node, future.done, 20, proc) and future.result().success
+        assert call(self.node, client, Trigger.Request(), proc).success
         self.node.destroy_client(client)
 
 

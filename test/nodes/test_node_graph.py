@@ -16,7 +16,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
-from harness import (analyzer_paths, first_where, node_process, output, spin_until, wait_for_publisher,
+from harness import (analyzer_paths, answer, first_where, node_process, output, spin_until, wait_for_publisher,
                      wait_for_subscriber)
 from harness import stamp
 from wc_vibration.core import cushions
@@ -179,8 +179,9 @@ def test_glitches_jumps_interleaved_clocks_and_what_a_late_subscriber_learns(rcl
             assert 3.0 < float(cushion["model_f_res_hz"]) < 6.0 and float(cushion["model_t_peak"]) > 1.0
             client = AsyncParameterClient(robot.node, "wc_vibration")
             assert client.wait_for_services(timeout_sec=10)
-            done = client.set_parameters([Parameter("cushion.preset", value="jay_j2_deep_contour")])
-            assert spin_until(robot.node, done.done, 10, proc) and done.result().results[0].successful
+            assert answer(robot.node, lambda: client.set_parameters([Parameter("cushion.preset",
+                                                                            value="jay_j2_deep_contour")]),
+                          proc).results[0].successful
             cushion = values(late_latched("/wc_vibration/cushion", proc).status[0])
             assert cushion["cushion"] == "jay_j2_deep_contour"
             switched = [line for line in output(proc).splitlines() if "model switched" in line]

@@ -15,7 +15,7 @@ from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters,
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-from harness import VENV_BIN, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
+from harness import VENV_BIN, Call, call, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from wc_vibration.core import cushions
 from wc_vibration.core.config import load_yaml
 from wc_vibration.core.frequency import seat_transmissibility
@@ -129,14 +129,14 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
                 msgs = [ParameterMsg(name=n, value=value_msg(t, v)) for n, t, v in batch]
                 atomic = bool(rng.random() < 0.5)
                 if atomic:
-                    future = set_all.call_async(SetParametersAtomically.Request(parameters=msgs))
+                    pending = Call(lambda: set_all.call_async(SetParametersAtomically.Request(parameters=msgs)), proc)
                 else:
-                    future = set_one.call_async(SetParameters.Request(parameters=msgs))
-                if not spin_until(node, future.done, 1.0 if batch[0][1] == 42 else 20.0, proc):
+                    pending = Call(lambda: set_one.call_async(SetParameters.Request(parameters=msgs)), proc)
+                if not spin_until(node, pending.done, 1.0 if batch[0][1] == 42 else 60.0, proc):
                     assert batch[0][1] == 42, f"request {i} {batch} never answered: {output(proc)[-2000:]}"
                     unanswered += 1
                     continue
-                results = [future.result().result] if atomic else future.result().results
+                results = [pending.result().result] if atomic else pending.result().results
                 for indices in request_groups(batch, atomic):
                     result = results[0 if atomic else indices[0]]
                     group = [batch[i] for i in indices]
@@ -155,10 +155,9 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
             assert unanswered == 4
             # The node still answers, with the last accepted values ...
             names = list(state)
-            future = get.call_async(GetParameters.Request(names=names))
-            assert spin_until(node, future.done, 10, proc)
+            values = call(node, get, GetParameters.Request(names=names), proc).values
             got = {n: (v.string_value if v.type == ParameterType.PARAMETER_STRING else v.double_value)
-                   for n, v in zip(names, future.result().values)}
+                   for n, v in zip(names, values)}
             assert got == state
             # ... its published model curve is that model's ...
             params = ModelParameters.from_config({k: state[n] for n, k in FIELDS.items()},
@@ -182,9 +181,7 @@ def test_random_requests_never_end_the_node_and_the_model_is_the_last_accepted(r
 def _describe(node, name: str):
     client = node.create_client(DescribeParameters, "/wc_vibration/describe_parameters")
     assert client.wait_for_service(timeout_sec=20.0)
-    future = client.call_async(DescribeParameters.Request(names=[name]))
-    assert spin_until(node, future.done, 10)
-    return future.result().descriptors[0]
+    return call(node, client, DescribeParameters.Request(names=[name])).descriptors[0]
 
 
 def test_integers_are_accepted_and_descriptors_state_the_real_bounds(rclpy_context):
@@ -196,22 +193,18 @@ def test_integers_are_accepted_and_descriptors_state_the_real_bounds(rclpy_conte
         get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
         try:
             assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
-            future = get.call_async(GetParameters.Request(names=["cushion.stiffness", "exposure.daily_hours"]))
-            assert spin_until(node, future.done, 10, proc)
-            assert [v.double_value for v in future.result().values] == [50000.0, 12.0]
+            got = call(node, get, GetParameters.Request(names=["cushion.stiffness", "exposure.daily_hours"]), proc)
+            assert [v.double_value for v in got.values] == [50000.0, 12.0]
             # what `ros2 param set /wc_vibration cushion.stiffness 60000` sends: an INTEGER
             request = SetParameters.Request(parameters=[
                 ParameterMsg(name="cushion.stiffness", value=value_msg(ParameterType.PARAMETER_INTEGER, 60000)),
                 ParameterMsg(name="exposure.daily_hours", value=value_msg(ParameterType.PARAMETER_INTEGER, 4)),
                 # what `ros2 param set ... cushion.damping 1.2e3` sends: YAML 1.1 reads it as a STRING
                 ParameterMsg(name="cushion.damping", value=value_msg(ParameterType.PARAMETER_STRING, "1.2e3"))])
-            future = set_one.call_async(request)
-            assert spin_until(node, future.done, 10, proc)
-            assert all(r.successful for r in future.result().results), future.result().results
-            future = get.call_async(GetParameters.Request(names=["cushion.stiffness", "exposure.daily_hours",
-                                                                 "cushion.damping"]))
-            assert spin_until(node, future.done, 10, proc)
-            values = future.result().values
+            results = call(node, set_one, request, proc).results
+            assert all(r.successful for r in results), results
+            values = call(node, get, GetParameters.Request(names=["cushion.stiffness", "exposure.daily_hours",
+                                                                  "cushion.damping"]), proc).values
             assert [v.type for v in values] == [ParameterType.PARAMETER_DOUBLE] * 3
             assert [v.double_value for v in values] == [60000.0, 4.0, 1200.0]
             # `ros2 param describe` shows the bounds the node enforces, not a 0 it refuses
@@ -299,18 +292,14 @@ def test_setting_values_to_what_they_are_is_a_no_op(rclpy_context):
                 ("input.type", ParameterType.PARAMETER_STRING, "accel"),  # read-only, as it is
                 ("model.k5", ParameterType.PARAMETER_DOUBLE, MODEL["stiffness"]["k5"]))]  # the order a dump has
             for _ in range(3):  # three loads
-                future = set_one.call_async(SetParameters.Request(parameters=dumped))
-                assert spin_until(node, future.done, 10, proc)
-                assert all(r.successful for r in future.result().results), future.result().results
+                results = call(node, set_one, SetParameters.Request(parameters=dumped), proc).results
+                assert all(r.successful for r in results), results
             # a read-only parameter given another value is refused, as rclpy refuses it
-            future = set_one.call_async(SetParameters.Request(parameters=[ParameterMsg(
-                name="input.type", value=value_msg(ParameterType.PARAMETER_STRING, "imu"))]))
-            assert spin_until(node, future.done, 10, proc)
-            (result,) = future.result().results
+            (result,) = call(node, set_one, SetParameters.Request(parameters=[ParameterMsg(
+                name="input.type", value=value_msg(ParameterType.PARAMETER_STRING, "imu"))]), proc).results
             assert not result.successful and "read-only" in result.reason
-            future = get.call_async(GetParameters.Request(names=["cushion.preset", "cushion.stiffness"]))
-            assert spin_until(node, future.done, 10, proc)
-            preset, stiffness = future.result().values
+            preset, stiffness = call(node, get, GetParameters.Request(names=["cushion.preset", "cushion.stiffness"]),
+                                     proc).values
             assert preset.string_value == default.name and stiffness.double_value == default.stiffness
             assert "model switched" not in output(proc)
         finally:
@@ -325,19 +314,16 @@ def _probe(name: str, proc, names: list[str]):
     get = node.create_client(GetParameters, "/wc_vibration/get_parameters")
 
     def values() -> list:
-        future = get.call_async(GetParameters.Request(names=names))
-        assert spin_until(node, future.done, 10, proc)
-        return [v.string_value or v.double_value for v in future.result().values]
+        return [v.string_value or v.double_value for v in call(node, get, GetParameters.Request(names=names),
+                                                                proc).values]
 
     assert set_one.wait_for_service(timeout_sec=20.0) and get.wait_for_service(timeout_sec=20.0)
     return node, set_one, values
 
 
 def _set_request(node, client, proc, parameters: list[tuple[str, int, object]]):
-    future = client.call_async(SetParameters.Request(
-        parameters=[ParameterMsg(name=n, value=value_msg(kind, v)) for n, kind, v in parameters]))
-    assert spin_until(node, future.done, 10, proc)
-    return future.result().results
+    return call(node, client, SetParameters.Request(
+        parameters=[ParameterMsg(name=n, value=value_msg(kind, v)) for n, kind, v in parameters]), proc).results
 
 
 def test_a_preset_wins_over_the_values_given_with_it_at_start_up_and_at_run_time(tmp_path, rclpy_context):

@@ -24,7 +24,7 @@ from std_srvs.srv import Trigger
 
 from harness import run_cli
 from harness.pages import PageNumbers
-from harness import node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
+from harness import call as call_service, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 
 FS = 200.0
 DT_NS = int(1e9 / FS)
@@ -132,9 +132,7 @@ def test_report_writes_the_record_so_far_under_its_own_name_and_never_over_a_fil
                     assert live_value == offline_value
             value = ParameterMsg(name="report.dir", value=ParameterValue(type=ParameterType.PARAMETER_STRING,
                                                                         string_value=str(tmp_path / "elsewhere")))
-            future = setter.call_async(SetParameters.Request(parameters=[value]))
-            assert spin_until(node, future.done, 20, proc)
-            assert not future.result().results[0].successful
+            assert not call_service(node, setter, SetParameters.Request(parameters=[value]), proc).results[0].successful
             assert [stat.S_IMODE(p.stat().st_mode) for p in (page, second)] == [0o644, 0o644]
             os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C: the node and its report worker
             assert proc.wait(timeout=30) == 0

@@ -12,7 +12,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from harness import first_where, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
+from harness import call, first_where, node_process, output, spin_until, wait_for_publisher, wait_for_subscriber
 from harness import make_msg, stamp
 
 FS = 200.0  # Hz: below 999 Hz the node weights exactly, and its figures lag the input by 2 s
@@ -111,8 +111,7 @@ def test_sim_time_that_ends_and_a_clock_that_jumps_back(rclpy_context):
             graph.status_where(proc, lambda level, m, v: v["samples_rejected"] == "2")
             reset = graph.node.create_client(Trigger, "/wc_vibration/reset")
             assert reset.wait_for_service(timeout_sec=10)
-            future = reset.call_async(Trigger.Request())
-            assert spin_until(graph.node, future.done, 10, proc) and future.result().success
+            assert call(graph.node, reset, Trigger.Request(), proc).success
             graph.pub.publish(make_msg("accel", 11_950_000_000, 0.0))
             assert spin_until(graph.node, lambda: graph.seat[-1] == 11_950_000_000, 10, proc)
             assert proc.poll() is None

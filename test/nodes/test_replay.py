@@ -20,8 +20,8 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from harness import run_cli
-from harness import (VENV_BIN, accel_outputs, analyzer_paths, assert_live_equals_offline, bag_replay, node_process,
-                     spin_until, stop)
+from harness import (VENV_BIN, accel_outputs, analyzer_paths, answer, assert_live_equals_offline, bag_replay,
+                     node_process, spin_until, stop)
 from wc_vibration import bags
 from wc_vibration.bags import cdr, replay
 from wc_vibration.offline import course_bag as recording
@@ -268,10 +268,9 @@ def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_ov
         assert first.success and spin_until(node, lambda: len(got) == 1, 10, proc)
         assert got[0] == stamps[0] + 4_000_000_000
         assert not spin_until(node, lambda: len(got) > 1, 0.3, proc)
-        future = params.set_parameters([Parameter("rate", value=5.0)])
-        assert spin_until(node, future.done, 10, proc) and future.result().results[0].successful
-        bad = params.set_parameters([Parameter("rate", value=-1.0)])
-        assert spin_until(node, bad.done, 10, proc) and not bad.result().results[0].successful
+        assert answer(node, lambda: params.set_parameters([Parameter("rate", value=5.0)]), proc).results[0].successful
+        assert not answer(node, lambda: params.set_parameters([Parameter("rate", value=-1.0)]),
+                          proc).results[0].successful
         assert call("toggle_paused").message == "resumed"
         # without proc: the replay may have exited 0 before a busy machine delivered its last messages here
         assert spin_until(node, lambda: len(got) == stamps.size - 2000, 30), len(got)
@@ -380,8 +379,8 @@ def test_a_looped_replay_in_ros2_bag_plays_spellings_is_a_record_per_pass(rclpy_
             try:
                 client = AsyncParameterClient(probe, "bag_replay")
                 assert client.wait_for_services(timeout_sec=30.0)
-                done = client.set_parameters([Parameter("rate", Parameter.Type.INTEGER, 4)])
-                assert spin_until(probe, done.done, 20, node_proc) and done.result().results[0].successful
+                assert answer(probe, lambda: client.set_parameters([Parameter("rate", Parameter.Type.INTEGER, 4)]),
+                              player).results[0].successful
                 assert spin_until(probe, lambda: any(v.get("record_ended", "").startswith("time jumped back")
                                                      for v in previous), 90, node_proc), previous
                 assert player.poll() is None  # looping on
