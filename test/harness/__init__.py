@@ -3,8 +3,9 @@
 - **Processes over DDS** (loopback only, each run its own domain: conftest.py): :func:`claim_domain`,
   :func:`node_process` (a node in its own process group, stopped by pid), :func:`stop`, :func:`spin_until`,
   :func:`call`, :func:`answer` and :class:`Call` (a service call, sent again where the node dropped its response),
-  :func:`wait_for_subscriber`, :func:`wait_for_publisher`, :func:`first_where` (what a subscription collected,
-  asked from where the test says, so none received while it spun for something else is missed),
+  :func:`wait_for_subscriber`, :func:`wait_for_publisher`, :func:`wait_for_node_to_match`, :func:`first_where`
+  (what a subscription collected, asked from where the test says, so none received while it spun for something
+  else is missed),
   :func:`stamp` and :func:`make_msg`, :func:`analyzer_paths`.
 - **The command line in the test process**: :func:`run_cli` (below), :func:`one_line_error`.
 - **Bags**: :func:`accel_outputs` (what ``analyze --out`` wrote), :func:`bag_replay`,
@@ -186,6 +187,29 @@ def wait_for_subscriber(node: Node, publisher, proc: subprocess.Popen, timeout: 
 
 def wait_for_publisher(node: Node, subscription, proc: subprocess.Popen, timeout: float = 20.0) -> None:
     assert spin_until(node, lambda: subscription.get_publisher_count() > 0, timeout, proc), "node never published"
+
+
+def wait_for_node_to_match(node: Node, proc: subprocess.Popen, timeout: float = 30.0,
+                           topic: str = "/wc_vibration/cushion") -> None:
+    """Wait until the node under test has matched every subscription ``node`` created before this call.
+
+    ``get_publisher_count()`` tells that a subscription has matched the node's writer, not that the writer has
+    matched it, and a volatile writer does not send what it published before then: a first output block can be
+    lost that way. Fast DDS announces a participant's readers in the order they were created, on one reliable
+    built-in writer, and the other side pairs them in that order. So once a latched reader created now has
+    received the node's latched ``topic`` (``~/cushion``, published at start), the node has paired the earlier
+    readers as well.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    got: list = []
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    sub = node.create_subscription(DiagnosticArray, topic, got.append, latched)
+    try:
+        assert spin_until(node, lambda: bool(got), timeout, proc), f"the node's latched {topic} never came"
+    finally:
+        node.destroy_subscription(sub)
 
 
 def analyzer_paths(name: str) -> list[str]:

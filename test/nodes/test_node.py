@@ -15,8 +15,8 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64MultiArray
 
-from harness import (answer, call, make_msg, node_process, output, spin_until, stamp, wait_for_publisher,
-                     wait_for_subscriber)
+from harness import (answer, call, make_msg, node_process, output, spin_until, stamp, wait_for_node_to_match,
+                     wait_for_publisher, wait_for_subscriber)
 from wc_vibration.core import cushions
 from wc_vibration.core.frequency import seat_transmissibility
 from wc_vibration.core.statespace import model_statespace
@@ -68,6 +68,7 @@ class Probe:
         wait_for_subscriber(self.node, self.pub, proc)
         for sub in self.subs:
             wait_for_publisher(self.node, sub, proc)
+        wait_for_node_to_match(self.node, proc)  # and the node's writers these subscriptions
 
     def stream(self, proc, u: np.ndarray, t0_ns: int = 1_000_000_000, block: int = 250,
                on_sample=None, dt_ns: int = DT_NS, make=None, complete: bool = True) -> None:
