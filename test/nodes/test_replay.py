@@ -22,6 +22,7 @@ from std_srvs.srv import Trigger
 from harness import run_cli
 from harness import (VENV_BIN, accel_outputs, analyzer_paths, answer, assert_live_equals_offline, bag_replay,
                      node_process, spin_until, stop)
+from harness import call as harness_call
 from wc_vibration import bags
 from wc_vibration.bags import cdr, replay
 from wc_vibration.offline import course_bag as recording
@@ -251,10 +252,8 @@ def test_pause_play_next_rate_and_latched_topics(rclpy_context, bag, reliable_ov
                for name in ("pause", "resume", "toggle_paused", "play_next")}
     params = AsyncParameterClient(node, "bag_replay")
 
-    def call(name):
-        future = clients[name].call_async(Trigger.Request())
-        assert spin_until(node, future.done, 10, proc)
-        return future.result()
+    def call(name):  # a replay's output is a pipe, not a log: harness.call waits, and never sends twice
+        return harness_call(node, clients[name], Trigger.Request(), proc)
 
     proc = _run([bag, "--topics", "/wrc/ground_accel", "/wrc/segment", "--start-offset", "4", "--start-paused",
                  "--qos-overrides", reliable_overrides, "--wait-for-subscribers", "30"])
