@@ -163,3 +163,23 @@ def test_a_run_after_a_silence_that_falls_silent_again_is_a_gap_not_a_glitch():
         actions.append(v.action)
     taken += [s for s, _ in gate.settle().samples]
     assert refused == [] and taken == first + run1 + run2 and actions.count(GAP) >= 1
+
+
+@pytest.mark.parametrize("monotonic", [False, True])
+def test_two_stalls_around_one_sample(monotonic):
+    """Samples every 5 ms to 0.995 s, then one at 1.150 s, then the stream from 1.270 s on: the run that case
+    left in a fresh clone's receipt-stamped node (1199 of 1200 samples). Header stamps cannot tell that lone
+    sample from a glitch ahead and refuse it; the node's own clock only goes forward, so a monotonic gate keeps it
+    and hands the whole run over as one gap."""
+    before = [k * DT for k in range(200)]
+    lone = 1_150_000_000
+    after = [1_270_000_000 + k * DT for k in range(20)]
+    gate = StampGate(MAX_GAP, 10, monotonic=monotonic)
+    taken, refused, actions = run(gate, before + [lone] + after)
+    if monotonic:
+        assert taken == before + [lone] + after and refused == []
+        assert actions.count(GAP) == 1 and actions.index(GAP) == len(before) + 9  # lone + 9: confirm samples
+    else:
+        assert taken == before + after and refused == [lone]
+        assert actions.count(GAP) == 1 and actions.index(GAP) == len(before) + 10
+    assert JUMP not in actions

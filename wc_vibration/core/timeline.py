@@ -12,6 +12,11 @@ continue is refused in its turn. Two publishers interleaving two clocks therefor
 other's samples: every other sample is refused, and counted. When the stream stops with samples held,
 :meth:`settle` decides them: held samples ahead of the timeline are a gap (nothing came to contradict them),
 held samples behind it are refused.
+
+Stamps taken by the node on receipt (``input.stamp_source: receipt``) come from a clock that only goes forward,
+so a stamp ahead is never a glitch: the host stalled. For such a ``monotonic`` gate every later sample continues
+the held run, however long the silence before it: a callback that stalls again before the run is confirmed
+(two stalls around one sample) loses nothing.
 """
 
 from __future__ import annotations
@@ -68,14 +73,21 @@ class StampGate:
         The longest interval [ns] between two samples of one timeline (``input.max_gap_s``).
     confirm : int
         Samples in a row that make a timeline of stamps out of line (>= 1; 1 takes every jump at once).
+    confirm_ns : int
+        How long [ns] held samples must have kept arriving as well (0: the count alone; needs ``offer``'s now_ns).
+    monotonic : bool
+        The stamps come from a clock that only goes forward (the node's own, on receipt): a later sample always
+        continues the held run, as a silence ahead is the host's stall and never a glitch.
     """
 
-    def __init__(self, max_gap_ns: int, confirm: int = CONFIRM_SAMPLES, confirm_ns: int = 0) -> None:
+    def __init__(self, max_gap_ns: int, confirm: int = CONFIRM_SAMPLES, confirm_ns: int = 0,
+                 monotonic: bool = False) -> None:
         if confirm < 1:
             raise ValueError(f"confirm {confirm!r} must be >= 1")
         self.max_gap_ns = int(max_gap_ns)
         self.confirm = int(confirm)
         self.confirm_ns = int(confirm_ns)
+        self.monotonic = bool(monotonic)
         self.last_ns: int | None = None
         #: A stamp up to this much [ns] behind the last (not equal to it) is in line too: jitter that a recovered
         #: sample clock puts back in order (core/clock.py); 0 refuses every stamp that is not later.
@@ -116,7 +128,7 @@ class StampGate:
         if last - self.max_gap_ns <= t_ns <= last:
             return Verdict(HOLD, refused=[(t_ns, payload)], reason="stamp_not_increasing")
         refused: list = []
-        if self.held and self.held[-1][0] < t_ns <= self.held[-1][0] + self.max_gap_ns:
+        if self.held and self.held[-1][0] < t_ns and (self.monotonic or t_ns <= self.held[-1][0] + self.max_gap_ns):
             self.held.append((t_ns, payload))
         elif (len(self.held) >= self.confirm and self.held[0][0] > last and t_ns > self.held[-1][0]
               and all(b[0] - a[0] <= self.max_gap_ns for a, b in zip(self.held, self.held[1:]))):

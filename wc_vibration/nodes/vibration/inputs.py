@@ -110,7 +110,8 @@ class Inputs:
         self._seat_last_ns = -1
         self._gravity = p("input.gravity") if p("input.remove_gravity") else 0.0
         self._stamp_on_receipt = p("input.stamp_source") == "receipt"
-        self.gate = StampGate(model.integrator.max_gap_ns, p("input.jump_confirm_samples"), int(CONFIRM_S * NS_PER_S))
+        self.gate = StampGate(model.integrator.max_gap_ns, p("input.jump_confirm_samples"), int(CONFIRM_S * NS_PER_S),
+                              monotonic=self._stamp_on_receipt)
         if p("input.clock") == "recovered":
             self.clock = SampleClock(p("input.clock_settle_s"))
         self.subscription = node.create_subscription(MESSAGES[settings.input_type], "excitation", self._on_raw, qos,
